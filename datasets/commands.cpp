@@ -1,0 +1,5 @@
+#include "datasets/commands.h"
+
+namespace pong::datasets {
+void add_commands(CLI::App& app) { (void)app; }
+}

@@ -1,0 +1,18 @@
+# Tests mirror the stage folders: tests/<stage>/<file>_test.cpp tests <stage>/<file>.{h,cpp}.
+# pong_add_test(<name> SOURCES ... LIBS ...) builds one GoogleTest binary and registers its tests.
+# Tests may read fixtures under tests/data and write only under their own temporary folders.
+function(pong_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main pong_warnings)
+  target_compile_definitions(${name} PRIVATE
+    PONG_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data"
+    PONG_BINARY="${CMAKE_BINARY_DIR}/pong")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+foreach(dir core datasets capture reconstruct surface grasp execute tools)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()

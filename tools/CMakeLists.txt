@@ -1,0 +1,16 @@
+add_executable(pong pong_main.cpp commands.cpp run_command.cpp)
+target_link_libraries(pong PRIVATE pong_datasets_commands pong_capture_commands CLI11::CLI11 pong_warnings)
+# Later stages register their commands when their libraries exist.
+foreach(stage reconstruct surface grasp execute)
+  if(TARGET pong_${stage}_commands)
+    target_link_libraries(pong PRIVATE pong_${stage}_commands)
+    string(TOUPPER ${stage} STAGE)
+    target_compile_definitions(pong PRIVATE PONG_WITH_${STAGE}=1)
+  endif()
+endforeach()
+# The binary sits at the top of the build folder: build/release/pong
+set_target_properties(pong PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+if(PONG_BUILD_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()
