@@ -1,6 +1,7 @@
 # pong_capture: cameras, transforms.json I/O, validation, undistortion, capture planning and the
 # synthetic renderer (Embree). Depends on pong_datasets (objects to render).
 add_library(pong_capture
+  image.cpp          # plain image types, PNG/JPEG I/O
   transforms.cpp     # read/write transforms.json (nerfstudio, instant-ngp, Blender layouts)
   check.cpp          # inspect a capture, report every problem
   undistort.cpp      # OpenCV undistortion of distorted captures
