@@ -49,6 +49,8 @@ struct Frame {
   std::optional<fs::path> mask_path;    // 8-bit, nonzero = object
   std::optional<fs::path> depth_path;   // 16-bit PNG, depth along the optical axis x depth_unit_scale
   std::optional<fs::path> normal_path;  // 8-bit RGB, world-frame normal n mapped to (n + 1) / 2
+  bool mask_in_alpha = false;           // the image is RGBA and its alpha is the object mask (Blender)
+  std::string split;                    // "train", "val", "test" or empty (no split recorded)
   Json extra = Json::object();          // fields we do not interpret, kept when re-writing
 
   Eigen::Matrix4d c2w_cv() const {
@@ -74,5 +76,8 @@ inline Eigen::Matrix4d gl_from_cv(const Eigen::Matrix4d& c2w_cv) {
   Eigen::Matrix4d flip = Eigen::Vector4d(1, -1, -1, 1).asDiagonal();
   return c2w_cv * flip;
 }
+
+// OpenGL-axes camera-to-world -> OpenCV axes (the flip is its own inverse).
+inline Eigen::Matrix4d cv_from_gl(const Eigen::Matrix4d& c2w_gl) { return gl_from_cv(c2w_gl); }
 
 }  // namespace pong::capture
