@@ -43,6 +43,7 @@ set(PONG_SOURCE_ROOT ${PROJECT_SOURCE_DIR})
 
 add_subdirectory(datasets)
 add_subdirectory(capture)
+add_subdirectory(datasets/generator)  # composes datasets + capture
 foreach(stage reconstruct surface grasp execute)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${stage}/CMakeLists.txt)
     add_subdirectory(${stage})

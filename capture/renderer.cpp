@@ -9,28 +9,13 @@
 #include <vector>
 
 #include "datasets/core/error.h"
+#include "datasets/core/random.h"
 
 namespace pong::capture {
 namespace {
 
 constexpr unsigned kObjectGeom = 0;
 constexpr unsigned kTableGeom = 1;
-
-// splitmix64: a counter-based generator, so noise depends only on (seed, view, pixel, channel).
-uint64_t mix(uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
-
-double uniform01(uint64_t key) { return (static_cast<double>(mix(key) >> 11) + 0.5) * 0x1.0p-53; }
-
-// A standard normal sample by Box-Muller from two keyed uniforms.
-double gaussian(uint64_t key) {
-  const double u1 = uniform01(key), u2 = uniform01(key ^ 0x5bd1e995ULL);
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
-}
 
 uint8_t to_srgb8(float linear) {
   const float c = std::clamp(linear, 0.0f, 1.0f);
@@ -241,7 +226,7 @@ RenderedView Renderer::render(const Intrinsics& k, const Eigen::Matrix4d& c2w_gl
     return (R * d_cam).normalized();
   };
   static constexpr double kOffsets[4][2] = {{0.25, 0.25}, {0.75, 0.25}, {0.25, 0.75}, {0.75, 0.75}};
-  const uint64_t view_key = mix(m.opt.seed ^ mix(static_cast<uint64_t>(view_index) + 0x1234567ULL));
+  const uint64_t view_key = mix64(m.opt.seed ^ mix64(static_cast<uint64_t>(view_index) + 0x1234567ULL));
 
   tbb::parallel_for(tbb::blocked_range<int>(0, H), [&](const tbb::blocked_range<int>& rows) {
     for (int y = rows.begin(); y < rows.end(); ++y) {
@@ -264,8 +249,8 @@ RenderedView Renderer::render(const Intrinsics& k, const Eigen::Matrix4d& c2w_gl
         for (int c = 0; c < 3; ++c) {
           double value = to_srgb8(colour[c]);
           if (m.opt.image_noise_sigma > 0) {
-            const uint64_t key = view_key ^ mix((static_cast<uint64_t>(y) * W + x) * 3 + c);
-            value = std::clamp(std::round(value + m.opt.image_noise_sigma * gaussian(key)), 0.0, 255.0);
+            const uint64_t key = view_key ^ mix64((static_cast<uint64_t>(y) * W + x) * 3 + c);
+            value = std::clamp(std::round(value + m.opt.image_noise_sigma * normal_from_key(key)), 0.0, 255.0);
           }
           out.rgb.at(x, y, c) = static_cast<uint8_t>(value);
         }

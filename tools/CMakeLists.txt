@@ -1,5 +1,10 @@
+# pong_driver: the end-to-end driver (stages into one run directory).
+add_library(pong_driver driver.cpp)
+target_include_directories(pong_driver PUBLIC ${PONG_SOURCE_ROOT})
+target_link_libraries(pong_driver PUBLIC pong_capture pong_datasets PRIVATE pong_warnings)
+
 add_executable(pong pong_main.cpp commands.cpp run_command.cpp)
-target_link_libraries(pong PRIVATE pong_datasets_commands pong_capture_commands CLI11::CLI11 pong_warnings)
+target_link_libraries(pong PRIVATE pong_datasets_commands pong_capture_commands pong_dataset_commands pong_driver CLI11::CLI11 pong_warnings)
 # Later stages register their commands when their libraries exist.
 foreach(stage reconstruct surface grasp execute)
   if(TARGET pong_${stage}_commands)

@@ -2,6 +2,7 @@
 
 #include "capture/commands.h"
 #include "datasets/commands.h"
+#include "datasets/generator/commands.h"
 #ifdef PONG_WITH_GRASP
 #include "grasp/commands.h"
 #endif
@@ -11,6 +12,7 @@ namespace pong::tools {
 void add_all_commands(CLI::App& app) {
   datasets::add_commands(app);
   capture::add_commands(app);
+  datasets::add_dataset_commands(app);
 #ifdef PONG_WITH_GRASP
   grasp::add_commands(app);
 #endif

@@ -1,0 +1,2 @@
+add_executable(pong_bench_capture ${CMAKE_CURRENT_LIST_DIR}/capture_bench.cpp)
+target_link_libraries(pong_bench_capture PRIVATE pong_capture pong_datasets benchmark::benchmark pong_warnings)
