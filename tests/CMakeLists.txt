@@ -12,7 +12,9 @@ function(pong_add_test name)
 endfunction()
 
 foreach(dir core datasets capture reconstruct surface grasp execute tools)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+  # A stage's tests are built when the stage is (see PONG_ENABLE_<STAGE> in the top-level file).
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt
+     AND (TARGET pong_${dir} OR dir STREQUAL "core" OR dir STREQUAL "tools"))
     add_subdirectory(${dir})
   endif()
 endforeach()
