@@ -1,0 +1,3 @@
+# End-to-end tests of the `pong` binary: commands, the run driver, the dataset generator, bad input.
+pong_add_test(tools_test SOURCES driver_test.cpp dataset_test.cpp LIBS pong_driver pong_dataset_generator)
+add_dependencies(tools_test pong)
