@@ -8,8 +8,17 @@ target_link_libraries(pong_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_jso
 
 # pong_datasets: the object library (procedural objects, imports, ground-truth surfaces), mesh I/O.
 find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel FiltersCore)
+# VTK, CGAL, TBB and assimp stay inside the .cpp files (mesher, mesh_check/ground_truth, mesh_io).
 add_library(pong_datasets
   object.cpp
+  builtin.cpp
+  sdf.cpp
+  texture.cpp
+  mesher.cpp
+  mesh_check.cpp
+  ground_truth.cpp
+  mesh_io.cpp
+  import.cpp
 )
 target_include_directories(pong_datasets PUBLIC ${PONG_SOURCE_ROOT})
 target_link_libraries(pong_datasets
