@@ -1,0 +1,30 @@
+# pong_grasp: grasp metrics. Contact model and friction pyramids, the min-weight metric l* (FRoGGeR),
+# Ferrari-Canny (qhull), the PONG lower bound L_fc on the probability of force closure with analytic
+# gradients, curvature -> sigma, a Monte Carlo estimator of P_fc, and a GLPK reference path.
+# GLPK and qhull are private dependencies: no public header includes them.
+find_library(PONG_GLPK_LIBRARY NAMES glpk REQUIRED)
+find_path(PONG_GLPK_INCLUDE_DIR glpk.h REQUIRED)
+find_package(Qhull CONFIG REQUIRED)
+
+add_library(pong_grasp
+  contact_model.cpp     # contacts, tangent frames, generators, basis wrenches (eqs. 5-6)
+  dense_simplex.cpp     # small dense LP solver (two-phase tableau) and the warm-started ray shooter
+  min_weight.cpp        # l*, lbar*, force-closure test, envelope-theorem gradient
+  ferrari_canny.cpp     # L1 Ferrari-Canny epsilon via qhull
+  vlp.cpp               # the VLP batch (eqs. 11, 26-27) solved by ray shooting
+  gaussian_polygon.cpp  # Prop. 1 with Gauss-Legendre quadrature and its derivatives
+  pong_bound.cpp        # L_fc (eq. 4) and its gradient
+  curvature_sigma.cpp   # eq. 12 and the always-valid variant
+  monte_carlo.cpp       # Monte Carlo estimate of P_fc (eq. 2)
+  glpk_reference.cpp    # the straightforward GLPK path (reference and benchmark baseline)
+  grasp_json.cpp        # grasps.json in, metrics.json out
+)
+target_include_directories(pong_grasp PUBLIC ${PONG_SOURCE_ROOT})
+target_include_directories(pong_grasp SYSTEM PRIVATE ${PONG_GLPK_INCLUDE_DIR})
+target_link_libraries(pong_grasp
+  PUBLIC pong_core Eigen3::Eigen
+  PRIVATE ${PONG_GLPK_LIBRARY} Qhull::qhull_r pong_warnings)
+
+# The `pong grasp ...` subcommands.
+add_library(pong_grasp_commands commands.cpp)
+target_link_libraries(pong_grasp_commands PUBLIC pong_grasp CLI11::CLI11 PRIVATE pong_warnings)

@@ -1,0 +1,211 @@
+#include "grasp/pong_bound.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "datasets/core/error.h"
+#include "grasp/gaussian_polygon.h"
+
+namespace pong::grasp {
+namespace {
+constexpr double kTwoPi = 2.0 * 3.14159265358979323846;
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(6);
+  s << v;
+  return s.str();
+}
+}  // namespace
+
+const char* to_string(PongStatus s) {
+  switch (s) {
+    case PongStatus::Ok: return "ok";
+    case PongStatus::NotForceClosure: return "not force closure";
+    case PongStatus::VlpFailure: return "vlp failure";
+  }
+  return "?";
+}
+
+void PongOptions::check() const {
+  if (K < 3 || K > kMaxDirections)
+    throw InputError("K: search directions must be in [3, " + std::to_string(kMaxDirections) + "], got " +
+                     std::to_string(K));
+  if (nodes < kMinQuadratureNodes || nodes > kMaxQuadratureNodes)
+    throw InputError("nodes: Gauss-Legendre nodes per edge must be in [" + std::to_string(kMinQuadratureNodes) +
+                     ", " + std::to_string(kMaxQuadratureNodes) + "], got " + std::to_string(nodes));
+  if (!(force_closure_tol >= 0.0 && force_closure_tol < 1.0))
+    throw InputError("force_closure_tol: must be in [0, 1), got " + fmt(force_closure_tol));
+  if (!(degeneracy_tol > 0.0 && degeneracy_tol < 1e-2))
+    throw InputError("degeneracy_tol: must be in (0, 0.01), got " + fmt(degeneracy_tol));
+  if (!(tie_tol >= 0.0 && tie_tol < 1e-2)) throw InputError("tie_tol: must be in [0, 0.01), got " + fmt(tie_tol));
+}
+
+void check_sigmas(const Eigen::Matrix2Xd& sigmas, int n_f) {
+  if (sigmas.cols() != n_f)
+    throw InputError("sigmas: expected " + std::to_string(n_f) + " (one pair per contact), got " +
+                     std::to_string(sigmas.cols()));
+  for (int i = 0; i < n_f; ++i)
+    for (int r = 0; r < 2; ++r) {
+      const double s = sigmas(r, i);
+      const std::string name = "sigmas[" + std::to_string(i) + "][" + std::to_string(r) + "]";
+      if (!std::isfinite(s)) throw InputError(name + ": not a finite number");
+      if (s <= 0.0) throw InputError(name + ": must be > 0, got " + fmt(s));
+    }
+}
+
+void pong_from_vlps(const ContactSet& c, const Eigen::Matrix2Xd& sigmas, const PyramidOptions& po,
+                    const PongOptions& opt, const VlpBatch& batch, bool gradient, PongResult& out) {
+  const int nf = c.size(), K = opt.K, ns = po.n_s;
+  thread_local Eigen::Matrix2Xd Y;
+  thread_local PolygonGradient pg;
+  thread_local Eigen::MatrixXd dP_dtheta;
+  thread_local Eigen::Matrix2Xd dP_dsigma;
+  thread_local Eigen::VectorXd others;
+  thread_local Matrix6Xd GW;
+  std::array<double, kMaxDirections> ck, sk, cj, sj;
+  for (int k = 0; k < K; ++k) {
+    ck[k] = std::cos(kTwoPi * k / K);
+    sk[k] = std::sin(kTwoPi * k / K);
+  }
+  for (int j = 0; j < ns; ++j) {
+    cj[j] = std::cos(generator_angle(j, po));
+    sj[j] = std::sin(generator_angle(j, po));
+  }
+  Y.resize(2, K);
+  dP_dtheta.resize(K, nf);
+  dP_dsigma.resize(2, nf);
+  out.per_finger.resize(nf);
+  out.theta.resize(K, nf);
+  out.active_edge.resize(K, nf);
+  double L = 1.0;
+  for (int i = 0; i < nf; ++i) {
+    for (int k = 0; k < K; ++k) {
+      const VlpEntry& e = batch.at(i, k);
+      out.theta(k, i) = e.theta;
+      out.active_edge(k, i) = e.edge;
+      Y(0, k) = e.theta * ck[k];
+      Y(1, k) = e.theta * sk[k];
+    }
+    const double P = gaussian_polygon_probability(Y, sigmas(0, i), sigmas(1, i), opt.nodes, gradient ? &pg : nullptr);
+    out.per_finger[i] = P;
+    L *= P;
+    if (gradient) {
+      for (int k = 0; k < K; ++k) dP_dtheta(k, i) = pg.vertices(0, k) * ck[k] + pg.vertices(1, k) * sk[k];
+      dP_dsigma(0, i) = pg.sigma1;
+      dP_dsigma(1, i) = pg.sigma2;
+    }
+  }
+  out.L = L;
+  out.degenerate_vlps = batch.degenerate_count;
+  if (!gradient) return;
+  out.has_gradient = true;
+  out.gradient.resize_zero(nf);
+  // prod_{i' != i} P_i' without dividing (P_i may be 0).
+  others.setOnes(nf);
+  double pre = 1.0;
+  for (int i = 0; i < nf; ++i) {
+    others[i] = pre;
+    pre *= out.per_finger[i];
+  }
+  double suf = 1.0;
+  for (int i = nf - 1; i >= 0; --i) {
+    others[i] *= suf;
+    suf *= out.per_finger[i];
+  }
+  GW.setZero(6, static_cast<Eigen::Index>(nf) * ns);
+  const double mu = po.mu;
+  for (int i = 0; i < nf; ++i) {
+    const Eigen::Vector3d r = torque_arm(c.points.col(i), po);
+    const Eigen::Vector3d t1 = c.t1.col(i), t2 = c.t2.col(i);
+    Eigen::Vector3d dx = Eigen::Vector3d::Zero(), dt1 = Eigen::Vector3d::Zero(), dt2 = Eigen::Vector3d::Zero();
+    for (int k = 0; k < K; ++k) {
+      const VlpEntry& e = batch.at(i, k);
+      const double gth = others[i] * dP_dtheta(k, i);
+      if (gth == 0.0) continue;
+      // d theta = nu . (theta dv + dW alpha)   (envelope theorem on eq. 27)
+      for (int s = 0; s < e.support; ++s) GW.col(e.idx[s]) += (gth * e.alpha[s]) * e.nu;
+      const Vector6d gv = (gth * e.theta) * e.nu;  // dL/dv
+      const int j = e.edge;
+      const Eigen::Vector3d g = cj[j] * t1 + sj[j] * t2;
+      const Eigen::Vector3d d = ck[k] * t1 + sk[k] * t2;
+      const Eigen::Vector3d u = d + mu * g.cross(d);
+      const Eigen::Vector3d lf = gv.head<3>(), lt = gv.tail<3>();
+      // v = [u; r x u]: lt.(r x u) = r.(u x lt) = u.(lt x r).
+      dx += u.cross(lt);
+      const Eigen::Vector3d h = lf + lt.cross(r);  // dL/du
+      // u = d + mu g x d: h.(g x d) = d.(h x g) = g.(d x h).
+      const Eigen::Vector3d dd = h + mu * h.cross(g);
+      const Eigen::Vector3d dg = mu * d.cross(h);
+      dt1 += ck[k] * dd + cj[j] * dg;
+      dt2 += sk[k] * dd + sj[j] * dg;
+    }
+    out.gradient.x.col(i) += dx / po.torque_scale;
+    out.gradient.t1.col(i) += dt1;
+    out.gradient.t2.col(i) += dt2;
+    out.gradient.sigma.col(i) = others[i] * dP_dsigma.col(i);
+  }
+  accumulate_wrench_gradient(c, po, GW, out.gradient);
+  out.gradient_valid = batch.degenerate_count == 0;
+  if (!out.gradient_valid) out.gradient_note = batch.reason;
+}
+
+PongEvaluator::PongEvaluator(const PongOptions& options, const PyramidOptions& pyramid)
+    : options_(options), pyramid_(pyramid) {
+  options_.check();
+  pyramid_.check();
+}
+
+const PongResult& PongEvaluator::evaluate(const ContactSet& contacts, const Eigen::Matrix2Xd& sigmas, bool gradient) {
+  contacts.check(pyramid_.unit_tolerance);
+  check_sigmas(sigmas, contacts.size());
+  const int nf = contacts.size();
+  PongResult& out = result_;
+  out.L = 0.0;
+  out.status = PongStatus::Ok;
+  out.reason.clear();
+  out.gradient_note.clear();
+  out.has_gradient = false;
+  out.gradient_valid = false;
+  out.degenerate_vlps = 0;
+  out.lp_pivots = out.lp_cold_starts = 0;
+  PyramidOptions po = pyramid_;
+  if (options_.normalize_torques) po.torque_scale *= torque_normalization(contacts, pyramid_);
+  wrench_matrix(contacts, po, W_);
+  MinWeightOptions mo;
+  mo.force_closure_tol = options_.force_closure_tol;
+  mo.degeneracy_tol = options_.degeneracy_tol;
+  mw_.solve(W_, mo, mw_result_);
+  out.lbar_star = mw_result_.lbar_star;
+  auto zero_result = [&](PongStatus st, const std::string& why) -> const PongResult& {
+    out.status = st;
+    out.reason = why;
+    out.L = 0.0;
+    out.per_finger.setZero(nf);
+    out.theta.setZero(options_.K, nf);
+    out.active_edge.setConstant(options_.K, nf, -1);
+    out.gradient.resize_zero(nf);
+    if (gradient) {
+      out.has_gradient = true;
+      out.gradient_valid = st == PongStatus::NotForceClosure && mw_result_.lbar_star < -options_.force_closure_tol;
+      out.gradient_note = "L_fc = 0 here (" + why + "): zero gradient";
+    }
+    return out;
+  };
+  if (!mw_result_.force_closure)
+    return zero_result(PongStatus::NotForceClosure, "mean grasp is not force closure: " + mw_result_.reason);
+  solve_vlps(contacts, po, W_, options_.K, options_.degeneracy_tol, options_.tie_tol, shooter_, batch_);
+  out.lp_pivots = batch_.pivots;
+  out.lp_cold_starts = batch_.cold_starts;
+  if (batch_.status != RayStatus::Ok) return zero_result(PongStatus::VlpFailure, batch_.reason);
+  pong_from_vlps(contacts, sigmas, po, options_, batch_, gradient, out);
+  return out;
+}
+
+PongResult pong_bound(const ContactSet& contacts, const Eigen::Matrix2Xd& sigmas, const PyramidOptions& pyramid,
+                      const PongOptions& options, bool gradient) {
+  PongEvaluator ev(options, pyramid);
+  return ev.evaluate(contacts, sigmas, gradient);
+}
+
+}  // namespace pong::grasp

@@ -1,0 +1,130 @@
+// The batch of vertex LPs of PONG (eqs. 11, 26-27): for finger i and search direction d_ik, the
+// longest step theta_ik >= 0 such that every random basis wrench stays admissible (eq. 9):
+//
+//   theta_ik = min_j theta_ijk                                                          (eq. 26)
+//   theta_ijk = max theta  s.t.  theta T_ij d_ik = -W alpha, 1^T alpha = 1, alpha >= 0, theta >= 0  (eq. 27)
+//
+// With v = T_ij d_ik this is a ray-shooting query: theta_ijk = max{t : -t v in conv(W)}. When 0 is in
+// the interior of conv(W) (the mean grasp is force closure), theta_ijk = 1 / gauge(-v) where
+//   gauge(z) = min 1^T a  s.t.  W a = z, a >= 0      (dual: max z.y s.t. W^T y <= 1).
+// The dual feasible set {y : W^T y <= 1} (the polar of conv(W); its vertices are the facets of conv(W))
+// is the same for all n_f n_s K queries; only the objective changes. RayShooter keeps the optimal basis
+// (a facet) of the previous query and restarts the dual simplex from it, so most queries cost one 6x6
+// matrix-vector product and a sign check, and the others one or two pivots.
+//
+// Sensitivities (envelope theorem), written in the variables of (27): with nu the duals of the six
+// rows theta v + W alpha = 0 and alpha27 the optimal weights,
+//   d theta = nu . (theta dv + dW alpha27);   here nu = theta y, alpha27 = theta a.
+// Since g_j x d_k = sin(phi_k - phi_j) (t1 x t2) exactly, v_ijk = [u; r x u] with
+// u = d_k + mu sin(phi_k - phi_j) (t1 x t2): edges with equal sin(phi_k - phi_j) give identical rays (as
+// functions of every parameter), so each distinct ray is solved once and such duplicates are not ties.
+//
+// A query is degenerate (theta not differentiable, or its derivative not unique) when
+//  - the ray meets the hull on a lower-dimensional face (y not unique): detected when a basic weight is
+//    ~0 and an LP over the facet's wrenches finds no strictly positive representation of the hit point;
+//  - the optimal weights are not unique beyond the structural dependencies of each finger's wrenches
+//    (contact_model.h: structural_dependencies): more than 6 + structural wrenches on the facet;
+//  - two edges with different rays tie in eq. 26 (within tie_tol).
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "grasp/contact_model.h"
+#include "grasp/dense_simplex.h"
+
+namespace pong::grasp {
+
+enum class RayStatus { Ok, Infeasible, Failed };
+
+constexpr int kMaxDirections = 256;  // upper bound on K and n_s
+
+// Warm-started dual simplex for theta = max{t >= 0 : -t v in conv(W)}, 6-row wrench space.
+class RayShooter {
+ public:
+  // Sets the wrench matrix (0 must be in the interior of conv(W)); forgets the previous basis.
+  // n_s: pyramid sides (columns finger-major), used to discount structural non-uniqueness of weights.
+  void reset(const Matrix6Xd& W, int n_s, double degeneracy_tol = 1e-9);
+  // Solves one query. On Ok: theta(), y() (facet normal: W_B^T y = 1), weights a on basis().
+  RayStatus shoot(const Vector6d& v);
+
+  double theta() const { return theta_; }
+  const Vector6d& y() const { return y_; }
+  const std::array<int, 6>& basis() const { return basis_; }
+  const Vector6d& weights() const { return xB_; }  // gauge weights a_B (sum 1/theta)
+  bool degenerate() const { return degenerate_; }
+  const char* degeneracy() const { return degeneracy_; }
+  long pivots() const { return total_pivots_; }     // dual simplex pivots since reset
+  long cold_starts() const { return cold_starts_; } // queries solved from scratch since reset
+
+ private:
+  bool cold_start(const Vector6d& z);
+  void classify_degeneracy(const Vector6d& z, double gauge);
+  void refactor();
+  void pivot(int r, int q, const Vector6d& u);
+
+  Matrix6Xd W_;
+  int n_ = 0, n_s_ = 1;
+  double deg_tol_ = 1e-9;
+  std::vector<int> face_;  // columns on the facet hit by the ray
+  bool have_basis_ = false;
+  std::array<int, 6> basis_{};
+  std::vector<char> in_basis_;
+  Eigen::Matrix<double, 6, 6> Binv_;
+  Vector6d y_, xB_;
+  Eigen::VectorXd d_;  // reduced costs 1 - W_j . y
+  Eigen::VectorXd row_;
+  double theta_ = 0.0;
+  bool degenerate_ = false;
+  const char* degeneracy_ = "";
+  int since_refactor_ = 0;
+  long total_pivots_ = 0, cold_starts_ = 0;
+  DenseSimplex lp_;
+  Eigen::MatrixXd A_;
+  Eigen::VectorXd c_;
+};
+
+// The VLP data PONG needs for finger i, direction k (the active edge j of eq. 26).
+struct VlpEntry {
+  double theta = 0.0;          // theta_ik
+  int edge = -1;               // the minimising j
+  double key = 0.0;            // sin(phi_k - phi_j): v_ijk depends on j only through it (exact duplicates)
+  double runner_up = 0.0;      // second smallest theta_ijk (tie detection)
+  Vector6d nu = Vector6d::Zero();  // duals of (27) for the active j
+  int support = 0;             // number of weights in alpha27
+  std::array<int, 7> idx{};    // columns of W with non-zero weight
+  std::array<double, 7> alpha{};
+  bool degenerate = false;     // LP degenerate or tie in eq. 26
+};
+
+struct VlpBatch {
+  int n_f = 0, n_s = 0, K = 0;
+  std::vector<VlpEntry> entries;   // index i*K + k
+  Eigen::MatrixXd theta_all;       // (n_s K) x n_f: theta_ijk at row k*n_s + j (for tests/diagnostics)
+  RayStatus status = RayStatus::Ok;
+  std::string reason;              // why not Ok, or the first degenerate query
+  int degenerate_count = 0;
+  long pivots = 0, cold_starts = 0;
+
+  VlpEntry& at(int i, int k) { return entries[static_cast<size_t>(i) * K + k]; }
+  const VlpEntry& at(int i, int k) const { return entries[static_cast<size_t>(i) * K + k]; }
+  void resize(int nf, int ns, int k);
+};
+
+// The ray v_ijk = T_ij d_ik = [u; r x u], u = d + mu g_j x d (eq. 27's left-hand side direction).
+inline Vector6d vlp_ray(const Eigen::Vector3d& r, const Eigen::Vector3d& g, const Eigen::Vector3d& d, double mu) {
+  const Eigen::Vector3d u = d + mu * g.cross(d);
+  Vector6d v;
+  v << u, r.cross(u);
+  return v;
+}
+
+// Solves all n_f n_s K VLPs with the warm-started RayShooter. W is the mean wrench matrix built with
+// `pyramid` (its torque scale must match). 0 must be in the interior of conv(W).
+// Queries whose theta values for two edges differ by less than tie_tol * theta are flagged as ties.
+// K <= kMaxDirections, pyramid.n_s <= kMaxDirections.
+void solve_vlps(const ContactSet& c, const PyramidOptions& pyramid, const Matrix6Xd& W, int K,
+                double degeneracy_tol, double tie_tol, RayShooter& shooter, VlpBatch& out);
+
+}  // namespace pong::grasp

@@ -1,0 +1,319 @@
+// Analytic gradients against central finite differences, degenerate-optimum detection, and the
+// invariance of l* and L_fc to the torque reference point and scale.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <functional>
+#include <random>
+
+#include "grasp/curvature_sigma.h"
+#include "grasp/ferrari_canny.h"
+#include "grasp/gaussian_polygon.h"
+#include "grasp/min_weight.h"
+#include "grasp/pong_bound.h"
+#include "grasp_test_util.h"
+
+namespace pong::grasp {
+namespace {
+
+using testing::case_a;
+using testing::case_b;
+using testing::case_c;
+using testing::random_fc_grasp;
+
+constexpr double kStep = 1e-6;
+constexpr double kRelTol = 1e-5;
+
+// Central difference of f with respect to one scalar.
+double central(const std::function<double()>& f, double& v, double h = kStep) {
+  const double v0 = v;
+  v = v0 + h;
+  const double fp = f();
+  v = v0 - h;
+  const double fm = f();
+  v = v0;
+  return (fp - fm) / (2 * h);
+}
+
+// Relative error of an analytic block against its finite-difference block.
+double block_rel_err(const Eigen::VectorXd& a, const Eigen::VectorXd& fd, double floor) {
+  return (a - fd).norm() / std::max(fd.norm(), floor);
+}
+
+struct Worst {
+  double rel = 0.0;
+  const char* what = "";
+  void add(double e, const char* w) {
+    if (e > rel) {
+      rel = e;
+      what = w;
+    }
+  }
+};
+
+// Compares every partial derivative of a metric (x, n, t1, t2 and optionally sigma) with central
+// differences; returns the largest block relative error.
+Worst check_gradient(ContactSet c, Eigen::Matrix2Xd s, const ContactGradient& g,
+                     const std::function<double(const ContactSet&, const Eigen::Matrix2Xd&)>& metric, bool sigma) {
+  Worst w;
+  auto f = [&] { return metric(c, s); };
+  const double floor = 1e-8 * (1.0 + g.x.norm() + g.n.norm());
+  for (int i = 0; i < c.size(); ++i) {
+    struct Block {
+      Eigen::Matrix3Xd* m;
+      const Eigen::Matrix3Xd* a;
+      const char* name;
+    } blocks[] = {{&c.points, &g.x, "dx"}, {&c.normals, &g.n, "dn"}, {&c.t1, &g.t1, "dt1"}, {&c.t2, &g.t2, "dt2"}};
+    for (auto& b : blocks) {
+      Eigen::Vector3d fd;
+      for (int r = 0; r < 3; ++r) fd[r] = central(f, (*b.m)(r, i));
+      const double e = block_rel_err(b.a->col(i), fd, floor);
+      EXPECT_LE(e, kRelTol) << b.name << " finger " << i << ": analytic " << b.a->col(i).transpose() << " fd "
+                            << fd.transpose();
+      w.add(e, b.name);
+    }
+    if (sigma) {
+      Eigen::Vector2d fd;
+      for (int r = 0; r < 2; ++r) fd[r] = central(f, s(r, i));
+      const double e = block_rel_err(g.sigma.col(i), fd, floor);
+      EXPECT_LE(e, kRelTol) << "dsigma finger " << i << ": analytic " << g.sigma.col(i).transpose() << " fd "
+                            << fd.transpose();
+      w.add(e, "dsigma");
+    }
+  }
+  return w;
+}
+
+// Finite differences move |n| and the frame off unit length by ~1e-6: accept that in these tests.
+PyramidOptions fd_pyramid(double mu, int ns) {
+  PyramidOptions p;
+  p.mu = mu;
+  p.n_s = ns;
+  p.unit_tolerance = 1e-4;
+  return p;
+}
+
+// The smallest relative gap between the two smallest distinct-ray thetas over all (i, k): a kink of
+// eq. 26 this close would be crossed by the finite-difference step.
+double min_tie_gap(const PongEvaluator& ev) {
+  double gap = 1e300;
+  for (const auto& e : ev.vlps().entries) gap = std::min(gap, (e.runner_up - e.theta) / e.theta);
+  return gap;
+}
+
+TEST(Gradient, PongBoundMatchesFiniteDifferencesOnRandomGrasps) {
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  Worst worst;
+  int checked = 0, degenerate = 0, tried = 0;
+  while (checked < 60) {
+    ++tried;
+    const int ns = (tried % 3 == 0) ? 3 : ((tried % 3 == 1) ? 4 : 6);
+    const PyramidOptions p = fd_pyramid(0.4 + 0.6 * U(rng), ns);
+    const int nf = 3 + static_cast<int>(rng() % 2);
+    const ContactSet c = random_fc_grasp(rng, nf, p, 0.1);
+    Eigen::Matrix2Xd s(2, nf);
+    for (int i = 0; i < nf; ++i) s.col(i) = Eigen::Vector2d(0.05 + 0.3 * U(rng), 0.05 + 0.3 * U(rng));
+    PongOptions o;
+    o.K = (tried % 2) ? 8 : 12;
+    PongEvaluator ev(o, p);
+    const PongResult r = ev.evaluate(c, s, true);
+    ASSERT_EQ(r.status, PongStatus::Ok) << r.reason;
+    if (!r.gradient_valid) {
+      ++degenerate;
+      continue;
+    }
+    if (min_tie_gap(ev) < 1e-4 || r.L < 1e-6) continue;
+    PongEvaluator fd_ev(o, p);
+    const Worst w = check_gradient(
+        c, s, r.gradient, [&](const ContactSet& cc, const Eigen::Matrix2Xd& ss) { return fd_ev.evaluate(cc, ss, false).L; },
+        true);
+    worst.add(w.rel, w.what);
+    ++checked;
+    if (::testing::Test::HasFailure()) break;
+  }
+  std::printf("[ gradient L_fc ] %d random grasps checked (%d of %d flagged degenerate), max block rel err %.2e (%s)\n",
+              checked, degenerate, tried, worst.rel, worst.what);
+  EXPECT_LT(degenerate, tried / 4) << "too many random grasps reported degenerate";
+}
+
+TEST(Gradient, PongBoundCaseCAgainstFiniteDifferences) {
+  // Case C has exactly coplanar wrenches (axis-aligned normals): its degeneracies are structural and
+  // the gradient is still unique; check it like a random grasp.
+  const PyramidOptions p = fd_pyramid(0.7, 4);
+  PongOptions o;
+  o.nodes = 32;
+  const Eigen::Matrix2Xd s = Eigen::Matrix2Xd::Constant(2, 4, 0.3);
+  const PongResult r = pong_bound(case_c(), s, p, o, true);
+  ASSERT_TRUE(r.gradient_valid) << r.gradient_note;
+  PongEvaluator fd_ev(o, p);
+  const Worst w = check_gradient(
+      case_c(), s, r.gradient, [&](const ContactSet& cc, const Eigen::Matrix2Xd& ss) { return fd_ev.evaluate(cc, ss, false).L; },
+      true);
+  std::printf("[ gradient L_fc case C ] max block rel err %.2e (%s)\n", w.rel, w.what);
+}
+
+TEST(Gradient, MinWeightMatchesFiniteDifferencesOnRandomGrasps) {
+  std::mt19937_64 rng(22);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  Worst worst;
+  int checked = 0, degenerate = 0, tried = 0;
+  while (checked < 200) {
+    ++tried;
+    const PyramidOptions p = fd_pyramid(0.3 + 0.7 * U(rng), 3 + static_cast<int>(rng() % 4));
+    const int nf = 2 + static_cast<int>(rng() % 4);
+    const ContactSet c = testing::random_grasp(rng, nf);
+    const MinWeightResult m = min_weight(c, p, {}, true);
+    if (!m.has_gradient) {
+      ++degenerate;
+      continue;
+    }
+    const Worst w = check_gradient(
+        c, Eigen::Matrix2Xd::Ones(2, nf), m.gradient,
+        [&](const ContactSet& cc, const Eigen::Matrix2Xd&) { return min_weight(cc, p).l_star; }, false);
+    worst.add(w.rel, w.what);
+    ++checked;
+    if (::testing::Test::HasFailure()) break;
+  }
+  std::printf("[ gradient l* ] %d random grasps checked (%d of %d without gradient), max block rel err %.2e (%s)\n",
+              checked, degenerate, tried, worst.rel, worst.what);
+  EXPECT_LT(degenerate, tried / 4);
+}
+
+TEST(Gradient, GaussianPolygonMatchesFiniteDifferences) {
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  double worst = 0.0;
+  for (int t = 0; t < 300; ++t) {
+    const int M = 3 + static_cast<int>(rng() % 14);
+    Eigen::Matrix2Xd Y(2, M);
+    for (int k = 0; k < M; ++k) {
+      const double a = 2 * M_PI * k / M;
+      Y.col(k) = (0.05 + U(rng)) * Eigen::Vector2d(std::cos(a), std::sin(a));
+    }
+    // sigmas from 0.005 (panels and closed-form pieces active) to 2.
+    double s1 = std::exp(std::log(0.005) + U(rng) * std::log(400.0)), s2 = std::exp(std::log(0.005) + U(rng) * std::log(400.0));
+    const int nodes = (t % 2) ? 16 : 32;
+    PolygonGradient g;
+    gaussian_polygon_probability(Y, s1, s2, nodes, &g);
+    auto f = [&] { return gaussian_polygon_probability(Y, s1, s2, nodes); };
+    const double scale = g.vertices.norm() + std::abs(g.sigma1) + std::abs(g.sigma2);
+    for (int k = 0; k < M; ++k)
+      for (int r = 0; r < 2; ++r) {
+        const double fd = central(f, Y(r, k), 1e-7);
+        const double e = std::abs(g.vertices(r, k) - fd) / std::max(std::abs(fd), 1e-3 * scale);
+        worst = std::max(worst, e);
+        ASSERT_LE(e, kRelTol) << "vertex " << k << " coord " << r << " s " << s1 << "," << s2;
+      }
+    for (auto [v, a] : {std::pair{&s1, g.sigma1}, {&s2, g.sigma2}}) {
+      const double fd = central(f, *v, 1e-7 * *v);
+      const double e = std::abs(a - fd) / std::max(std::abs(fd), 1e-3 * scale);
+      worst = std::max(worst, e);
+      ASSERT_LE(e, kRelTol) << "sigma, s " << s1 << "," << s2;
+    }
+  }
+  std::printf("[ gradient polygon ] 300 polygons, max rel err %.2e\n", worst);
+}
+
+TEST(Gradient, CurvatureSigmaDerivative) {
+  for (CurvatureModel model : {CurvatureModel::AlwaysValid, CurvatureModel::Eq12}) {
+    CurvatureSigmaOptions o;
+    o.model = model;
+    if (model == CurvatureModel::Eq12) o.epsilon = 1.5;
+    for (double kappa : {-800.0, -20.0, -0.5, 0.3, 20.0, 50.0, 1000.0}) {
+      double ds = 0.0;
+      curvature_to_sigma(kappa, o, &ds);
+      double k = kappa;
+      const double fd = central([&] { return curvature_to_sigma(k, o); }, k, 1e-6 * std::max(1.0, std::abs(kappa)));
+      EXPECT_NEAR(ds, fd, 1e-6 * std::abs(fd) + 1e-12) << kappa;
+    }
+  }
+  // Documented values of the defaults.
+  CurvatureSigmaOptions d;
+  EXPECT_NEAR(curvature_sigma(0.0, 0.0, d).sigma1, 0.1, 1e-15);
+  EXPECT_NEAR(curvature_to_sigma(50.0, d), std::sqrt(std::log(1.1) + 0.01), 1e-15);
+  // Eq. 12 where its argument is below 1: refused with a clear error, never NaN.
+  CurvatureSigmaOptions e12;
+  e12.model = CurvatureModel::Eq12;
+  e12.epsilon = 0.5;
+  EXPECT_THROW(curvature_to_sigma(10.0, e12), NumericalError);
+  EXPECT_GT(curvature_to_sigma(1000.0, e12), 0.0);
+}
+
+TEST(Degeneracy, SymmetricGraspsAreReportedNotDifferentiated) {
+  const PyramidOptions p;
+  // Case A (regular tetrahedron on a sphere) and Case B (cube face centres): symmetric optima.
+  for (const ContactSet& c : {case_a(), case_b()}) {
+    const MinWeightResult m = min_weight(c, p, {}, true);
+    EXPECT_TRUE(m.force_closure);
+    EXPECT_TRUE(m.degenerate);
+    EXPECT_FALSE(m.has_gradient);
+    EXPECT_NE(m.reason.find("degenerate"), std::string::npos) << m.reason;
+  }
+  const PongResult r = pong_bound(case_a(), Eigen::Matrix2Xd::Constant(2, 4, 0.3), p, {}, true);
+  EXPECT_EQ(r.status, PongStatus::Ok);
+  EXPECT_FALSE(r.gradient_valid);
+  EXPECT_GT(r.degenerate_vlps, 0);
+  EXPECT_NE(r.gradient_note.find("degenerate VLP"), std::string::npos) << r.gradient_note;
+}
+
+TEST(Degeneracy, NotForceClosureGivesZeroWithReason) {
+  // Two opposing fingers cannot resist the torque about their axis: rank deficient, L_fc = 0.
+  Eigen::Matrix3Xd x(3, 2), n(3, 2);
+  x << 0.03, -0.03, 0, 0, 0, 0;
+  n << -1, 1, 0, 0, 0, 0;
+  const ContactSet c = make_contacts(x, n);
+  const MinWeightResult m = min_weight(c, PyramidOptions{});
+  EXPECT_FALSE(m.force_closure);
+  EXPECT_GT(m.rank_deficiency, 0);
+  const PongResult r = pong_bound(c, Eigen::Matrix2Xd::Constant(2, 2, 0.1), {}, {}, true);
+  EXPECT_EQ(r.status, PongStatus::NotForceClosure);
+  EXPECT_EQ(r.L, 0.0);
+  EXPECT_FALSE(r.reason.empty());
+  EXPECT_TRUE(r.gradient.x.allFinite());
+  const FerrariCannyResult fc = ferrari_canny_l1(c, PyramidOptions{});
+  EXPECT_EQ(fc.epsilon, 0.0);
+  EXPECT_FALSE(fc.reason.empty());
+  // All normals pointing the same way: the origin is outside the hull.
+  Eigen::Matrix3Xd x3(3, 3), n3(3, 3);
+  x3 << 0.03, 0.0, -0.03, 0, 0.03, 0, 0, 0, 0.01;
+  n3 << 0, 0, 0, 0, 0, 0, 1, 1, 1;
+  const PongResult r3 = pong_bound(make_contacts(x3, n3), Eigen::Matrix2Xd::Constant(2, 3, 0.1));
+  EXPECT_EQ(r3.status, PongStatus::NotForceClosure);
+  EXPECT_EQ(r3.L, 0.0);
+  EXPECT_EQ(ferrari_canny_l1(make_contacts(x3, n3), PyramidOptions{}).epsilon, 0.0);
+}
+
+TEST(Invariance, TorqueOriginAndScaleLeaveLstarAndLfcUnchanged) {
+  std::mt19937_64 rng(24);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  for (int t = 0; t < 100; ++t) {
+    PyramidOptions p;
+    p.mu = 0.4 + 0.6 * U(rng);
+    const ContactSet c = random_fc_grasp(rng, 4, p, 0.05);
+    const Eigen::Matrix2Xd s = Eigen::Matrix2Xd::Constant(2, 4, 0.05 + 0.3 * U(rng));
+    PyramidOptions q = p;
+    q.torque_origin = 0.1 * Eigen::Vector3d(U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5);
+    q.torque_scale = std::exp(std::log(0.01) + U(rng) * std::log(1000.0));
+    for (bool normalize : {false, true}) {
+      MinWeightOptions mo;
+      mo.normalize_torques = normalize;
+      const MinWeightResult a = min_weight(c, p, mo, true), b = min_weight(c, q, mo, true);
+      ASSERT_NEAR(a.l_star, b.l_star, 1e-11) << t;
+      PongOptions po;
+      po.normalize_torques = normalize;
+      const PongResult la = pong_bound(c, s, p, po, true), lb = pong_bound(c, s, q, po, true);
+      ASSERT_NEAR(la.L, lb.L, 1e-11 * std::max(1.0, la.L)) << t;
+      if (la.gradient_valid && lb.gradient_valid) {
+        ASSERT_LT((la.gradient.x - lb.gradient.x).norm(), 1e-7 * (1 + la.gradient.x.norm())) << t;
+        ASSERT_LT((la.gradient.n - lb.gradient.n).norm(), 1e-7 * (1 + la.gradient.n.norm())) << t;
+      }
+    }
+    // Ferrari-Canny is not invariant (a sanity check that the options do act).
+    if (t < 10)
+      EXPECT_GT(std::abs(ferrari_canny_l1(c, p).epsilon - ferrari_canny_l1(c, q).epsilon), 1e-9);
+  }
+}
+
+}  // namespace
+}  // namespace pong::grasp

@@ -1,0 +1,187 @@
+// The hot LP paths against GLPK: the warm-started ray shooter (VLPs, eq. 27) and the dense min-weight
+// LP on thousands of random grasps, the dense simplex on random LPs, and the Monte Carlo membership test.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <random>
+
+#include "grasp/dense_simplex.h"
+#include "grasp/glpk_reference.h"
+#include "grasp/min_weight.h"
+#include "grasp/pong_bound.h"
+#include "grasp_test_util.h"
+
+namespace pong::grasp {
+namespace {
+
+using testing::random_fc_grasp;
+using testing::random_grasp;
+
+PyramidOptions random_pyramid(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  PyramidOptions p;
+  p.mu = 0.3 + 0.8 * U(rng);
+  const int sides[] = {3, 4, 4, 4, 5, 6, 8};
+  p.n_s = sides[rng() % 7];
+  return p;
+}
+
+TEST(LpVersusGlpk, MinWeightOnRandomGrasps) {
+  std::mt19937_64 rng(11);
+  int fc = 0, nonfc = 0;
+  double max_err = 0.0;
+  for (int g = 0; g < 3000; ++g) {
+    const PyramidOptions p = random_pyramid(rng);
+    const ContactSet c = random_grasp(rng, 2 + static_cast<int>(rng() % 4));
+    MinWeightOptions mo;
+    const MinWeightResult ours = min_weight(c, p, mo, true);
+    PyramidOptions po = p;
+    po.torque_scale *= torque_normalization(c, p);
+    const GlpkLpResult ref = glpk_min_weight(wrench_matrix(c, po));
+    ASSERT_EQ(ref.optimal, ours.feasible) << "grasp " << g;
+    if (!ref.optimal) continue;
+    max_err = std::max(max_err, std::abs(ours.l_star - ref.value));
+    ASSERT_NEAR(ours.l_star, ref.value, 1e-10) << "grasp " << g;
+    (ours.force_closure ? fc : nonfc)++;
+    // The gradient from our duals and GLPK's duals agree where the optimum is non-degenerate.
+    if (ours.has_gradient && !ref.degenerate) {
+      ContactGradient gr;
+      gr.resize_zero(c.size());
+      accumulate_wrench_gradient(c, po, ref.nu * ref.alpha.transpose(), gr);
+      const double scale = 1.0 + ours.gradient.x.cwiseAbs().maxCoeff();
+      ASSERT_LT((gr.x - ours.gradient.x).cwiseAbs().maxCoeff(), 1e-7 * scale) << g;
+      ASSERT_LT((gr.n - ours.gradient.n).cwiseAbs().maxCoeff(), 1e-7 * scale) << g;
+    }
+  }
+  std::printf("[ min-weight ] 3000 grasps (%d force closure), max |l* - l*_GLPK| = %.2e\n", fc, max_err);
+  EXPECT_GT(fc, 300);
+  EXPECT_GT(nonfc, 300);
+}
+
+TEST(LpVersusGlpk, VlpThetasOnRandomGrasps) {
+  // Every theta_ijk of the warm-started ray shooter against one GLPK LP (27) per (finger, edge, direction).
+  std::mt19937_64 rng(12);
+  long lps = 0, grasps = 0, gradients = 0;
+  double max_rel = 0.0, max_grad = 0.0;
+  for (int g = 0; g < 2000; ++g) {
+    const PyramidOptions p = random_pyramid(rng);
+    const int nf = 3 + static_cast<int>(rng() % 3);
+    const ContactSet c = random_fc_grasp(rng, nf, p, 0.02);
+    PongOptions o;
+    o.K = (g % 4 == 0) ? 16 : 8;
+    const Eigen::Matrix2Xd s = Eigen::Matrix2Xd::Constant(2, nf, 0.2);
+    PongEvaluator ev(o, p);
+    const bool grad = g % 10 == 0;
+    const PongResult& ours = ev.evaluate(c, s, grad);
+    ASSERT_EQ(ours.status, PongStatus::Ok) << ours.reason;
+    const PongResult ref = pong_bound_glpk(c, s, p, o, grad, /*cold=*/g % 2 == 0);
+    ASSERT_EQ(ref.status, PongStatus::Ok) << ref.reason;
+    const Eigen::MatrixXd& a = ev.vlps().theta_all;
+    // theta_ik from both paths, then a third of the individual theta_ijk against direct GLPK solves.
+    for (int i = 0; i < nf; ++i)
+      for (int k = 0; k < o.K; ++k) {
+        const double rel = std::abs(ours.theta(k, i) - ref.theta(k, i)) / ref.theta(k, i);
+        max_rel = std::max(max_rel, rel);
+        ASSERT_LT(rel, 1e-9) << "grasp " << g << " finger " << i << " direction " << k;
+      }
+    PyramidOptions po = p;
+    po.torque_scale *= torque_normalization(c, p);
+    GlpkVlpSolver solver(wrench_matrix(c, po));
+    for (int i = 0; i < nf; ++i)
+      for (int j = 0; j < p.n_s; ++j)
+        for (int k = 0; k < o.K; ++k) {
+          if ((i + j + k + g) % 3 != 0) continue;  // a third of all queries
+          const Eigen::Vector3d t1 = c.t1.col(i), t2 = c.t2.col(i);
+          const Eigen::Vector3d d = std::cos(2 * M_PI * k / o.K) * t1 + std::sin(2 * M_PI * k / o.K) * t2;
+          const GlpkLpResult r = solver.solve(vlp_ray(torque_arm(c.points.col(i), po), generator(t1, t2, j, po), d, po.mu));
+          ASSERT_TRUE(r.optimal);
+          const double rel = std::abs(a(k * p.n_s + j, i) - r.value) / r.value;
+          max_rel = std::max(max_rel, rel);
+          ASSERT_LT(rel, 1e-9) << "grasp " << g << " (" << i << "," << j << "," << k << ")";
+          ++lps;
+        }
+    EXPECT_NEAR(ours.L, ref.L, 1e-12 + 1e-9 * ref.L);
+    if (grad && ours.gradient_valid && ref.gradient_valid) {
+      ++gradients;
+      const double scale = 1e-3 + ours.gradient.x.cwiseAbs().maxCoeff() + ours.gradient.n.cwiseAbs().maxCoeff();
+      for (const auto& [x, y] : {std::pair{&ours.gradient.x, &ref.gradient.x}, {&ours.gradient.n, &ref.gradient.n},
+                                 {&ours.gradient.t1, &ref.gradient.t1}, {&ours.gradient.t2, &ref.gradient.t2}}) {
+        const double e = (*x - *y).cwiseAbs().maxCoeff() / scale;
+        max_grad = std::max(max_grad, e);
+        ASSERT_LT(e, 1e-7) << "gradient, grasp " << g;
+      }
+    }
+    ++grasps;
+  }
+  std::printf("[ vlp ] %ld grasps, %ld extra single-LP checks; max rel |theta - theta_GLPK| = %.2e; "
+              "%ld gradients vs GLPK duals, max rel diff %.2e\n",
+              grasps, lps, max_rel, gradients, max_grad);
+  EXPECT_GT(gradients, 100);
+}
+
+TEST(DenseSimplex, RandomLpsSatisfyOptimalityCertificates) {
+  // maximise c.x s.t. A_ub x <= b_ub, A_eq x = b_eq, x >= 0 with random data: every optimum must carry
+  // an optimality certificate (primal feasibility, dual feasibility, equal objectives).
+  std::mt19937_64 rng(13);
+  std::normal_distribution<double> N(0.0, 1.0);
+  int optimal = 0, infeasible = 0, unbounded = 0;
+  for (int t = 0; t < 3000; ++t) {
+    const int n = 2 + static_cast<int>(rng() % 8), mu = 1 + static_cast<int>(rng() % 6), me = static_cast<int>(rng() % 3);
+    LpProblem p;
+    p.c = Eigen::VectorXd::NullaryExpr(n, [&] { return N(rng); });
+    p.A_ub = Eigen::MatrixXd::NullaryExpr(mu, n, [&] { return N(rng); });
+    p.b_ub = Eigen::VectorXd::NullaryExpr(mu, [&] { return N(rng) + 1.0; });
+    p.A_eq = Eigen::MatrixXd::NullaryExpr(me, n, [&] { return N(rng); });
+    p.b_eq = Eigen::VectorXd::NullaryExpr(me, [&] { return N(rng); });
+    const LpResult r = solve_lp(p);
+    if (r.status == LpStatus::Optimal) {
+      ++optimal;
+      ASSERT_GE(r.x.minCoeff(), -1e-12);
+      ASSERT_LE(((p.A_ub * r.x) - p.b_ub).maxCoeff(), 1e-9);
+      if (me > 0) ASSERT_LE((p.A_eq * r.x - p.b_eq).cwiseAbs().maxCoeff(), 1e-9);
+      // Dual: minimise b_ub.u + b_eq.v s.t. A_ub^T u + A_eq^T v >= c, u >= 0. Strong duality.
+      ASSERT_GE(r.dual_ub.minCoeff(), -1e-9);
+      Eigen::VectorXd red = p.A_ub.transpose() * r.dual_ub - p.c;
+      if (me > 0) red += p.A_eq.transpose() * r.dual_eq;
+      ASSERT_GE(red.minCoeff(), -1e-8) << t;
+      const double dual_obj = p.b_ub.dot(r.dual_ub) + (me > 0 ? p.b_eq.dot(r.dual_eq) : 0.0);
+      ASSERT_NEAR(dual_obj, r.objective, 1e-8 * (1 + std::abs(r.objective))) << t;
+    } else if (r.status == LpStatus::Infeasible) {
+      ++infeasible;
+    } else {
+      ASSERT_EQ(r.status, LpStatus::Unbounded);
+      ++unbounded;
+    }
+  }
+  EXPECT_GT(optimal, 500);
+  EXPECT_GT(infeasible + unbounded, 50);
+}
+
+TEST(LpVersusGlpk, OriginMembershipOfSampledWrenches) {
+  // The Monte Carlo event (0 in conv W, via the dense min-weight LP) against GLPK's feasibility LP on
+  // wrench matrices of perturbed normals, about half of them containing the origin.
+  std::mt19937_64 rng(14);
+  std::normal_distribution<double> N(0.0, 1.0);
+  int in = 0, out = 0;
+  MinWeightLp lp;
+  MinWeightResult r;
+  for (int t = 0; t < 3000; ++t) {
+    PyramidOptions p;
+    p.mu = 0.5;
+    ContactSet c = random_grasp(rng, 3 + static_cast<int>(rng() % 2));
+    for (int i = 0; i < c.size(); ++i) c.normals.col(i) += 0.6 * N(rng) * c.t1.col(i) + 0.6 * N(rng) * c.t2.col(i);
+    PyramidOptions po = p;
+    po.torque_scale = torque_normalization(c, p);
+    const Matrix6Xd W = wrench_matrix(c, po);
+    lp.solve(W, MinWeightOptions{}, r);
+    const bool ours = r.feasible && r.lbar_star >= -1e-9;
+    const bool ref = glpk_contains_origin(W);
+    if (std::abs(r.lbar_star) > 1e-7) ASSERT_EQ(ours, ref) << t << " lbar* " << r.lbar_star;
+    (ref ? in : out)++;
+  }
+  EXPECT_GT(in, 300);
+  EXPECT_GT(out, 300);
+}
+
+}  // namespace
+}  // namespace pong::grasp
