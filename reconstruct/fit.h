@@ -1,0 +1,138 @@
+// Fitting the grid to a capture with Ceres.
+//
+// Objective (both solvers minimise the same function of the active grid values x):
+//   F(x) = 1/2 [ mean_rays( w_rgb |C - gt|^2 + w_mask (O - M)^2 )
+//                + w_tv_density * sum_edges (d_p - d_q)^2 / A + w_tv_color * sum_edges |c_p - c_q|^2 / A ]
+// over a fixed random subset of training rays, resampled between solves (L-BFGS needs a
+// deterministic function within one solve). Edges are grid neighbours with at least one active
+// point; d, c are raw values; A is the number of active points.
+//
+// Solvers (FitOptions::solver):
+//  - kLbfgs: ceres::GradientProblemSolver, L-BFGS with a Wolfe line search; the renderer runs its
+//    forward + backward pass over `threads` fixed ray partitions with one gradient buffer each,
+//    reduced in partition order, so results are bit-identical for a fixed thread count.
+//  - kLmCgnr: ceres::Solver, Levenberg-Marquardt with CGNR + Jacobi preconditioner; one residual
+//    block per ray (3 colour residuals + 1 mask residual) over the parameter blocks (4 values per
+//    grid point) its samples touch, one per TV edge. Measured against L-BFGS in
+//    tools/bench/reconstruct_bench.cpp; L-BFGS is the default because it won (see README figures).
+// Coarse to fine: levels of resolution/2^(L-1), ..., resolution cells; after each level the grid is
+// upsampled, and the cells whose density is negligible (and outside the masks' visual hull) are
+// dropped from the occupancy, so the finer levels only march and optimise near the surface.
+#pragma once
+
+#include <Eigen/Core>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "reconstruct/bounds.h"
+#include "reconstruct/data.h"
+#include "reconstruct/grid.h"
+#include "reconstruct/volume_render.h"
+
+namespace pong::reconstruct {
+
+enum class Solver { kLbfgs, kLmCgnr };
+std::string solver_name(Solver s);
+Solver parse_solver(const std::string& name);  // "lbfgs" | "lm"; InputError otherwise
+
+struct FitOptions {
+  int resolution = 128;           // cells along the longest side of the box at the finest level
+  int levels = 3;                 // coarse-to-fine levels (each halves the resolution of the next)
+  Solver solver = Solver::kLbfgs;
+  // Per level: `solves` solves, each on `rays` fresh rays for `iterations` iterations. The lists
+  // hold one value per level (coarsest first); a shorter list repeats its last value.
+  std::vector<int> rays = {16384, 32768, 32768};
+  std::vector<int> solves = {3, 3, 3};
+  std::vector<int> iterations = {30, 30, 25};
+  double time_budget_s = 0;       // > 0: stop starting new solves once this much time has passed
+  // Loss weights (F above). w_rgb 1 on sRGB in [0, 1]; the mask weight makes empty space empty and
+  // gives the silhouette; TV weights as Plenoxels' order of magnitude for density / colour.
+  RayLossWeights loss = {1.0, 0.1};
+  double tv_density = 1e-5;
+  double tv_color = 1e-4;
+  // Initial field: opacity per step inside the visual hull (DVGO-style small initial opacity, so
+  // the first iterations see through the volume), raw density of empty space.
+  double init_alpha = 0.01;
+  float empty_raw = -12.0f;
+  // Occupancy between levels: keep cells whose opacity per step exceeds this, dilated by `dilate`.
+  double occupancy_alpha = 1e-4;
+  int occupancy_dilate = 2;
+  MarchOptions march;             // background is set from the data (mask compositing colour)
+  int lbfgs_rank = 8;             // L-BFGS memory (vectors of the size of the parameter vector)
+  int lm_max_cg_iterations = 30;  // CGNR iterations per LM step
+  int threads = 2;
+  uint64_t seed = 0;
+  bool quiet = false;
+  double memory_limit_bytes = 0;  // 0: the machine's available memory
+  BoundsOptions bounds;
+
+  void check() const;             // InputError naming the option
+};
+
+struct SolveReport {
+  int level = 0, cells = 0, solve = 0, iterations = 0, evaluations = 0;
+  double loss = 0, train_psnr = 0, seconds = 0;  // seconds: since the fit started
+};
+
+struct FitResult {
+  Grid grid;
+  Occupancy occupancy;
+  Bounds bounds;
+  std::vector<SolveReport> solves;
+  double seconds = 0;
+  int64_t active_points = 0;      // at the finest level
+  Eigen::Vector3d background = Eigen::Vector3d::Ones();
+};
+
+// The state of one level: grid, occupancy, active parameters, candidate rays. Exposed for the
+// solver benchmark (same data for both solvers) and the tests; fit() drives it.
+class Trainer {
+ public:
+  Trainer(const Dataset& data, const FitOptions& options, Grid grid, Occupancy occupancy);
+  ~Trainer();
+
+  // Rays (view, pixel) whose rays meet the occupied region.
+  int64_t num_candidates() const;
+  // Draws `count` rays (with replacement) from the candidates.
+  void sample_rays(int count, uint64_t seed);
+  // One solve on the current rays. Returns the report (level/cells filled by the caller).
+  SolveReport solve_lbfgs(int iterations, const std::function<void(const SolveReport&)>& on_iteration = {});
+  SolveReport solve_lm(int iterations, const std::function<void(const SolveReport&)>& on_iteration = {});
+  // F and its gradient at the current grid (for tests); gradient sized 4 * active points.
+  double objective(std::vector<double>* gradient, double* psnr = nullptr);
+  // The same objective as Ceres sees it in the LM problem (1/2 sum of squared residuals) and its
+  // gradient J^T r, for checking the residual Jacobians against objective().
+  double lm_objective(std::vector<double>* gradient);
+  std::vector<double> parameters() const;
+  void set_parameters(const std::vector<double>& x);
+
+  const Grid& grid() const;
+  const Occupancy& occupancy() const;
+  const ParameterMap& parameter_map() const;
+
+ public:
+  struct Impl;  // public so the Ceres adaptors in fit.cpp can reach it; defined only there
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+// The grid and occupancy a fit starts from: `cells` over the bounds, init_alpha inside the masks'
+// visual hull (everywhere without masks), empty_raw elsewhere.
+void initial_grid(const Dataset& data, const Bounds& bounds, const FitOptions& o, int cells, Grid* grid,
+                  Occupancy* occupancy);
+
+// Background colour the fit uses: the mask compositing colour with masks, else the median colour
+// of the training images' border pixels (a simple automatic background for real captures).
+Eigen::Vector3d fit_background(const Dataset& data);
+
+// Fits the grid to the training views of `data`. Throws InputError / ResourceError (memory) before
+// any work, NumericalError if the solve diverges (non-finite loss).
+FitResult fit(const Dataset& data, const FitOptions& options);
+
+// Occupancy for rendering a fitted grid (the fit's rule at its finest level).
+Occupancy render_occupancy(const Grid& grid, const MarchOptions& march);
+
+}  // namespace pong::reconstruct

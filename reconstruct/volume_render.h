@@ -1,0 +1,82 @@
+// Volume rendering of a Grid (emission-absorption, Max 1995 / NeRF quadrature), forward and backward.
+//
+// Samples: along the part of the ray inside the occupied box, at t = t0 + (k + 0.5) dt with
+// dt = step_ratio * voxel. Samples in unoccupied cells are skipped (occupancy skipping); the march
+// stops when the transmittance falls below `min_transmittance` (early termination).
+//   alpha_k = 1 - exp(-sigma_k dt),  T_k = prod_{j<k} (1 - alpha_j),  w_k = T_k alpha_k
+//   C = sum_k w_k c_k + T_N background,  opacity O = 1 - T_N,  depth = sum_k w_k t_k / O
+// Backward (exact for the quadrature): with P_k = sum_{j<=k} w_j c_j,
+//   dC/dtau_k = T_{k+1} c_k - (C - P_k),   dO/dtau_k = T_N,   dC/dc_k = w_k.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "reconstruct/grid.h"
+
+namespace pong::reconstruct {
+
+struct Ray {
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  Eigen::Vector3d dir = Eigen::Vector3d::UnitZ();  // unit length, world frame
+};
+
+struct MarchOptions {
+  double step_ratio = 0.5;          // sample spacing in voxels
+  double min_transmittance = 1e-4;  // early termination
+  Eigen::Vector3d background = Eigen::Vector3d::Ones();  // colour behind the grid (sRGB 0..1)
+};
+
+struct RayOutput {
+  Eigen::Vector3d rgb = Eigen::Vector3d::Zero();
+  double opacity = 0;
+  double depth = 0;   // expected ray distance (world units) given a hit; 0 where opacity is 0
+  int samples = 0;    // samples evaluated (in occupied cells)
+};
+
+// Per-ray training target: colour (sRGB 0..1) and mask (1 object, 0 background, < 0 no mask).
+struct RayTarget {
+  float rgb[3] = {0, 0, 0};
+  float mask = -1;
+};
+
+// Weights of the per-ray loss  w_rgb |C - gt|^2 + w_mask (O - M)^2  (see fit.h for defaults).
+struct RayLossWeights {
+  double rgb = 1.0;
+  double mask = 0.1;
+};
+
+// One sample kept between the forward and backward passes.
+struct Sample {
+  int64_t base;        // point index of the cell's (0, 0, 0) corner
+  float f[3];          // trilinear fractions within the cell
+  double raw_density;  // interpolated raw density
+  double rgb[3];       // activated colour
+  double tau;          // sigma dt
+  double t;            // ray distance
+};
+
+// [t_enter, t_exit] of the ray in `box`; false when it misses (or the box is behind the camera).
+bool intersect_box(const Ray& ray, const Eigen::AlignedBox3d& box, double* t_enter, double* t_exit);
+
+RayOutput render_ray(const Grid& grid, const Occupancy& occ, const Ray& ray, const MarchOptions& options);
+
+// Loss of one ray; when `grad` is given, adds grad_scale * d loss / d parameters into it
+// (kChannels values per active parameter, see ParameterMap). `scratch` avoids allocations.
+// `squared_error` (optional) receives |C - gt|^2 (for PSNR).
+double ray_loss(const Grid& grid, const Occupancy& occ, const ParameterMap& params, const Ray& ray,
+                const RayTarget& target, const RayLossWeights& weights, const MarchOptions& options,
+                double grad_scale, double* grad, std::vector<Sample>* scratch, double* squared_error = nullptr);
+
+// The samples of a ray that a fixed-structure solver (Levenberg-Marquardt) can touch: every sample
+// in an occupied cell, without early termination (which depends on the values).
+void ray_structure(const Grid& grid, const Occupancy& occ, const Ray& ray, const MarchOptions& options,
+                   std::vector<Sample>* samples);
+
+// Whether the ray has at least one sample in an occupied cell.
+bool ray_hits_occupied(const Grid& grid, const Occupancy& occ, const Ray& ray, const MarchOptions& options);
+
+// Pixel-centre ray of pixel (u, v) of a pinhole camera (camera.h conventions).
+Ray pixel_ray(const Eigen::Matrix3d& K, const Eigen::Matrix4d& c2w_gl, double u, double v);
+
+}  // namespace pong::reconstruct

@@ -1,0 +1,102 @@
+// Bad captures: one-line InputErrors naming the file / frame, and no output folder left behind.
+#include <gtest/gtest.h>
+
+#include "capture/image.h"
+#include "capture/synthetic.h"
+#include "capture/transforms.h"
+#include "datasets/core/error.h"
+#include "datasets/core/files.h"
+#include "datasets/object.h"
+#include "reconstruct/fit.h"
+#include "tests/reconstruct/fixtures.h"
+#include "tests/tools/run_binary.h"
+
+namespace pong::reconstruct {
+namespace {
+
+fs::path copy_capture(const std::string& name) {
+  const fs::path dst = testing::temp_dir(name) / "capture";
+  fs::copy(testing::tiny_capture("sphere", 24, 64), dst, fs::copy_options::recursive);
+  return dst;
+}
+
+// Runs the fit through the binary: it must fail with exit code 2 (InputError), one line that
+// contains `expect`, and no output folder.
+void expect_refused(const fs::path& capture, const std::string& expect) {
+  const fs::path out = capture.parent_path() / "fit_out";
+  const auto r = pong::testing::run_pong("reconstruct fit " + capture.string() + " --out " + out.string() +
+                                         " --resolution 16 --levels 1 -q");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_EQ(pong::testing::line_count(r.output), 1) << r.output;
+  EXPECT_NE(r.output.find(expect), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+  for (const auto& e : fs::directory_iterator(capture.parent_path()))  // no staging folder left either
+    EXPECT_EQ(e.path().filename().string().find("fit_out"), std::string::npos) << e.path();
+}
+
+TEST(BadInput, TooFewViews) {
+  datasets::BuiltinOptions bo;
+  bo.resolution = 32;
+  capture::SyntheticOptions o;
+  o.plan.views = 6;
+  o.plan.width = o.plan.height = 32;
+  o.render.table = false;
+  o.quiet = true;
+  const fs::path dir = testing::temp_dir("few") / "capture";
+  capture::render_synthetic_capture(datasets::make_builtin_object("sphere", bo), o, dir);
+  try {
+    load_dataset(capture::read_capture(dir), {});
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("5 training views"), std::string::npos) << e.what();
+  }
+  expect_refused(dir, "at least 8 are needed");
+}
+
+TEST(BadInput, CamerasThatDoNotSeeTheBox) {
+  const fs::path cap = copy_capture("blind");
+  Json j = Json::parse(read_file(cap / "transforms.json"));
+  j["pong_workspace_min"] = {5.0, 5.0, 5.0};
+  j["pong_workspace_max"] = {5.1, 5.1, 5.1};
+  write_json_atomic(cap / "transforms.json", j);
+  expect_refused(cap, "camera does not see the bounding box");
+}
+
+TEST(BadInput, AllBlackAndSaturatedImages) {
+  const fs::path cap = copy_capture("black");
+  capture::write_image_atomic(cap / "images" / "frame_0003.png", capture::ImageU8(64, 64, 3, 0));
+  expect_refused(cap, "frame_0003.png: frames[3]: image is all black");
+  const fs::path cap2 = copy_capture("white");
+  capture::write_image_atomic(cap2 / "images" / "frame_0005.png", capture::ImageU8(64, 64, 3, 255));
+  expect_refused(cap2, "frames[5]: image is saturated");
+}
+
+TEST(BadInput, MismatchedMasks) {
+  const fs::path cap = copy_capture("mask_size");
+  capture::write_image_atomic(cap / "masks" / "frame_0002.png", capture::ImageU8(32, 32, 1, 255));
+  expect_refused(cap, "frame_0002.png: frames[2]: mask is 32x32 but the image is 64x64");
+  // A mask on some frames only.
+  const fs::path cap2 = copy_capture("mask_some");
+  Json j = Json::parse(read_file(cap2 / "transforms.json"));
+  j["frames"][4].erase("mask_path");
+  write_json_atomic(cap2 / "transforms.json", j);
+  expect_refused(cap2, "frames[4]: mismatched masks");
+  // An empty mask: the object is not in the view although the poses say it is.
+  const fs::path cap3 = copy_capture("mask_empty");
+  capture::write_image_atomic(cap3 / "masks" / "frame_0006.png", capture::ImageU8(64, 64, 1, 0));
+  expect_refused(cap3, "frames[6]: mask is empty");
+}
+
+TEST(BadInput, ResolutionThatDoesNotFitInMemory) {
+  const fs::path cap = copy_capture("memory");
+  const fs::path out = cap.parent_path() / "fit_out";
+  const auto r = pong::testing::run_pong("reconstruct fit " + cap.string() + " --out " + out.string() +
+                                         " --resolution 128 --memory-limit 0.05 -q");
+  EXPECT_EQ(r.exit_code, 5) << r.output;  // ResourceError
+  EXPECT_EQ(pong::testing::line_count(r.output), 1) << r.output;
+  EXPECT_NE(r.output.find("resolution 128: estimated peak memory"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace
+}  // namespace pong::reconstruct

@@ -1,0 +1,239 @@
+// Volume renderer: forward against a closed form, backward against finite differences, and the
+// two Ceres objectives (L-BFGS function, LM residuals) against each other.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "datasets/core/random.h"
+#include "reconstruct/fit.h"
+#include "reconstruct/grid.h"
+#include "reconstruct/metrics.h"
+#include "reconstruct/volume_render.h"
+
+namespace pong::reconstruct {
+namespace {
+
+Grid random_grid(uint64_t seed, int cells = 6) {
+  Grid g = Grid::covering(Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-1), Eigen::Vector3d::Constant(1)), cells, 1.5, 0);
+  Rng rng(seed);
+  for (int64_t p = 0; p < g.num_points(); ++p) {
+    g.data[p * 4] = float(rng.uniform(-2, 2.5));
+    for (int c = 1; c < 4; ++c) g.data[p * 4 + c] = float(rng.uniform(-2, 2));
+  }
+  return g;
+}
+
+Occupancy full(const Grid& g) {
+  Occupancy o;
+  o.cell_dims = g.cells();
+  o.cells.assign(g.num_cells(), 1);
+  o.finish(g);
+  return o;
+}
+
+TEST(VolumeRender, ConstantDensityMatchesBeerLambert) {
+  Grid g = Grid::covering(Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-1), Eigen::Vector3d::Constant(1)), 8, 1.0, 0);
+  for (int64_t p = 0; p < g.num_points(); ++p) {
+    g.data[p * 4] = 0.3f;       // sigma = softplus(0.3)
+    g.data[p * 4 + 1] = 2.0f;   // red = sigmoid(2)
+    g.data[p * 4 + 2] = -1.0f;
+    g.data[p * 4 + 3] = 0.0f;
+  }
+  const Occupancy occ = full(g);
+  MarchOptions m;
+  m.min_transmittance = 0;
+  m.background = Eigen::Vector3d(0.2, 0.4, 0.6);
+  Ray r;
+  r.origin = Eigen::Vector3d(-3, 0.1, -0.05);
+  r.dir = Eigen::Vector3d::UnitX();
+  const RayOutput out = render_ray(g, occ, r, m);
+  // The grid stores floats: compare with the activations of the stored values.
+  const double sigma = softplus(double(0.3f)), dt = m.step_ratio * g.voxel;
+  const double n = std::floor(2.0 / dt + 1e-9);
+  const double opacity = 1 - std::exp(-sigma * n * dt);
+  EXPECT_NEAR(out.opacity, opacity, 1e-9);
+  EXPECT_NEAR(out.rgb[0], opacity * sigmoid(2.0) + (1 - opacity) * 0.2, 1e-9);
+  EXPECT_NEAR(out.rgb[2], opacity * 0.5 + (1 - opacity) * 0.6, 1e-9);
+  // A ray that misses the box renders the background with zero opacity.
+  r.origin = Eigen::Vector3d(-3, 5, 0);
+  const RayOutput miss = render_ray(g, occ, r, m);
+  EXPECT_EQ(miss.opacity, 0);
+  EXPECT_EQ(miss.rgb, m.background);
+}
+
+TEST(VolumeRender, GradientMatchesFiniteDifferences) {
+  Grid g = random_grid(7);
+  const Occupancy occ = full(g);
+  const ParameterMap pm = make_parameter_map(g, occ);
+  MarchOptions m;
+  m.min_transmittance = 0;  // early termination is a (tiny) discontinuity: keep the function smooth
+  m.background = Eigen::Vector3d(0.9, 0.8, 0.1);
+  RayLossWeights w{1.0, 0.5};
+  Rng rng(3);
+  std::vector<Ray> rays;
+  std::vector<RayTarget> targets;
+  for (int i = 0; i < 6; ++i) {
+    Ray r;
+    r.origin = Eigen::Vector3d(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), -3);
+    r.dir = (Eigen::Vector3d(rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), 0) - r.origin).normalized();
+    rays.push_back(r);
+    RayTarget t;
+    for (int c = 0; c < 3; ++c) t.rgb[c] = float(rng.uniform());
+    t.mask = i % 2 ? 1.0f : 0.0f;
+    targets.push_back(t);
+  }
+  std::vector<Sample> scratch;
+  auto total = [&](std::vector<double>* grad) {
+    double l = 0;
+    for (size_t i = 0; i < rays.size(); ++i)
+      l += ray_loss(g, occ, pm, rays[i], targets[i], w, m, 1.0, grad ? grad->data() : nullptr, &scratch);
+    return l;
+  };
+  std::vector<double> grad(pm.num_active() * kChannels, 0.0);
+  total(&grad);
+  int checked = 0, nonzero = 0;
+  for (size_t k = 0; k < grad.size(); k += 7) {
+    const int64_t point = pm.point_of_param[k / kChannels];
+    float& v = g.data[point * kChannels + k % kChannels];
+    const float v0 = v;
+    v = v0 + 1e-3f;
+    const double hp = double(v) - v0, fp = total(nullptr);
+    v = v0 - 1e-3f;
+    const double hm = double(v0) - v, fm = total(nullptr);
+    v = v0;
+    const double fd = (fp - fm) / (hp + hm);
+    EXPECT_NEAR(grad[k], fd, 2e-4 * std::max(1.0, std::abs(fd))) << "parameter " << k;
+    ++checked;
+    nonzero += std::abs(grad[k]) > 1e-4;
+  }
+  EXPECT_GT(checked, 100);
+  EXPECT_GT(nonzero, 20);  // the check is not vacuous
+}
+
+// A two-view dataset looking at the unit box, with random targets (no capture on disk needed).
+Dataset tiny_dataset() {
+  Dataset d;
+  d.has_masks = true;
+  Rng rng(11);
+  for (int v = 0; v < 2; ++v) {
+    View view;
+    view.frame = v;
+    view.width = view.height = 8;
+    view.K << 8, 0, 4, 0, 8, 4, 0, 0, 1;
+    const double a = v * 1.2;
+    const Eigen::Vector3d eye(3 * std::cos(a), 3 * std::sin(a), 0.5);
+    const Eigen::Vector3d back = eye.normalized(), right = Eigen::Vector3d::UnitZ().cross(back).normalized();
+    view.c2w_gl.setIdentity();
+    view.c2w_gl.block<3, 1>(0, 0) = right;
+    view.c2w_gl.block<3, 1>(0, 1) = back.cross(right);
+    view.c2w_gl.block<3, 1>(0, 2) = back;
+    view.c2w_gl.block<3, 1>(0, 3) = eye;
+    for (int p = 0; p < 64; ++p) {
+      for (int c = 0; c < 3; ++c) view.rgb.push_back(float(rng.uniform()));
+      view.mask.push_back(p % 3 ? 1.0f : 0.0f);
+    }
+    d.train.push_back(view);
+  }
+  return d;
+}
+
+FitOptions tiny_options() {
+  FitOptions o;
+  o.march.min_transmittance = 0;
+  o.march.background = Eigen::Vector3d(1, 1, 1);
+  o.tv_density = 1e-2;  // large enough that the TV part of the gradient is exercised
+  o.tv_color = 3e-2;
+  o.threads = 2;
+  return o;
+}
+
+TEST(Objective, TrainerGradientWithTvMatchesFiniteDifferences) {
+  const Dataset d = tiny_dataset();
+  Grid g = random_grid(5, 4);
+  Occupancy occ = full(g);
+  occ.cells[0] = 0;  // some fixed points, so TV edges to fixed neighbours are exercised
+  occ.cells[5] = 0;
+  occ.finish(g);
+  Trainer t(d, tiny_options(), g, occ);
+  ASSERT_GT(t.num_candidates(), 50);
+  t.sample_rays(40, 1);
+  std::vector<double> grad;
+  t.objective(&grad);
+  std::vector<double> x = t.parameters();
+  int checked = 0;
+  for (size_t k = 0; k < x.size(); k += 3) {
+    std::vector<double> xp = x, xm = x;
+    xp[k] = double(float(x[k] + 1e-3));
+    xm[k] = double(float(x[k] - 1e-3));
+    t.set_parameters(xp);
+    const double fp = t.objective(nullptr);
+    t.set_parameters(xm);
+    const double fm = t.objective(nullptr);
+    const double fd = (fp - fm) / (xp[k] - xm[k]);
+    EXPECT_NEAR(grad[k], fd, 1e-5 + 2e-4 * std::abs(fd)) << "parameter " << k;
+    ++checked;
+  }
+  t.set_parameters(x);
+  EXPECT_GT(checked, 50);
+}
+
+TEST(Objective, LevenbergMarquardtResidualsGiveTheSameGradient) {
+  // J^T r from the LM residual blocks equals the hand-written L-BFGS gradient: checks every
+  // residual Jacobian (colour, mask, TV) against the backward pass tested above.
+  const Dataset d = tiny_dataset();
+  const Grid g = random_grid(13, 4);
+  Occupancy occ = full(g);
+  occ.cells[3] = 0;
+  occ.finish(g);
+  Trainer t(d, tiny_options(), g, occ);
+  t.sample_rays(50, 4);
+  std::vector<double> g_lbfgs, g_lm;
+  const double f = t.objective(&g_lbfgs);
+  const double f_lm = t.lm_objective(&g_lm);
+  EXPECT_NEAR(f_lm, f, 1e-9 * f);
+  ASSERT_EQ(g_lm.size(), g_lbfgs.size());
+  double max_abs = 0;
+  for (size_t k = 0; k < g_lm.size(); ++k) {
+    EXPECT_NEAR(g_lm[k], g_lbfgs[k], 1e-9 + 1e-7 * std::abs(g_lbfgs[k])) << "parameter " << k;
+    max_abs = std::max(max_abs, std::abs(g_lbfgs[k]));
+  }
+  EXPECT_GT(max_abs, 1e-4);
+}
+
+TEST(Objective, LevenbergMarquardtMinimisesTheSameObjective) {
+  const Dataset d = tiny_dataset();
+  const Grid g = random_grid(9, 4);
+  Trainer lm(d, tiny_options(), g, full(g));
+  lm.sample_rays(60, 2);
+  const double f0 = lm.objective(nullptr);
+  const SolveReport r = lm.solve_lm(5);
+  const double f1 = lm.objective(nullptr);
+  // Ceres' final cost (1/2 sum of squared residuals) is the L-BFGS objective at the same point.
+  EXPECT_NEAR(r.loss, f1, 1e-6 * f1);
+  EXPECT_LT(f1, 0.7 * f0);
+  Trainer lb(d, tiny_options(), g, full(g));
+  lb.sample_rays(60, 2);
+  EXPECT_DOUBLE_EQ(lb.objective(nullptr), f0);
+  lb.solve_lbfgs(20);
+  EXPECT_LT(lb.objective(nullptr), 0.7 * f0);
+}
+
+TEST(Metrics, PsnrAndSsim) {
+  std::vector<float> a(32 * 32 * 3), b;
+  Rng rng(1);
+  for (auto& v : a) v = float(rng.uniform());
+  b = a;
+  EXPECT_NEAR(ssim(a, b, 32, 32), 1.0, 1e-12);
+  for (auto& v : b) v += 0.1f;
+  EXPECT_NEAR(psnr(a, b), 20.0, 1e-4);  // MSE 0.01
+  // A constant shift lowers SSIM only through the luminance term: (2 mx my + C1) / (mx^2 + my^2 + C1).
+  const double s = ssim(a, b, 32, 32);
+  EXPECT_LT(s, 1.0);
+  EXPECT_GT(s, 0.9);
+  std::vector<float> noise(a.size());
+  for (auto& v : noise) v = float(rng.uniform());
+  EXPECT_LT(ssim(a, noise, 32, 32), 0.1);  // independent images
+}
+
+}  // namespace
+}  // namespace pong::reconstruct
