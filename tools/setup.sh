@@ -20,7 +20,7 @@ packages=(
   libeigen3-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libtbb-dev
   libopencv-dev libembree-dev libassimp-dev
   # geometry: meshing, distances, hulls, decompositions
-  libcgal-dev libvtk9-dev mpi-default-dev libqhull-dev
+  libcgal-dev libvtk9-dev mpi-default-dev libqhull-dev libbullet-dev libbullet-extras-dev
   # solvers: reconstruct (Ceres), synthesis (NLopt), LP reference (GLPK)
   libceres-dev libnlopt-cxx-dev libglpk-dev
   # tests and benchmarks
