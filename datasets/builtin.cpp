@@ -106,8 +106,8 @@ BuiltinModel camera() {
              striped(style("mode dial", {0.45f, 0.46f, 0.5f}, 0.3f), 0.0015, V(1, 1, 0), 0.4f),
              speckled(style("brown leather grip", {0.28f, 0.13f, 0.06f}, 0.6f), 0.3f, 0.5f)};
   // A compact camera with a kit lens weighs about 0.45-0.6 kg for about 0.45 l of envelope.
-  m.density_kg_m3 = 1100.0;
-  m.density_note = "compact camera with lens: ~0.5 kg over its enclosed volume";
+  m.density_kg_m3 = 1450.0;
+  m.density_note = "compact camera with lens: ~0.45 kg over its enclosed volume";
   m.default_resolution = 190;
   m.parameters = {{"body_m", {2 * bx, 2 * by, 2 * bz}}, {"bevel_m", bevel}, {"lens_radius_m", 0.027},
                   {"lens_length_m", 2 * barrel_half}, {"ring_tube_radius_m", 0.0018}};
@@ -144,7 +144,7 @@ BuiltinModel teacup() {
              speckled(style("white inside", {0.9f, 0.9f, 0.87f}, 0.2f), 0.2f, 0.3f)};
   m.density_kg_m3 = 2400.0;
   m.density_note = "porcelain (2300-2500 kg/m^3), solid walls";
-  m.default_resolution = 240;
+  m.default_resolution = 180;
   m.parameters = {{"rim_diameter_m", 2 * r_rim},   {"bottom_radius_m", r_bottom}, {"height_m", top + 0.0015},
                   {"wall_thickness_m", wall},        {"handle_major_radius_m", 0.0165},
                   {"handle_tube_radius_m", 0.0042}, {"foot_ring_radius_m", 0.024}};
@@ -185,7 +185,7 @@ BuiltinModel rubiks_cube() {
   // A 57 mm cube weighs 80-100 g: hollow ABS cubies around a core, ~0.5 g/cm^3 effective.
   m.density_kg_m3 = 480.0;
   m.density_note = "hollow ABS puzzle cube: ~90 g for 5.7 cm";
-  m.default_resolution = 150;
+  m.default_resolution = 135;
   m.parameters = {{"side_m", 2 * extent}, {"cubie_pitch_m", pitch}, {"cubie_side_m", 2 * half},
                   {"bevel_radius_m", bevel}, {"groove_depth_m", 0.0012}};
   return m;
@@ -265,7 +265,7 @@ BuiltinModel teddy_bear() {
   // Plush and polyester fibre fill: a 15 cm bear weighs ~0.1 kg.
   m.density_kg_m3 = 150.0;
   m.density_note = "plush with fibre fill: ~0.1 kg for 15 cm";
-  m.default_resolution = 170;
+  m.default_resolution = 215;
   m.parameters = {{"height_m", 0.15}, {"smooth_union_radius_m", k * scale}, {"scale", scale}};
   return m;
 }
@@ -296,7 +296,7 @@ BuiltinModel simple(const std::string& name) {
     m.sdf = cylinder(0.03, 0.04);
     s = style("red", {0.75f, 0.1f, 0.08f}, 0.5f);
     m.parameters = {{"radius_m", 0.03}, {"height_m", 0.08}};
-    m.default_resolution = 200;
+    m.default_resolution = 190;
   }
   m.parts = {speckled(s, 0.25f, 0.4f)};
   m.density_kg_m3 = 1000.0;

@@ -19,7 +19,7 @@ struct BuiltinModel {
   TextureParams texture;
   double density_kg_m3 = 1000.0;  // effective density (mass / enclosed volume); see builtin.cpp
   std::string density_note;       // why that density
-  int default_resolution = 200;   // grid cells along the longest side of sdf.bounds()
+  int default_resolution = 200;   // grid cells along the longest side of tight_bounds(sdf) (mesher.h)
   Json parameters;                // the model's dimensions, for provenance
 };
 

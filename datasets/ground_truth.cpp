@@ -8,6 +8,7 @@
 #include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Simple_cartesian.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <unordered_map>
 #include <vector>
@@ -98,12 +99,13 @@ GroundTruthSurface::GroundTruthSurface(const TriangleMesh& mesh) : impl_(std::ma
         const double angle = std::acos(std::clamp(e1.dot(e2) / (l1 * l2), -1.0, 1.0));
         m.vertex_normal[m.F(f, k)] += angle * m.face_normal[f];
       }
-      edge_sum[key(m.F(f, k), m.F(f, (k + 1) % 3))] += m.face_normal[f];
+      // (try_emplace: Eigen vectors are not zero-initialised by default)
+      edge_sum.try_emplace(key(m.F(f, k), m.F(f, (k + 1) % 3)), Vector3d::Zero()).first->second += m.face_normal[f];
     }
   }
   for (auto& n : m.vertex_normal) n.normalize();
   for (Eigen::Index f = 0; f < nf; ++f)
-    for (int k = 0; k < 3; ++k) m.edge_normal[3 * f + k] = edge_sum[key(m.F(f, k), m.F(f, (k + 1) % 3))].normalized();
+    for (int k = 0; k < 3; ++k) m.edge_normal[3 * f + k] = edge_sum.at(key(m.F(f, k), m.F(f, (k + 1) % 3))).normalized();
   m.tree.insert(m.triangles.cbegin(), m.triangles.cend());
   m.tree.build();
   m.tree.accelerate_distance_queries();

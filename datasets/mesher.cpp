@@ -13,7 +13,9 @@
 #include <vtkQuadricDecimation.h>
 #include <vtkSmartPointer.h>
 
+#include <algorithm>
 #include <atomic>
+#include <vector>
 #include <chrono>
 #include <cmath>
 #include <string>
@@ -77,11 +79,37 @@ double signed_volume(const TriangleMesh& m) {
 
 }  // namespace
 
+Eigen::AlignedBox3d tight_bounds(const Sdf& sdf, int probes) {
+  const Eigen::AlignedBox3d loose = sdf.bounds();
+  if (loose.isEmpty()) throw NumericalError("mesh_sdf: the solid is empty (empty bounds)");
+  const Eigen::Vector3d extent = loose.max() - loose.min();
+  if (extent.maxCoeff() > 100.0) throw NumericalError("mesh_sdf: the solid is unbounded (intersect half-spaces with a bounded solid)");
+  const double s = extent.maxCoeff() / std::max(probes, 8);
+  Eigen::Vector3i n;
+  for (int k = 0; k < 3; ++k) n[k] = static_cast<int>(std::ceil(extent[k] / s)) + 1;
+  const double near = 0.5 * std::sqrt(3.0) * s;
+  // Per z-slice boxes, merged in order (deterministic).
+  std::vector<Eigen::AlignedBox3d> slices(n.z());
+  tbb::parallel_for(0, n.z(), [&](int z) {
+    for (int y = 0; y < n.y(); ++y)
+      for (int x = 0; x < n.x(); ++x) {
+        const Eigen::Vector3d p = loose.min() + s * Eigen::Vector3d(x, y, z);
+        if (sdf.distance(p) <= near) slices[z].extend(p);
+      }
+  });
+  Eigen::AlignedBox3d b;
+  for (const auto& sb : slices)
+    if (!sb.isEmpty()) b.extend(sb);
+  if (b.isEmpty()) throw NumericalError("mesh_sdf: the solid is empty (no sample inside it)");
+  b.min().array() -= s;
+  b.max().array() += s;
+  return b.intersection(loose);
+}
+
 TriangleMesh mesh_sdf(const Sdf& sdf, double h, MeshingStats* stats) {
   const auto t0 = std::chrono::steady_clock::now();
   if (!(h > 0) || !std::isfinite(h)) throw InputError("mesh_sdf: voxel size must be positive");
-  const Eigen::AlignedBox3d b = sdf.bounds();
-  if (b.isEmpty()) throw NumericalError("mesh_sdf: the solid is empty (empty bounds)");
+  const Eigen::AlignedBox3d b = tight_bounds(sdf);
   const Eigen::Vector3d origin = b.min().array() - kPad * h;
   Eigen::Vector3i dims;
   for (int k = 0; k < 3; ++k) dims[k] = static_cast<int>(std::ceil((b.max()[k] - b.min()[k]) / h)) + 2 * kPad + 1;

@@ -23,7 +23,13 @@ struct MeshingStats {
   double seconds = 0.0;
 };
 
-// Meshes the solid sdf <= 0 with cubic voxels of `voxel_size_m`, inside sdf.bounds() plus a margin.
+// A tight box around the solid sdf <= 0: sdf.bounds() is conservative (smooth unions and transforms
+// grow it), so the solid is located by sampling sdf.bounds() at `probes` samples along its longest
+// side; samples within half a probe diagonal of the surface or inside bound the result, which is then
+// grown by one probe spacing. Throws NumericalError if no sample is near the solid.
+Eigen::AlignedBox3d tight_bounds(const Sdf& sdf, int probes = 128);
+
+// Meshes the solid sdf <= 0 with cubic voxels of `voxel_size_m`, inside tight_bounds(sdf) plus a margin.
 // Throws ResourceError if the grid would exceed 150 M samples, NumericalError if the level set is empty.
 TriangleMesh mesh_sdf(const Sdf& sdf, double voxel_size_m, MeshingStats* stats = nullptr);
 

@@ -48,7 +48,7 @@ Object make_builtin_object(const std::string& name, const BuiltinOptions& option
     throw InputError(name + ": resolution " + std::to_string(options.resolution) + " out of range (16 to 1500, or 0 for the default)");
   if (options.target_faces < 0)
     throw InputError(name + ": target face count must be positive (or 0 for no decimation)");
-  const Eigen::AlignedBox3d b = model.sdf.bounds();
+  const Eigen::AlignedBox3d b = tight_bounds(model.sdf);
   const double voxel = (b.max() - b.min()).maxCoeff() / resolution;
   MeshingStats stats;
   TriangleMesh mesh = mesh_sdf(model.sdf, voxel, &stats);
