@@ -97,9 +97,9 @@ BuiltinModel camera() {
   cam = unite(subtract(cam, recess), glass);
   cam = unite({cam, smooth_unite(button, collar, 0.001), dial});
   m.sdf = cam;
-  m.parts = {speckled(style("leatherette body", {0.07f, 0.07f, 0.075f}, 0.8f), 0.35f, 0.6f),
+  m.parts = {speckled(style("leatherette body", {0.11f, 0.11f, 0.115f}, 0.8f), 0.35f, 0.6f),
              striped(style("silver top plate", {0.62f, 0.62f, 0.64f}, 0.3f), 0.003, V(1, 0, 0), 0.15f),
-             striped(style("lens barrel", {0.05f, 0.05f, 0.05f}, 0.6f), 0.002, V(0, 1, 0), 0.5f),
+             striped(style("lens barrel", {0.08f, 0.08f, 0.08f}, 0.6f), 0.002, V(0, 1, 0), 0.5f),
              style("red lens ring", {0.72f, 0.06f, 0.04f}, 0.3f),
              speckled(style("lens glass", {0.03f, 0.06f, 0.16f}, 0.4f), 0.2f, 0.5f),
              style("chrome shutter button", {0.85f, 0.85f, 0.85f}, 0.2f),
@@ -175,7 +175,7 @@ BuiltinModel rubiks_cube() {
     static const int colour[3][2] = {{kOrange, kRed}, {kGreen, kBlue}, {kYellow, kWhite}};  // [axis][positive]
     return colour[axis][p[axis] > 0];
   });
-  m.parts = {speckled(style("black plastic", {0.025f, 0.025f, 0.028f}, 0.6f), 0.3f, 0.5f),
+  m.parts = {speckled(style("black plastic", {0.05f, 0.05f, 0.055f}, 0.6f), 0.3f, 0.5f),
              speckled(style("white", {0.88f, 0.88f, 0.86f}, 0.25f), 0.15f, 0.3f),
              speckled(style("yellow", {0.9f, 0.75f, 0.04f}, 0.25f), 0.15f, 0.3f),
              speckled(style("red", {0.72f, 0.04f, 0.05f}, 0.25f), 0.15f, 0.3f),
@@ -218,7 +218,7 @@ BuiltinModel tape_dispenser() {
   Sdf plate = box(V(0.001, 0.0125, 0.0075), kBlade).translated(V(0.0725, 0, 0.043));
   Sdf blade = intersect(plate, Sdf(std::make_shared<const Serration>(0.0505, 0.0022, 0.0015, kBlade)));
   m.sdf = unite({frame, hub, roll, blade});
-  m.parts = {speckled(style("black weighted base", {0.09f, 0.09f, 0.1f}, 0.7f), 0.3f, 0.5f),
+  m.parts = {speckled(style("black weighted base", {0.14f, 0.14f, 0.15f}, 0.7f), 0.3f, 0.5f),
              style("grey hub", {0.5f, 0.5f, 0.52f}, 0.35f),
              striped(style("amber tape", {0.78f, 0.6f, 0.28f}, 0.3f), 0.0025, V(1, 0, 1), 0.25f),
              speckled(style("cardboard core", {0.46f, 0.31f, 0.15f}, 0.5f), 0.4f, 0.35f),

@@ -10,8 +10,8 @@ pong_add_test(datasets_test
     ground_truth_test.cpp
     commands_test.cpp
   LIBS pong_datasets)
-# ground_truth_test compares against CGAL's Side_of_triangle_mesh.
-target_link_libraries(datasets_test PRIVATE CGAL::CGAL)
+# ground_truth_test compares against CGAL's Side_of_triangle_mesh; builtin_test limits TBB to one thread.
+target_link_libraries(datasets_test PRIVATE CGAL::CGAL TBB::tbb)
 # commands_test runs the `pong` binary (PONG_BINARY).
 if(TARGET pong)
   add_dependencies(datasets_test pong)

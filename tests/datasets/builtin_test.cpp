@@ -1,6 +1,7 @@
 // Every builtin object at its default resolution: watertight, outward, in the object frame, of a
 // realistic size and mass, 100k-300k triangles, textured. Plus determinism, decimation, bad options.
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <map>
 #include <set>
@@ -109,6 +110,20 @@ TEST(Builtin, SameMeshTwice) {
     EXPECT_TRUE(a.mesh.colors == b.mesh.colors) << name;
     EXPECT_EQ(a.mass_kg, b.mass_kg);
   }
+}
+
+TEST(Builtin, SameMeshWithOneThread) {
+  BuiltinOptions bo;
+  bo.resolution = 48;
+  const Object a = make_builtin_object("camera", bo);
+  Object b;
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    b = make_builtin_object("camera", bo);
+  }
+  EXPECT_TRUE(a.mesh.vertices == b.mesh.vertices);
+  EXPECT_TRUE(a.mesh.faces == b.mesh.faces);
+  EXPECT_TRUE(a.mesh.colors == b.mesh.colors);
 }
 
 TEST(Builtin, ResolutionControlsTriangleCount) {
