@@ -460,7 +460,7 @@ void Parser::read_frames(FileState& file, Capture& capture) {
   for (size_t i = 0; i < frames.size(); ++i) {
     const JsonReader& fr = frames[i];
     if (!fr.raw().is_object()) continue;
-    path_ok[i] = guard(path, -1, [&] {
+    path_ok[i] = guard(path, int(capture.frames.size() + i), [&] {
       out[i].file_path = fr.at("file_path").string();
       if (out[i].file_path.empty()) fr.at("file_path").fail("empty");
       out[i].image_path = resolve_image(capture.root, out[i].file_path);
@@ -495,10 +495,12 @@ void Parser::read_frames(FileState& file, Capture& capture) {
     frame.split = file.source.split;
     if (!fr.raw().is_object()) {
       error(path, index, path.string() + ": " + frame_label(index) + ": expected an object");
+      frame.c2w_gl = Eigen::Matrix4d::Constant(std::nan(""));
       capture.frames.push_back(std::move(frame));
       continue;
     }
-    // Pose.
+    // Pose. NaN until read, so that frames without a usable pose never look like duplicates.
+    frame.c2w_gl = Eigen::Matrix4d::Constant(std::nan(""));
     guard(path, index, [&] {
       const JsonReader tm = fr.at("transform_matrix");
       const auto rows = tm.items();
@@ -511,7 +513,6 @@ void Parser::read_frames(FileState& file, Capture& capture) {
         for (size_t c = 0; c < 4; ++c) {
           const Json& v = cells[c].raw();
           if (v.is_null() || is_non_finite_token(v)) {
-            frame.c2w_gl = Eigen::Matrix4d::Constant(std::nan(""));
             tm.fail("contains " + (v.is_null() ? std::string("null") : v.get<std::string>()) + " (row " +
                     std::to_string(r) + ", column " + std::to_string(c) + "): not a valid transform");
           }

@@ -48,7 +48,10 @@ void write_mat(const fs::path& path, const cv::Mat& m) {
   if (ec) throw IoError(path.parent_path().string() + ": cannot create folder: " + ec.message());
   bool ok = false;
   try {
-    ok = cv::imwrite(path.string(), m);
+    const std::string ext = path.extension().string();
+    std::vector<int> params;
+    if (ext == ".jpg" || ext == ".jpeg" || ext == ".JPG" || ext == ".JPEG") params = {cv::IMWRITE_JPEG_QUALITY, 95};
+    ok = cv::imwrite(path.string(), m, params);
   } catch (const cv::Exception& e) {
     throw IoError(path.string() + ": cannot write image: " + e.what());
   }

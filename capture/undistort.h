@@ -8,6 +8,7 @@
 // The output frames are pinhole with zero distortion, the same image size and, by default, the same
 // K (fx, fy, cx, cy); `optimal_new_k` asks OpenCV for a new K instead.
 // Frames without distortion are copied unchanged (byte for byte unless `image_format` converts).
+// Resampled images keep their format; JPEG is re-encoded at quality 95 (choose png to avoid loss).
 //
 // Pixel convention: ours puts the centre of the top-left pixel at (0.5, 0.5) (camera.h), OpenCV's at
 // (0, 0); K is shifted by half a pixel on the way into and out of OpenCV.

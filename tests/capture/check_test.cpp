@@ -1,4 +1,4 @@
-// capture/check.{h,cpp} and the `pong capture check | info | undistort` commands end to end.
+// capture/check.{h,cpp}: every problem reported, one line each, naming file and frame.
 #include "capture/check.h"
 
 #include <gmock/gmock.h>
@@ -28,18 +28,8 @@ int count(const CheckReport& r, Severity s, const std::string& needle) {
   return n;
 }
 
-// A clean nerfstudio capture (with metric scale, enough frames) for the checks to break.
-fs::path clean_capture(const std::string& name, int n = 12) {
-  const fs::path d = make_nerfstudio_capture(name, n);
-  Json j = Json::parse(read_file(d / "transforms.json"));
-  j["pong_metres_per_unit"] = 1.0;
-  j["depth_unit_scale_factor"] = 1e-3;
-  write_json_atomic(d / "transforms.json", j);
-  return d;
-}
-
 TEST(Check, CleanCaptureHasNoProblems) {
-  const fs::path d = clean_capture("chk_clean");
+  const fs::path d = make_clean_capture("chk_clean");
   const CheckReport r = check_capture(d);
   EXPECT_TRUE(r.ok()) << all_lines(r);
   EXPECT_EQ(r.problems.size(), 0u) << all_lines(r);
@@ -48,7 +38,7 @@ TEST(Check, CleanCaptureHasNoProblems) {
 }
 
 TEST(Check, ReportsEveryProblemWithFileAndFrame) {
-  const fs::path d = clean_capture("chk_all", 12);
+  const fs::path d = make_clean_capture("chk_all", 12);
   const int w = 32, h = 24;
   Json j = Json::parse(read_file(d / "transforms.json"));
   fs::remove(d / "images/frame_00002.png");                                   // frame 1: missing image
@@ -109,7 +99,7 @@ TEST(Check, MissingFolderIsOneError) {
 }
 
 TEST(Check, EmptyFramesAndMissingIntrinsics) {
-  const fs::path a = clean_capture("chk_empty", 2);
+  const fs::path a = make_clean_capture("chk_empty", 2);
   Json j = Json::parse(read_file(a / "transforms.json"));
   j["frames"] = Json::array();
   write_json_atomic(a / "transforms.json", j);
@@ -117,7 +107,7 @@ TEST(Check, EmptyFramesAndMissingIntrinsics) {
   EXPECT_EQ(ra.errors(), 1) << all_lines(ra);
   EXPECT_THAT(all_lines(ra), HasSubstr("frames: empty frame list"));
 
-  const fs::path b = clean_capture("chk_nointr", 9);
+  const fs::path b = make_clean_capture("chk_nointr", 9);
   j = Json::parse(read_file(b / "transforms.json"));
   j.erase("fl_x");
   j.erase("fl_y");
@@ -171,7 +161,7 @@ TEST(Check, BlenderSplitLabelsNameTheSplitFile) {
 }
 
 TEST(Check, AlphaMaskWithoutAlphaAndEmptyMask) {
-  const fs::path d = clean_capture("chk_alpha", 8);
+  const fs::path d = make_clean_capture("chk_alpha", 8);
   Json j = Json::parse(read_file(d / "transforms.json"));
   j["frames"][0]["pong_mask_in_alpha"] = true;  // but the image is RGB
   write_json_atomic(d / "transforms.json", j);
@@ -184,70 +174,6 @@ TEST(Check, AlphaMaskWithoutAlphaAndEmptyMask) {
   EXPECT_TRUE(r.ok()) << all_lines(r);
   EXPECT_EQ(count(r, Severity::kWarning, "frames[0]: the alpha channel should be the mask"), 1) << all_lines(r);
   EXPECT_EQ(count(r, Severity::kWarning, "frames[3]: mask is empty"), 1) << all_lines(r);
-}
-
-// ---------- Through the binary ----------
-
-std::string pong() { return PONG_BINARY; }
-
-TEST(CaptureCommands, CheckBadCaptureExitsNonZeroWithMessages) {
-  const fs::path d = clean_capture("cli_bad", 9);
-  fs::remove(d / "images/frame_00005.png");
-  write_test_image(d / "masks/frame_00002.png", 10, 10, 1);
-  std::string out;
-  const int code = run_command(pong() + " capture check " + d.string(), &out);
-  EXPECT_EQ(code, 2) << out;
-  EXPECT_THAT(out, HasSubstr("error: " + (d / "images/frame_00005.png").string() + ": frames[4]: image not found"));
-  EXPECT_THAT(out, HasSubstr("error: " + (d / "masks/frame_00002.png").string() + ": frames[1]: mask is 10x10"));
-  EXPECT_THAT(out, HasSubstr(d.string() + ": 9 frames, 2 errors, 0 warnings"));
-}
-
-TEST(CaptureCommands, CheckCleanCaptureExitsZero) {
-  const fs::path d = clean_capture("cli_good", 9);
-  std::string out;
-  EXPECT_EQ(run_command(pong() + " capture check " + (d / "transforms.json").string(), &out), 0) << out;
-  EXPECT_THAT(out, HasSubstr("9 frames, 0 errors, 0 warnings"));
-}
-
-TEST(CaptureCommands, InfoAndUndistort) {
-  const fs::path d = clean_capture("cli_info", 9);
-  std::string out;
-  ASSERT_EQ(run_command(pong() + " capture info " + d.string(), &out), 0) << out;
-  EXPECT_THAT(out, HasSubstr("layout:      nerfstudio"));
-  EXPECT_THAT(out, HasSubstr("frames:      9"));
-  EXPECT_THAT(out, HasSubstr("OPENCV (k1 -0.05"));
-  EXPECT_THAT(out, HasSubstr("scale:       1 metres per unit"));
-
-  const fs::path out_dir = fresh_dir("cli_undist_out") / "u";
-  ASSERT_EQ(run_command(pong() + " capture undistort " + d.string() + " --out " + out_dir.string(), &out), 0) << out;
-  EXPECT_THAT(out, HasSubstr("undistorted 9 frame(s)"));
-  ASSERT_EQ(run_command(pong() + " capture check " + out_dir.string(), &out), 0) << out;
-  ASSERT_EQ(run_command(pong() + " capture info " + out_dir.string(), &out), 0) << out;
-  EXPECT_THAT(out, HasSubstr("distortion:  0 of 9 frames"));
-}
-
-TEST(CaptureCommands, ErrorsAreOneLineWithNonZeroExit) {
-  const fs::path d = clean_capture("cli_err", 9);
-  Json j = Json::parse(read_file(d / "transforms.json"));
-  j["frames"][3]["transform_matrix"][1][1] = 3.0;
-  write_json_atomic(d / "transforms.json", j);
-  std::string out;
-  const int code = run_command(pong() + " capture info " + d.string(), &out);
-  EXPECT_NE(code, 0);
-  EXPECT_THAT(out, HasSubstr("pong: error: " + (d / "transforms.json").string() + ": frames[3].transform_matrix: not a rigid transform"));
-  EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << out;
-  // undistort refuses it too and writes nothing.
-  const fs::path out_dir = fresh_dir("cli_err_out") / "u";
-  EXPECT_NE(run_command(pong() + " capture undistort " + d.string() + " --out " + out_dir.string(), &out), 0);
-  EXPECT_FALSE(fs::exists(out_dir));
-}
-
-TEST(CaptureCommands, HelpTexts) {
-  for (const char* sub : {"check", "info", "undistort"}) {
-    std::string out;
-    EXPECT_EQ(run_command(pong() + " capture " + sub + " --help", &out), 0) << out;
-    EXPECT_THAT(out, HasSubstr("capture")) << sub;
-  }
 }
 
 }  // namespace

@@ -119,6 +119,15 @@ fs::path make_nerfstudio_capture(const std::string& name, int n, int w, int h) {
   return d;
 }
 
+fs::path make_clean_capture(const std::string& name, int n) {
+  const fs::path d = make_nerfstudio_capture(name, n);
+  Json j = Json::parse(read_file(d / "transforms.json"));
+  j["pong_metres_per_unit"] = 1.0;
+  j["depth_unit_scale_factor"] = 1e-3;
+  write_json_atomic(d / "transforms.json", j);
+  return d;
+}
+
 int run_command(const std::string& command, std::string* output) {
   FILE* p = ::popen((command + " 2>&1").c_str(), "r");
   if (!p) throw std::runtime_error("popen failed: " + command);

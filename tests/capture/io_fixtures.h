@@ -34,7 +34,9 @@ Json matrix_json(const Eigen::Matrix4d& m);
 // A nerfstudio-style capture (camera_model OPENCV, k1 k2 p1 p2, applied_transform, masks, depth,
 // one frame with its own intrinsics) with `n` frames of w x h; returns the folder.
 fs::path make_nerfstudio_capture(const std::string& name, int n = 10, int w = 32, int h = 24);
-// The JSON of the above (so tests can break one field and rewrite it).
+// The same with pong_metres_per_unit and depth_unit_scale_factor set, so that a check finds nothing.
+fs::path make_clean_capture(const std::string& name, int n = 12);
+// The JSON of make_nerfstudio_capture (so tests can break one field and rewrite it).
 Json nerfstudio_json(int n, int w, int h);
 
 // Runs a shell command; returns its exit status and fills `output` with stdout + stderr.
