@@ -92,7 +92,10 @@ void add_info(CLI::App& group) {
     for (const auto& f : c.frames) ++splits[f.split.empty() ? "(none)" : f.split];
     std::string split_text;
     for (const auto& [name, n] : splits) split_text += (split_text.empty() ? "" : ", ") + name + " " + std::to_string(n);
-    std::printf("frames:      %zu (split: %s)\n", c.frames.size(), split_text.c_str());
+    if (splits.size() == 1 && splits.count("(none)"))
+      std::printf("frames:      %zu (no split recorded)\n", c.frames.size());
+    else
+      std::printf("frames:      %zu (split: %s)\n", c.frames.size(), split_text.c_str());
     std::vector<std::pair<Intrinsics, int>> cams;
     for (const auto& f : c.frames) {
       auto it = std::find_if(cams.begin(), cams.end(), [&](const auto& e) { return e.first == f.intrinsics; });

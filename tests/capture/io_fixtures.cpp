@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 
 #include "capture/image.h"
@@ -11,10 +12,25 @@
 
 namespace pong::capture::testing {
 
+namespace {
+// Removes the folders made by fresh_dir when the test binary exits (set PONG_KEEP_TEST_FILES to keep
+// them for a look after a failure).
+struct TempFolders {
+  std::vector<fs::path> made;
+  ~TempFolders() {
+    if (std::getenv("PONG_KEEP_TEST_FILES")) return;
+    std::error_code ec;
+    for (const auto& d : made) fs::remove_all(d, ec);
+  }
+};
+TempFolders temp_folders;
+}  // namespace
+
 fs::path fresh_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("pong_capio_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(d);
   fs::create_directories(d);
+  temp_folders.made.push_back(d);
   return d;
 }
 
