@@ -3,6 +3,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -49,16 +50,39 @@ Object make_builtin_object(const std::string& name, const BuiltinOptions& option
   if (options.target_faces < 0)
     throw InputError(name + ": target face count must be positive (or 0 for no decimation)");
   const Eigen::AlignedBox3d b = tight_bounds(model.sdf);
-  const double voxel = (b.max() - b.min()).maxCoeff() / resolution;
+  const double longest = (b.max() - b.min()).maxCoeff();
+  double voxel = longest / resolution;
   MeshingStats stats;
   TriangleMesh mesh = mesh_sdf(model.sdf, voxel, &stats);
+  int used_resolution = resolution;
   const int64_t meshed_faces = mesh.num_faces();
   if (options.target_faces > 0 && options.target_faces < mesh.num_faces()) {
-    mesh = decimate_mesh(mesh, options.target_faces);
-    const MeshReport r = check_mesh(mesh);
-    if (!r.ok())
+    // Decimating a mesh a few times larger than the target is faster and keeps the surface closer
+    // to manifold than decimating the full-resolution mesh; triangle count grows as resolution^2.
+    // Quadric decimation can still create non-manifold edges: then retry from another grid.
+    std::string last_problem;
+    bool done = false;
+    for (int attempt = 0; attempt < 4 && !done; ++attempt) {
+      const double wanted = std::sqrt(3.0 * options.target_faces / double(meshed_faces)) * (1.0 + 0.15 * attempt);
+      const int r = std::clamp(static_cast<int>(std::lround(resolution * wanted)), 16, resolution);
+      TriangleMesh source = mesh;
+      if (r < resolution) {
+        voxel = longest / r;
+        source = mesh_sdf(model.sdf, voxel, &stats);
+      }
+      TriangleMesh decimated = decimate_mesh(source, options.target_faces);
+      const MeshReport rep = check_mesh(decimated);
+      if (rep.ok()) {
+        mesh = std::move(decimated);
+        used_resolution = r;
+        done = true;
+      } else {
+        last_problem = rep.problem();
+      }
+    }
+    if (!done)
       throw NumericalError(name + ": decimation to " + std::to_string(options.target_faces) +
-                           " faces broke the mesh (" + r.problem() + "); use a larger --faces or a lower --resolution");
+                           " faces broke the mesh (" + last_problem + "); use a larger --faces or a lower --resolution");
   }
   // Part ids at the vertices (model frame), then move into the object frame.
   std::vector<int> parts(mesh.num_vertices());
@@ -83,10 +107,11 @@ Object make_builtin_object(const std::string& name, const BuiltinOptions& option
                   {"generator", "pong builtin: CSG signed distance, TBB grid sampling, VTK flying edges"},
                   {"model", name},
                   {"parameters", model.parameters},
-                  {"resolution", resolution},
+                  {"resolution", used_resolution},
                   {"voxel_size_m", voxel},
                   {"grid_samples", {stats.dims.x(), stats.dims.y(), stats.dims.z()}},
-                  {"meshed_triangles", meshed_faces},
+                  {"meshed_triangles_at_requested_resolution", meshed_faces},
+                  {"requested_resolution", resolution},
                   {"decimated_to_faces", options.target_faces},
                   {"model_to_object_translation_m", vec_json(shift)},
                   {"density_note", model.density_note},

@@ -48,8 +48,9 @@ struct BuiltinOptions {
   // (the voxel size is that side / resolution). 0 = the object's default (see builtin_object_names).
   // Triangle count grows about as resolution^2. Minimum 16.
   int resolution = 0;
-  // If > 0, decimate to about this many triangles (quadric decimation); the result is re-checked
-  // for watertightness and rejected (NumericalError) if decimation broke it.
+  // If > 0, decimate to about this many triangles (quadric decimation). The mesh is first rebuilt
+  // on a coarser grid giving about 3x the target, then decimated; the result is re-checked for
+  // watertightness, retried from other grids if decimation broke it, else rejected (NumericalError).
   int target_faces = 0;
 };
 
