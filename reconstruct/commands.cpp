@@ -54,10 +54,12 @@ Json metrics_json(const EvalResult& e) {
     views.push_back({{"frame", v.frame},
                      {"psnr_db", v.psnr},
                      {"ssim", v.ssim},
-                     {"psnr_object_db", std::isfinite(v.psnr_object) ? Json(v.psnr_object) : Json(nullptr)}});
+                     {"psnr_object_db", std::isfinite(v.psnr_object) ? Json(v.psnr_object) : Json(nullptr)},
+                     {"depth_error_median", std::isfinite(v.depth_error_median) ? Json(v.depth_error_median) : Json(nullptr)}});
   return {{"psnr_db", e.psnr},
           {"ssim", e.ssim},
           {"psnr_object_db", std::isfinite(e.psnr_object) ? Json(e.psnr_object) : Json(nullptr)},
+          {"depth_error_median", std::isfinite(e.depth_error_median) ? Json(e.depth_error_median) : Json(nullptr)},
           {"views", views},
           {"seconds", e.seconds}};
 }
@@ -160,6 +162,7 @@ void add_fit(CLI::App& group) {
                     {"masks", data.has_masks},
                     {"active_points", r.active_points},
                     {"peak_rss_bytes", peak_rss_bytes()},
+                    {"process_cpu_seconds", process_cpu_seconds()},
                     {"estimated_peak_bytes", est.total_bytes},
                     {"heldout", metrics_json(e)}};
     write_json_atomic(staging.path() / "metrics.json", metrics);
@@ -311,6 +314,8 @@ void add_eval(CLI::App& group) {
       std::printf("frame %4d  PSNR %6.2f dB  SSIM %.4f\n", v.frame, v.psnr, v.ssim);
     std::printf("mean over %zu held-out views: PSNR %.2f dB, SSIM %.4f", e.views.size(), e.psnr, e.ssim);
     if (std::isfinite(e.psnr_object)) std::printf(", object-only PSNR %.2f dB", e.psnr_object);
+    if (std::isfinite(e.depth_error_median))
+      std::printf(", median depth error %.3g mm", e.depth_error_median * gf.metres_per_unit * 1e3);
     std::printf("\n");
   });
 }

@@ -117,6 +117,14 @@ Dataset load_dataset(const capture::Capture& cap, const LoadOptions& o) {
   tbb::parallel_for(size_t(0), order.size(), [&](size_t k) {
     try {
       views[k] = load_view(cap, order[k], o, d.has_masks);
+      const auto& f = cap.frames[order[k]];
+      if (is_held_out(order[k], o.holdout_every) && f.depth_path) {
+        const capture::ImageU16 dm = capture::read_image_u16(*f.depth_path);
+        if (dm.width == views[k].width && dm.height == views[k].height) {
+          views[k].depth.resize(dm.data.size());
+          for (size_t p = 0; p < dm.data.size(); ++p) views[k].depth[p] = float(dm.data[p] * cap.depth_unit_scale);
+        }
+      }
     } catch (const Error& e) {
       std::lock_guard lock(mu);
       if (bad < 0 || order[k] < bad) {

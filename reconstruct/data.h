@@ -25,6 +25,9 @@ struct View {
   // background colour (object pixels kept, the rest replaced), which is what the field must render.
   std::vector<float> rgb;
   std::vector<float> mask;              // height * width, 1 object / 0 background; empty without masks
+  // Held-out views of synthetic captures: ground-truth depth along the optical axis (world units,
+  // 0 = no hit), height * width; empty when the capture has no depth maps.
+  std::vector<float> depth;
 };
 
 struct LoadOptions {

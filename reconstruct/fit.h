@@ -43,9 +43,12 @@ struct FitOptions {
   Solver solver = Solver::kLbfgs;
   // Per level: `solves` solves, each on `rays` fresh rays for `iterations` iterations. The lists
   // hold one value per level (coarsest first); a shorter list repeats its last value.
-  std::vector<int> rays = {16384, 32768, 32768};
-  std::vector<int> solves = {3, 3, 3};
-  std::vector<int> iterations = {30, 30, 25};
+  // Defaults measured on the teacup (64 views, 200x200): more rays and fewer iterations at the fine
+  // levels overfit a subset less (34.5 dB held-out in 37 CPU-s vs 34.4 dB in 108 CPU-s with
+  // 32k rays x 3 solves x 25 iterations at 128^3).
+  std::vector<int> rays = {16384, 32768, 65536};
+  std::vector<int> solves = {3, 2, 1};
+  std::vector<int> iterations = {30, 25, 15};
   double time_budget_s = 0;       // > 0: stop starting new solves once this much time has passed
   // Loss weights (F above). w_rgb 1 on sRGB in [0, 1]; the mask weight makes empty space empty and
   // gives the silhouette; TV weights as Plenoxels' order of magnitude for density / colour.

@@ -26,6 +26,10 @@ int64_t available_memory_bytes();
 // Peak resident set size of this process so far (bytes).
 int64_t peak_rss_bytes();
 
+// User + system CPU time of this process so far (s): with other work on the machine, wall time
+// alone overstates what a fit costs.
+double process_cpu_seconds();
+
 std::string format_bytes(int64_t bytes);
 
 }  // namespace pong::reconstruct

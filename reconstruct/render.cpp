@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -71,6 +72,16 @@ EvalResult evaluate_views(const Grid& grid, const Occupancy& occ, const MarchOpt
           for (int c = 0; c < 3; ++c, ++n) se += double(img.rgb[p * 3 + c] - v.rgb[p * 3 + c]) * (img.rgb[p * 3 + c] - v.rgb[p * 3 + c]);
       m.psnr_object = n && se > 0 ? -10 * std::log10(se / n) : 99.0;
     }
+    m.depth_error_median = std::nan("");
+    if (!v.depth.empty() && !v.mask.empty()) {
+      std::vector<float> err;
+      for (size_t p = 0; p < v.depth.size(); ++p)
+        if (v.mask[p] > 0 && v.depth[p] > 0 && img.opacity[p] > 0.5f) err.push_back(std::abs(img.depth[p] - v.depth[p]));
+      if (!err.empty()) {
+        std::nth_element(err.begin(), err.begin() + err.size() / 2, err.end());
+        m.depth_error_median = err[err.size() / 2];
+      }
+    }
     if (renders_dir) {
       char name[32];
       std::snprintf(name, sizeof name, "frame_%04d", v.frame);
@@ -80,6 +91,14 @@ EvalResult evaluate_views(const Grid& grid, const Occupancy& occ, const MarchOpt
     res.psnr += m.psnr / views.size();
     res.ssim += m.ssim / views.size();
     res.psnr_object += m.psnr_object / views.size();
+  }
+  std::vector<double> med;
+  for (const auto& m : res.views)
+    if (std::isfinite(m.depth_error_median)) med.push_back(m.depth_error_median);
+  res.depth_error_median = std::nan("");
+  if (!med.empty()) {
+    std::nth_element(med.begin(), med.begin() + med.size() / 2, med.end());
+    res.depth_error_median = med[med.size() / 2];
   }
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;

@@ -35,11 +35,16 @@ struct ViewMetrics {
   int frame = -1;
   double psnr = 0, ssim = 0;
   double psnr_object = 0;  // over the ground-truth mask's pixels only (NaN without masks)
+  // With ground-truth depth (synthetic captures): median |rendered - true| depth along the optical
+  // axis over pixels inside the mask where the render is opaque (> 0.5), world units; NaN otherwise.
+  // A proxy for how well the density's surface sits (the surface stage measures the level set).
+  double depth_error_median = 0;
 };
 
 struct EvalResult {
   std::vector<ViewMetrics> views;
   double psnr = 0, ssim = 0, psnr_object = 0;  // means over the views
+  double depth_error_median = 0;               // median over the views' medians (NaN without depth)
   double seconds = 0;
 };
 

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "capture/transforms.h"
+#include "datasets/core/files.h"
 #include "reconstruct/fit.h"
 #include "reconstruct/render.h"
 #include "tests/reconstruct/fixtures.h"
@@ -22,14 +23,45 @@ TEST(Fit, TinySphereReachesHeldOutPsnr) {
     m.background = r.background;
     return m;
   }(), data.test, 2);
-  // Measured 29-30 dB on this capture; 26 dB leaves room for numeric differences across machines
-  // while failing on any broken gradient / occupancy (an empty or blurry field gives < 20 dB).
+  std::printf("tiny sphere: held-out PSNR %.2f dB, SSIM %.4f, object-only %.2f dB\n", e.psnr, e.ssim, e.psnr_object);
+  // Measured 32.7 dB (SSIM 0.96) here; 26 dB leaves room for libm / compiler differences while
+  // failing on a broken gradient or occupancy (the initial field, a uniform fog, gives ~12 dB).
   EXPECT_GT(e.psnr, 26.0);
   EXPECT_GT(e.ssim, 0.9);
   EXPECT_GT(e.psnr_object, 18.0);
   // Training loss goes down over the solves.
   ASSERT_GE(r.solves.size(), 4u);
   EXPECT_LT(r.solves.back().loss, r.solves.front().loss);
+}
+
+TEST(Fit, RealCaptureWithoutMasksWorkspaceOrMetricScale) {
+  // What a phone capture gives: poses in arbitrary units (here x 7.3), no masks, no workspace.
+  const fs::path cap = testing::temp_dir("unmasked") / "capture";
+  fs::copy(testing::tiny_capture("sphere", 24, 64), cap, fs::copy_options::recursive);
+  Json j = Json::parse(read_file(cap / "transforms.json"));
+  j.erase("pong_workspace_min");
+  j.erase("pong_workspace_max");
+  j["pong_metres_per_unit"] = 1 / 7.3;
+  for (auto& f : j["frames"]) {
+    f.erase("mask_path");
+    for (int r = 0; r < 3; ++r) f["transform_matrix"][r][3] = f["transform_matrix"][r][3].get<double>() * 7.3;
+  }
+  write_json_atomic(cap / "transforms.json", j);
+  const Dataset data = load_dataset(capture::read_capture(cap), {});
+  ASSERT_FALSE(data.has_masks);
+  const FitResult r = fit(data, testing::fast_options(32));
+  EXPECT_EQ(r.bounds.source, "camera frusta");
+  // The box holds the sphere (radius 0.05 m = 0.365 units, centre at 0.365 units up) and is not
+  // much larger than the region the cameras share.
+  EXPECT_TRUE(r.bounds.box.contains(Eigen::Vector3d(0, 0, 0.365)));
+  EXPECT_GT(r.bounds.box.sizes().minCoeff(), 0.73);
+  EXPECT_LT(r.bounds.box.sizes().maxCoeff(), 6.0);
+  MarchOptions m;
+  m.background = r.background;
+  const EvalResult e = evaluate_views(r.grid, r.occupancy, m, data.test, 2);
+  std::printf("unmasked, rescaled capture: held-out PSNR %.2f dB, SSIM %.4f, box size %.2f units\n", e.psnr, e.ssim,
+              r.bounds.box.sizes().maxCoeff());
+  EXPECT_GT(e.psnr, 24.0);
 }
 
 TEST(Fit, DeterministicForFixedThreadCount) {

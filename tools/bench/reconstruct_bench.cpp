@@ -126,7 +126,9 @@ int objects(int argc, char** argv) {
                     {"heldout_psnr_db", m.at("heldout").at("psnr_db").number()},
                     {"heldout_psnr_object_db", m.at("heldout").at("psnr_object_db").raw()},
                     {"heldout_ssim", m.at("heldout").at("ssim").number()},
+                    {"heldout_depth_error_median_m", m.at("heldout").at("depth_error_median").raw()},
                     {"fit_seconds", m.at("fit").at("fit_seconds").number()},
+                    {"process_cpu_seconds", m.at("process_cpu_seconds").number()},
                     {"peak_rss_bytes", m.at("peak_rss_bytes").integer()},
                     {"active_points", m.at("active_points").integer()}});
     std::fprintf(stderr, "[bench] %s: PSNR %.2f dB, fit %.1f s\n", obj.c_str(), rows.back()["heldout_psnr_db"].get<double>(),
