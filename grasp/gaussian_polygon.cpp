@@ -156,7 +156,7 @@ void edge_integral(double a1, double a2, double b1, double b2, double s1, double
     const double sign = (a1 + rm * (b1 - a1)) >= 0 ? 1.0 : -1.0;
     analytic_piece(a2, b2, s2, q1, p1, sign, want_grad, acc);
   }
-  const double panel = 0.375 * static_cast<double>(rule.nodes.size());
+  const double panel = 0.25 * static_cast<double>(rule.nodes.size());
   const double span = q1 - q0;
   const double n1 = std::abs(b1 - a1) * span / (panel * s1);
   const double n2 = std::abs(b2 - a2) * span / (panel * s2);

@@ -8,7 +8,7 @@
 // 16 nodes machine precision). Guards for small sigma (the 1/sigma2 factor and sharp integrands):
 //  - parts of an edge with |y2| > 8.5 sigma2 are dropped (their contribution is < 3e-16 per edge);
 //  - where |y1| >= 8.5 sigma1, erf = +-1 to double precision and the integral of A is done in closed form;
-//  - the remaining piece is split into panels no longer than (3/8) nodes sigma in y1 and y2, so each panel
+//  - the remaining piece is split into panels no longer than nodes/4 sigma in y1 and y2, so each panel
 //    spans a few standard deviations and the rule stays accurate for any sigma > 0.
 // For polygons of size comparable to sigma (the usual PONG regime) none of this changes the plain rule.
 //

@@ -20,6 +20,8 @@ glp_smcp simplex_params() {
   glp_init_smcp(&p);
   p.msg_lev = GLP_MSG_OFF;
   p.presolve = GLP_OFF;
+  p.it_lim = 5000;  // GLPK can cycle on these degenerate LPs when warm-started; then we retry
+  p.tm_lim = 2000;
   return p;
 }
 
@@ -52,7 +54,7 @@ GlpkLpResult glpk_min_weight(const Matrix6Xd& W) {
   for (int c = 0; c < nw; ++c) glp_set_row_bnds(lp, 8 + c, GLP_LO, 0.0, 0.0);  // alpha_c - l >= 0
   glp_set_col_bnds(lp, 1, GLP_FR, 0.0, 0.0);                                     // l
   glp_set_obj_coef(lp, 1, 1.0);
-  for (int c = 0; c < nw; ++c) glp_set_col_bnds(lp, 2 + c, GLP_LO, 0.0, 0.0);
+  for (int c = 0; c < nw; ++c) glp_set_col_bnds(lp, 2 + c, GLP_FR, 0.0, 0.0);  // alpha >= l only
   std::vector<int> ia{0}, ja{0};
   std::vector<double> ar{0.0};
   load_w(lp, W, 2, ia, ja, ar);
@@ -128,7 +130,7 @@ GlpkVlpSolver::~GlpkVlpSolver() {
   if (impl_ && impl_->lp) glp_delete_prob(impl_->lp);
 }
 
-GlpkLpResult GlpkVlpSolver::solve(const Vector6d& v, bool cold) {
+GlpkLpResult GlpkVlpSolver::solve(const Vector6d& v) {
   glp_prob* lp = impl_->lp;
   const int nw = impl_->nw;
   int ind[7];
@@ -138,11 +140,27 @@ GlpkLpResult GlpkVlpSolver::solve(const Vector6d& v, bool cold) {
     val[r + 1] = v[r];
   }
   glp_set_mat_col(lp, 1, 6, ind, val);
-  if (cold) glp_std_basis(lp);
+  glp_std_basis(lp);
   glp_smcp p = simplex_params();
   GlpkLpResult out;
   out.alpha.setZero(nw);
-  if (glp_simplex(lp, &p) != 0 || glp_get_status(lp) != GLP_OPT) return out;
+  out.glpk_return = glp_simplex(lp, &p);
+  out.glpk_status = glp_get_status(lp);
+  if (out.glpk_return != 0 || out.glpk_status != GLP_OPT) {
+    // GLPK occasionally reports a singular basis on these tiny LPs: retry scaled from the standard
+    // basis, then in exact arithmetic.
+    glp_scale_prob(lp, GLP_SF_AUTO);
+    glp_std_basis(lp);
+    out.glpk_return = glp_simplex(lp, &p);
+    out.glpk_status = glp_get_status(lp);
+    if (out.glpk_return != 0 || out.glpk_status != GLP_OPT) {
+      glp_std_basis(lp);
+      out.glpk_return = glp_exact(lp, &p);
+      out.glpk_status = glp_get_status(lp);
+    }
+    glp_unscale_prob(lp);
+    if (out.glpk_return != 0 || out.glpk_status != GLP_OPT) return out;
+  }
   out.optimal = true;
   out.value = glp_get_obj_val(lp);
   for (int c = 0; c < nw; ++c) out.alpha[c] = glp_get_col_prim(lp, 2 + c);
@@ -158,7 +176,7 @@ GlpkLpResult GlpkVlpSolver::solve(const Vector6d& v, bool cold) {
 }
 
 PongResult pong_bound_glpk(const ContactSet& contacts, const Eigen::Matrix2Xd& sigmas, const PyramidOptions& pyramid,
-                           const PongOptions& options, bool gradient, bool cold) {
+                           const PongOptions& options, bool gradient, VlpBatch* batch_out) {
   options.check();
   pyramid.check();
   contacts.check(pyramid.unit_tolerance);
@@ -198,16 +216,19 @@ PongResult pong_bound_glpk(const ContactSet& contacts, const Eigen::Matrix2Xd& s
       const Eigen::Vector3d g = generator(t1, t2, j, po);
       for (int k = 0; k < K; ++k) {
         const Eigen::Vector3d d = std::cos(kTwoPi * k / K) * t1 + std::sin(kTwoPi * k / K) * t2;
-        const GlpkLpResult s = solver.solve(vlp_ray(r, g, d, po.mu), cold);
+        const GlpkLpResult s = solver.solve(vlp_ray(r, g, d, po.mu));
         const double ak = kTwoPi * k / K, aj = generator_angle(j, po);
         const double key = std::sin(ak) * std::cos(aj) - std::cos(ak) * std::sin(aj);
         if (!s.optimal)
           return zero(PongStatus::VlpFailure, "GLPK VLP not optimal (finger " + std::to_string(i) + ", edge " +
-                                                  std::to_string(j) + ", direction " + std::to_string(k) + ")");
+                                                  std::to_string(j) + ", direction " + std::to_string(k) +
+                                                  "; glp_simplex " + std::to_string(s.glpk_return) + ", status " +
+                                                  std::to_string(s.glpk_status) + ")");
         batch.theta_all(k * ns + j, i) = s.value;
         VlpEntry& e = batch.at(i, k);
         const bool same_ray = e.edge >= 0 && std::abs(key - e.key) <= 1e-12;  // identical ray: not a tie
         if (same_ray) continue;
+        // The dense path's degeneracy classification is not repeated here: GLPK's basis flags only.
         if (s.value < e.theta) {
           e.runner_up = e.theta;
           e.theta = s.value;
@@ -238,6 +259,7 @@ PongResult pong_bound_glpk(const ContactSet& contacts, const Eigen::Matrix2Xd& s
       }
     }
   pong_from_vlps(contacts, sigmas, po, options, batch, gradient, out);
+  if (batch_out) *batch_out = batch;
   return out;
 }
 

@@ -16,6 +16,8 @@ struct GlpkLpResult {
   Vector6d nu = Vector6d::Zero();  // sensitivities: dl*/dW = nu alpha^T; d theta = nu . (theta dv + dW alpha)
   Eigen::VectorXd alpha;           // optimal weights (n_w)
   bool degenerate = false;         // a basic variable or a non-basic reduced cost at ~0
+  int glpk_return = 0;             // glp_simplex return code
+  int glpk_status = 0;             // glp_get_status
 };
 
 // l* = max l s.t. W alpha = 0, 1^T alpha = 1, alpha >= l (l free), solved by GLPK's primal simplex.
@@ -28,9 +30,9 @@ class GlpkVlpSolver {
   ~GlpkVlpSolver();
   GlpkVlpSolver(const GlpkVlpSolver&) = delete;
   GlpkVlpSolver& operator=(const GlpkVlpSolver&) = delete;
-  // cold: restart from GLPK's standard basis (the straightforward path); otherwise GLPK reuses the
-  // previous optimal basis.
-  GlpkLpResult solve(const Vector6d& v, bool cold = true);
+  // Each solve restarts from GLPK's standard basis (the straightforward path). Reusing GLPK's previous
+  // basis after glp_set_mat_col was tried and returned a wrong optimum on rare LPs, so it is not offered.
+  GlpkLpResult solve(const Vector6d& v);
 
  private:
   struct Impl;
@@ -41,7 +43,7 @@ class GlpkVlpSolver {
 // (plus a rank test). Validates the inputs like pong_bound.
 PongResult pong_bound_glpk(const ContactSet& contacts, const Eigen::Matrix2Xd& sigmas,
                            const PyramidOptions& pyramid = {}, const PongOptions& options = {},
-                           bool gradient = false, bool cold = true);
+                           bool gradient = false, VlpBatch* batch_out = nullptr);
 
 // 0 in conv(W)? (feasibility of W alpha = 0, 1^T alpha = 1, alpha >= 0), by GLPK.
 bool glpk_contains_origin(const Matrix6Xd& W);

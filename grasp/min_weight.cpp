@@ -63,8 +63,8 @@ void MinWeightLp::solve(const Matrix6Xd& W, const MinWeightOptions& o, MinWeight
   } else if (!out.force_closure) {
     out.reason = "0 is not in the interior of the wrench hull (lbar* = " + std::to_string(out.lbar_star) + ")";
   }
-  bool weights_nonunique = false;
-  if (s.dual_degenerate) {
+  bool weights_nonunique = s.dual_degenerate && n_s <= 0;
+  if (s.dual_degenerate && n_s > 0) {
     // Columns that can be loose (alpha > l*) at an optimum: basic ones and non-basic ones with ~0 reduced
     // cost. The optimal weights are unique up to the null space of [W_F; 1^T]; only dimensions beyond the
     // structural dependencies change the gradient.
@@ -83,7 +83,7 @@ void MinWeightLp::solve(const Matrix6Xd& W, const MinWeightOptions& o, MinWeight
     Eigen::FullPivLU<Eigen::MatrixXd> lu(M);
     lu.setThreshold(1e-9);
     const int null_dim = nfc - static_cast<int>(lu.rank());
-    weights_nonunique = n_s <= 0 || null_dim > structural_dependencies(face_.data(), nfc, n_s);
+    weights_nonunique = null_dim > structural_dependencies(face_.data(), nfc, n_s);
   }
   if (s.primal_degenerate || weights_nonunique || s.redundant_rows > 0) {
     out.degenerate = true;

@@ -1,5 +1,7 @@
 #include "grasp/pong_bound.h"
 
+#include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -54,6 +56,44 @@ void check_sigmas(const Eigen::Matrix2Xd& sigmas, int n_f) {
     }
 }
 
+namespace {
+
+struct Trig {
+  const double *ck, *sk, *cj, *sj;
+};
+
+double max_abs(const ContactGradient& g) {
+  return std::max({g.x.cwiseAbs().maxCoeff(), g.n.cwiseAbs().maxCoeff(), g.t1.cwiseAbs().maxCoeff(),
+                   g.t2.cwiseAbs().maxCoeff()});
+}
+
+// Adds scale * (d theta_ik / d parameters) for one VLP entry with sensitivity vector nu: the ray terms
+// go to g (x_i, t1_i, t2_i), the wrench-matrix terms to GW (chained by accumulate_wrench_gradient).
+// d theta = nu . (theta dv + dW alpha)   (envelope theorem on eq. 27)
+void accumulate_entry(const ContactSet& c, const PyramidOptions& po, const Trig& t, int i, int k, const VlpEntry& e,
+                      const Vector6d& nu, double scale, ContactGradient& g, Matrix6Xd& GW) {
+  for (int s = 0; s < e.support; ++s) GW.col(e.idx[s]) += (scale * e.alpha[s]) * nu;
+  const Vector6d gv = (scale * e.theta) * nu;  // d/dv
+  const int j = e.edge;
+  const double mu = po.mu;
+  const Eigen::Vector3d r = torque_arm(c.points.col(i), po);
+  const Eigen::Vector3d t1 = c.t1.col(i), t2 = c.t2.col(i);
+  const Eigen::Vector3d gen = t.cj[j] * t1 + t.sj[j] * t2;
+  const Eigen::Vector3d d = t.ck[k] * t1 + t.sk[k] * t2;
+  const Eigen::Vector3d u = d + mu * gen.cross(d);
+  const Eigen::Vector3d lf = gv.head<3>(), lt = gv.tail<3>();
+  // v = [u; r x u]: lt.(r x u) = r.(u x lt) = u.(lt x r).
+  g.x.col(i) += u.cross(lt) / po.torque_scale;
+  const Eigen::Vector3d h = lf + lt.cross(r);  // d/du
+  // u = d + mu g x d: h.(g x d) = d.(h x g) = g.(d x h).
+  const Eigen::Vector3d dd = h + mu * h.cross(gen);
+  const Eigen::Vector3d dg = mu * d.cross(h);
+  g.t1.col(i) += t.ck[k] * dd + t.cj[j] * dg;
+  g.t2.col(i) += t.sk[k] * dd + t.sj[j] * dg;
+}
+
+}  // namespace
+
 void pong_from_vlps(const ContactSet& c, const Eigen::Matrix2Xd& sigmas, const PyramidOptions& po,
                     const PongOptions& opt, const VlpBatch& batch, bool gradient, PongResult& out) {
   const int nf = c.size(), K = opt.K, ns = po.n_s;
@@ -97,7 +137,7 @@ void pong_from_vlps(const ContactSet& c, const Eigen::Matrix2Xd& sigmas, const P
     }
   }
   out.L = L;
-  out.degenerate_vlps = batch.degenerate_count;
+  out.degenerate_vlps = batch.degenerate_count + batch.dual_nonunique_count;  // refined below with a gradient
   if (!gradient) return;
   out.has_gradient = true;
   out.gradient.resize_zero(nf);
@@ -114,40 +154,58 @@ void pong_from_vlps(const ContactSet& c, const Eigen::Matrix2Xd& sigmas, const P
     suf *= out.per_finger[i];
   }
   GW.setZero(6, static_cast<Eigen::Index>(nf) * ns);
-  const double mu = po.mu;
+  const Trig trig{ck.data(), sk.data(), cj.data(), sj.data()};
   for (int i = 0; i < nf; ++i) {
-    const Eigen::Vector3d r = torque_arm(c.points.col(i), po);
-    const Eigen::Vector3d t1 = c.t1.col(i), t2 = c.t2.col(i);
-    Eigen::Vector3d dx = Eigen::Vector3d::Zero(), dt1 = Eigen::Vector3d::Zero(), dt2 = Eigen::Vector3d::Zero();
     for (int k = 0; k < K; ++k) {
-      const VlpEntry& e = batch.at(i, k);
       const double gth = others[i] * dP_dtheta(k, i);
-      if (gth == 0.0) continue;
-      // d theta = nu . (theta dv + dW alpha)   (envelope theorem on eq. 27)
-      for (int s = 0; s < e.support; ++s) GW.col(e.idx[s]) += (gth * e.alpha[s]) * e.nu;
-      const Vector6d gv = (gth * e.theta) * e.nu;  // dL/dv
-      const int j = e.edge;
-      const Eigen::Vector3d g = cj[j] * t1 + sj[j] * t2;
-      const Eigen::Vector3d d = ck[k] * t1 + sk[k] * t2;
-      const Eigen::Vector3d u = d + mu * g.cross(d);
-      const Eigen::Vector3d lf = gv.head<3>(), lt = gv.tail<3>();
-      // v = [u; r x u]: lt.(r x u) = r.(u x lt) = u.(lt x r).
-      dx += u.cross(lt);
-      const Eigen::Vector3d h = lf + lt.cross(r);  // dL/du
-      // u = d + mu g x d: h.(g x d) = d.(h x g) = g.(d x h).
-      const Eigen::Vector3d dd = h + mu * h.cross(g);
-      const Eigen::Vector3d dg = mu * d.cross(h);
-      dt1 += ck[k] * dd + cj[j] * dg;
-      dt2 += sk[k] * dd + sj[j] * dg;
+      if (gth != 0.0) accumulate_entry(c, po, trig, i, k, batch.at(i, k), batch.at(i, k).nu, gth, out.gradient, GW);
     }
-    out.gradient.x.col(i) += dx / po.torque_scale;
-    out.gradient.t1.col(i) += dt1;
-    out.gradient.t2.col(i) += dt2;
     out.gradient.sigma.col(i) = others[i] * dP_dsigma.col(i);
   }
   accumulate_wrench_gradient(c, po, GW, out.gradient);
-  out.gradient_valid = batch.degenerate_count == 0;
-  if (!out.gradient_valid) out.gradient_note = batch.reason;
+  // Entries whose dual is not unique: degenerate only if the derivative along the dual's free
+  // directions does not vanish.
+  int bad = batch.degenerate_count;
+  std::string note = batch.reason;
+  if (batch.dual_nonunique_count > 0) {
+    thread_local Matrix6Xd W;
+    thread_local ContactGradient g_real, g_free;
+    thread_local Matrix6Xd GW2;
+    wrench_matrix(c, po, W);
+    for (int i = 0; i < nf; ++i)
+      for (int k = 0; k < K; ++k) {
+        const VlpEntry& e = batch.at(i, k);
+        if (!e.dual_nonunique || e.degenerate) continue;
+        Eigen::Matrix<double, Eigen::Dynamic, 6> P(e.positive_count, 6);
+        for (int a = 0; a < e.positive_count; ++a) P.row(a) = W.col(e.positive[a]).transpose();
+        Eigen::FullPivLU<Eigen::Matrix<double, Eigen::Dynamic, 6>> lu(P);
+        lu.setThreshold(1e-10);
+        const Eigen::MatrixXd ker = lu.kernel();
+        g_real.resize_zero(nf);
+        GW2.setZero(6, W.cols());
+        accumulate_entry(c, po, trig, i, k, e, e.nu, 1.0, g_real, GW2);
+        accumulate_wrench_gradient(c, po, GW2, g_real);
+        const double ref = max_abs(g_real);
+        bool ok = true;
+        for (int q = 0; q < ker.cols() && ok; ++q) {
+          const Vector6d delta = ker.col(q).normalized() * e.nu.norm();
+          g_free.resize_zero(nf);
+          GW2.setZero(6, W.cols());
+          accumulate_entry(c, po, trig, i, k, e, delta, 1.0, g_free, GW2);
+          accumulate_wrench_gradient(c, po, GW2, g_free);
+          ok = max_abs(g_free) <= 1e-7 * ref + 1e-14;
+        }
+        if (!ok) {
+          if (bad == 0)
+            note = "degenerate VLP at finger " + std::to_string(i) + ", direction " + std::to_string(k) +
+                   ": the ray meets the wrench hull on a ridge and the derivative depends on the facet";
+          ++bad;
+        }
+      }
+  }
+  out.degenerate_vlps = bad;
+  out.gradient_valid = bad == 0;
+  if (!out.gradient_valid) out.gradient_note = note;
 }
 
 PongEvaluator::PongEvaluator(const PongOptions& options, const PyramidOptions& pyramid)

@@ -75,6 +75,7 @@ void RayShooter::pivot(int r, int q, const Vector6d& u) {
 RayStatus RayShooter::shoot(const Vector6d& v) {
   const Vector6d z = -v;
   degenerate_ = false;
+  dual_nonunique_ = false;
   degeneracy_ = "";
   if (!have_basis_ && !cold_start(z)) return RayStatus::Infeasible;
   xB_.noalias() = Binv_ * z;
@@ -136,6 +137,9 @@ void RayShooter::classify_degeneracy(const Vector6d& z, double gauge) {
     degeneracy_ = "more than 6 independent wrenches on the facet hit by the ray (non-unique weights)";
     return;
   }
+  positive_.clear();
+  for (int r = 0; r < 6; ++r)
+    if (xB_[r] > deg_tol_ * gauge) positive_.push_back(basis_[r]);
   if (xB_.minCoeff() > deg_tol_ * gauge) return;
   // A basic weight is ~0. If the facet has extra (structural) wrenches the hit point may still be in
   // its relative interior: max t s.t. W_F b = z, b >= t (b = t 1 + c, c >= 0). t > 0 <=> relative
@@ -149,9 +153,12 @@ void RayShooter::classify_degeneracy(const Vector6d& z, double gauge) {
     LpOptions o;
     o.degeneracy_tol = deg_tol_;
     const LpSolution& s = lp_.solve(A_, z, c_, o);
-    if (s.status == LpStatus::Optimal && s.x[nf] > deg_tol_ * gauge) return;
+    if (s.status == LpStatus::Optimal && s.x[nf] > deg_tol_ * gauge) {
+      positive_.assign(face_.begin(), face_.end());
+      return;
+    }
   }
-  degenerate_ = true;
+  dual_nonunique_ = true;
   degeneracy_ = "ray meets the wrench hull on a lower-dimensional face (non-unique duals)";
 }
 
@@ -228,6 +235,10 @@ void solve_vlps(const ContactSet& c, const PyramidOptions& o, const Matrix6Xd& W
             e.alpha[b] = th * shooter.weights()[b];
           }
           e.degenerate = shooter.degenerate();
+          e.dual_nonunique = shooter.dual_nonunique();
+          e.positive_count = 0;
+          for (int col : shooter.positive_support())
+            if (e.positive_count < 7) e.positive[e.positive_count++] = col;
         } else if (th < e.runner_up) {
           e.runner_up = th;
         }
@@ -238,6 +249,7 @@ void solve_vlps(const ContactSet& c, const PyramidOptions& o, const Matrix6Xd& W
     for (int k = 0; k < K; ++k) {
       VlpEntry& e = out.at(i, k);
       const bool tie = e.runner_up - e.theta <= tie_tol * e.theta;
+      if (e.dual_nonunique && !tie && !e.degenerate) ++out.dual_nonunique_count;
       if (tie || e.degenerate) {
         e.degenerate = true;
         if (out.degenerate_count == 0)

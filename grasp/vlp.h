@@ -53,7 +53,10 @@ class RayShooter {
   const Vector6d& y() const { return y_; }
   const std::array<int, 6>& basis() const { return basis_; }
   const Vector6d& weights() const { return xB_; }  // gauge weights a_B (sum 1/theta)
-  bool degenerate() const { return degenerate_; }
+  bool degenerate() const { return degenerate_; }        // weights not unique beyond structure
+  bool dual_nonunique() const { return dual_nonunique_; }  // hit point on a ridge: y not unique
+  // Columns with strictly positive weight in the representation found (valid after shoot()).
+  const std::vector<int>& positive_support() const { return positive_; }
   const char* degeneracy() const { return degeneracy_; }
   long pivots() const { return total_pivots_; }     // dual simplex pivots since reset
   long cold_starts() const { return cold_starts_; } // queries solved from scratch since reset
@@ -76,8 +79,9 @@ class RayShooter {
   Eigen::VectorXd d_;  // reduced costs 1 - W_j . y
   Eigen::VectorXd row_;
   double theta_ = 0.0;
-  bool degenerate_ = false;
+  bool degenerate_ = false, dual_nonunique_ = false;
   const char* degeneracy_ = "";
+  std::vector<int> positive_;
   int since_refactor_ = 0;
   long total_pivots_ = 0, cold_starts_ = 0;
   DenseSimplex lp_;
@@ -95,7 +99,16 @@ struct VlpEntry {
   int support = 0;             // number of weights in alpha27
   std::array<int, 7> idx{};    // columns of W with non-zero weight
   std::array<double, 7> alpha{};
-  bool degenerate = false;     // LP degenerate or tie in eq. 26
+  bool degenerate = false;     // non-unique weights (beyond structure) or a tie in eq. 26
+  // The hit point lies on a ridge of conv(W), so the dual y is not unique. This happens structurally
+  // (the ray v_ijk lies in the 3-D subspace of wrenches at contact i; with two of finger i's wrenches and
+  // a whole pyramid of another finger on the facet, that subspace lies in the ridge's span) and then does
+  // not change the derivative with respect to the contact parameters. pong_from_vlps decides: it
+  // evaluates the derivative along the dual's free directions (the null space of the positive-weight
+  // wrenches) and reports a degenerate VLP only if that is not ~0.
+  bool dual_nonunique = false;
+  int positive_count = 0;
+  std::array<int, 7> positive{};  // columns with positive weight (their null space gives the free directions)
 };
 
 struct VlpBatch {
@@ -104,7 +117,8 @@ struct VlpBatch {
   Eigen::MatrixXd theta_all;       // (n_s K) x n_f: theta_ijk at row k*n_s + j (for tests/diagnostics)
   RayStatus status = RayStatus::Ok;
   std::string reason;              // why not Ok, or the first degenerate query
-  int degenerate_count = 0;
+  int degenerate_count = 0;        // entries with degenerate = true (ties, non-unique weights)
+  int dual_nonunique_count = 0;    // entries with dual_nonunique = true (resolved by pong_from_vlps)
   long pivots = 0, cold_starts = 0;
 
   VlpEntry& at(int i, int k) { return entries[static_cast<size_t>(i) * K + k]; }

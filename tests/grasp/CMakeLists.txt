@@ -1,1 +1,7 @@
-pong_add_test(grasp_test SOURCES reference_test.cpp LIBS pong_grasp pong_core)
+# Grasp metrics tests (tests grasp/*). Reference values from pong-math.md, GLPK cross-checks, Monte
+# Carlo soundness of L_fc, finite-difference gradient checks, bad input and the `pong grasp eval` CLI.
+pong_add_test(grasp_test
+  SOURCES reference_test.cpp lp_test.cpp gradient_test.cpp input_test.cpp
+  LIBS pong_grasp pong_core)
+# The Monte Carlo soundness run (2000 random grasps) in its own binary so it can run in parallel.
+pong_add_test(grasp_soundness_test SOURCES soundness_test.cpp LIBS pong_grasp)

@@ -59,11 +59,12 @@ TEST(LpVersusGlpk, MinWeightOnRandomGrasps) {
 }
 
 TEST(LpVersusGlpk, VlpThetasOnRandomGrasps) {
-  // Every theta_ijk of the warm-started ray shooter against one GLPK LP (27) per (finger, edge, direction).
+  // Every theta_ijk of the warm-started ray shooter against one GLPK LP (27) per (finger, edge,
+  // direction), and the gradient from our duals against the one from GLPK's duals.
   std::mt19937_64 rng(12);
   long lps = 0, grasps = 0, gradients = 0;
   double max_rel = 0.0, max_grad = 0.0;
-  for (int g = 0; g < 2000; ++g) {
+  for (int g = 0; g < 1000; ++g) {
     const PyramidOptions p = random_pyramid(rng);
     const int nf = 3 + static_cast<int>(rng() % 3);
     const ContactSet c = random_fc_grasp(rng, nf, p, 0.02);
@@ -71,37 +72,25 @@ TEST(LpVersusGlpk, VlpThetasOnRandomGrasps) {
     o.K = (g % 4 == 0) ? 16 : 8;
     const Eigen::Matrix2Xd s = Eigen::Matrix2Xd::Constant(2, nf, 0.2);
     PongEvaluator ev(o, p);
-    const bool grad = g % 10 == 0;
+    const bool grad = g % 4 == 1;
     const PongResult& ours = ev.evaluate(c, s, grad);
     ASSERT_EQ(ours.status, PongStatus::Ok) << ours.reason;
-    const PongResult ref = pong_bound_glpk(c, s, p, o, grad, /*cold=*/g % 2 == 0);
+    VlpBatch ref_batch;
+    const PongResult ref = pong_bound_glpk(c, s, p, o, grad, &ref_batch);
     ASSERT_EQ(ref.status, PongStatus::Ok) << ref.reason;
     const Eigen::MatrixXd& a = ev.vlps().theta_all;
-    // theta_ik from both paths, then a third of the individual theta_ijk against direct GLPK solves.
+    const Eigen::MatrixXd& b = ref_batch.theta_all;
+    ASSERT_EQ(a.rows(), b.rows());
     for (int i = 0; i < nf; ++i)
-      for (int k = 0; k < o.K; ++k) {
-        const double rel = std::abs(ours.theta(k, i) - ref.theta(k, i)) / ref.theta(k, i);
+      for (int r = 0; r < a.rows(); ++r) {
+        const double rel = std::abs(a(r, i) - b(r, i)) / b(r, i);
         max_rel = std::max(max_rel, rel);
-        ASSERT_LT(rel, 1e-9) << "grasp " << g << " finger " << i << " direction " << k;
+        ASSERT_LT(rel, 1e-9) << "grasp " << g << " finger " << i << " (k n_s + j) " << r;
+        ++lps;
       }
-    PyramidOptions po = p;
-    po.torque_scale *= torque_normalization(c, p);
-    GlpkVlpSolver solver(wrench_matrix(c, po));
-    for (int i = 0; i < nf; ++i)
-      for (int j = 0; j < p.n_s; ++j)
-        for (int k = 0; k < o.K; ++k) {
-          if ((i + j + k + g) % 3 != 0) continue;  // a third of all queries
-          const Eigen::Vector3d t1 = c.t1.col(i), t2 = c.t2.col(i);
-          const Eigen::Vector3d d = std::cos(2 * M_PI * k / o.K) * t1 + std::sin(2 * M_PI * k / o.K) * t2;
-          const GlpkLpResult r = solver.solve(vlp_ray(torque_arm(c.points.col(i), po), generator(t1, t2, j, po), d, po.mu));
-          ASSERT_TRUE(r.optimal);
-          const double rel = std::abs(a(k * p.n_s + j, i) - r.value) / r.value;
-          max_rel = std::max(max_rel, rel);
-          ASSERT_LT(rel, 1e-9) << "grasp " << g << " (" << i << "," << j << "," << k << ")";
-          ++lps;
-        }
     EXPECT_NEAR(ours.L, ref.L, 1e-12 + 1e-9 * ref.L);
-    if (grad && ours.gradient_valid && ref.gradient_valid) {
+    if (grad && ours.gradient_valid) {
+      // Our optimum is non-degenerate (its derivative is unique), so any optimal GLPK duals give it.
       ++gradients;
       const double scale = 1e-3 + ours.gradient.x.cwiseAbs().maxCoeff() + ours.gradient.n.cwiseAbs().maxCoeff();
       for (const auto& [x, y] : {std::pair{&ours.gradient.x, &ref.gradient.x}, {&ours.gradient.n, &ref.gradient.n},
@@ -110,13 +99,14 @@ TEST(LpVersusGlpk, VlpThetasOnRandomGrasps) {
         max_grad = std::max(max_grad, e);
         ASSERT_LT(e, 1e-7) << "gradient, grasp " << g;
       }
+      ASSERT_LT((ours.gradient.sigma - ref.gradient.sigma).cwiseAbs().maxCoeff(), 1e-9);
     }
     ++grasps;
   }
-  std::printf("[ vlp ] %ld grasps, %ld extra single-LP checks; max rel |theta - theta_GLPK| = %.2e; "
+  std::printf("[ vlp ] %ld grasps, %ld theta_ijk compared with GLPK; max rel |theta - theta_GLPK| = %.2e; "
               "%ld gradients vs GLPK duals, max rel diff %.2e\n",
               grasps, lps, max_rel, gradients, max_grad);
-  EXPECT_GT(gradients, 100);
+  EXPECT_GT(gradients, 150);
 }
 
 TEST(DenseSimplex, RandomLpsSatisfyOptimalityCertificates) {

@@ -109,7 +109,9 @@ TEST(ReferenceCaseC, PongBoundAndPerFinger) {
     ASSERT_EQ(res.status, PongStatus::Ok) << res.reason;
     EXPECT_DIGITS(res.L, r.L);
     for (int i = 0; i < 4; ++i)
-      if (r.P[i]) EXPECT_DIGITS(res.per_finger[i], r.P[i]);
+      if (r.P[i]) {
+        EXPECT_DIGITS(res.per_finger[i], r.P[i]);
+      }
     // The product of the per-finger values is the bound (eq. 4).
     EXPECT_NEAR(res.L, res.per_finger.prod(), 1e-15);
   }
@@ -144,7 +146,10 @@ TEST(ReferenceCaseC, AnisotropicPolygon) {
 TEST(ReferenceCaseC, FiniteDifferenceFiguresMatchAnalyticGradient) {
   const Eigen::Matrix2Xd s = Eigen::Matrix2Xd::Constant(2, 4, 0.3);
   const PongResult res = pong_bound(case_c(), s, pyr(0.7, 4), pong_opts(8), true);
-  ASSERT_TRUE(res.gradient_valid) << res.gradient_note;
+  ASSERT_TRUE(res.has_gradient);
+  // Some of Case C's rays meet the wrench hull on a ridge (structurally: see vlp.h), so their duals are not
+  // unique, but the derivative along the dual's free directions vanishes: the gradient is unique.
+  EXPECT_TRUE(res.gradient_valid) << res.gradient_note;
   EXPECT_DIGITS(res.gradient.x(0, 0), "-0.39677");
   EXPECT_DIGITS(res.gradient.x(1, 0), "0.33556");
   EXPECT_DIGITS(res.gradient.x(2, 0), "-0.54976");
