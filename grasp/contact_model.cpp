@@ -151,6 +151,7 @@ Matrix6Xd unit_wrench_matrix(const ContactSet& c, const PyramidOptions& o) {
 
 int structural_dependencies(const int* columns, int count, int n_s) {
   // Count per finger without allocating: columns are few (<= n_w), sort-free double loop.
+  if (count <= 3) return 0;
   int total = 0;
   for (int a = 0; a < count; ++a) {
     const int f = columns[a] / n_s;

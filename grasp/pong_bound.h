@@ -56,7 +56,7 @@ struct PongResult {
   bool has_gradient = false;         // a gradient was requested and filled
   bool gradient_valid = false;       // the optimum is non-degenerate: the gradient is the unique derivative
   std::string gradient_note;         // why not valid (degenerate VLP, ...)
-  int degenerate_vlps = 0;
+  int degenerate_vlps = 0;          // VLPs whose optimum is degenerate (classified only with a gradient)
   ContactGradient gradient;          // dL/dx_i, dL/dn_i, dL/dt1_i, dL/dt2_i, dL/dsigma_i
   long lp_pivots = 0;                // dual simplex pivots in the VLP batch (diagnostics)
   long lp_cold_starts = 0;           // VLPs solved from scratch

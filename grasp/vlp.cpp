@@ -52,8 +52,7 @@ bool RayShooter::cold_start(const Vector6d& z) {
 
 void RayShooter::pivot(int r, int q, const Vector6d& u) {
   // Dual simplex step: column q enters in row r (u = B^-1 W_q, u[r] = row r . W_q < 0).
-  const double td = d_[q] / u[r];
-  row_.noalias() = (Binv_.row(r) * W_).transpose();
+  const double td = d_[q] / u[r];  // row_ holds row r of B^-1 W (set by shoot)
   d_ -= td * row_;
   y_ += td * Binv_.row(r).transpose();
   Binv_.row(r) /= u[r];
@@ -88,9 +87,10 @@ RayStatus RayShooter::shoot(const Vector6d& v) {
     // Entering column: ratio test on the reduced costs over the negative entries of row r.
     int q = -1;
     double best = std::numeric_limits<double>::infinity(), best_a = 0.0;
+    row_.noalias() = (Binv_.row(r) * W_).transpose();
     for (int j = 0; j < n_; ++j) {
       if (in_basis_[j]) continue;
-      const double a = Binv_.row(r).dot(W_.col(j));
+      const double a = row_[j];
       if (a >= -1e-12) continue;
       const double ratio = std::max(d_[j], 0.0) / -a;
       if (ratio < best - 1e-15 || (ratio <= best + 1e-15 && -a > best_a)) {
@@ -121,43 +121,37 @@ RayStatus RayShooter::shoot(const Vector6d& v) {
   const double gauge = xB_.sum();
   if (!(gauge > 0.0) || !std::isfinite(gauge)) return RayStatus::Failed;
   theta_ = 1.0 / gauge;
-  classify_degeneracy(z, gauge);
   return RayStatus::Ok;
 }
 
-void RayShooter::classify_degeneracy(const Vector6d& z, double gauge) {
+void RayShooter::classify(const std::array<int, 6>& basis, const Vector6d& xB, const Eigen::VectorXd& d,
+                          const Vector6d& z) {
+  degenerate_ = dual_nonunique_ = false;
+  degeneracy_ = "";
+  const double gauge = xB.sum();
   // The wrenches on the facet hyperplane y.w = 1: the basis and the non-basic ones with ~0 reduced cost.
   face_.clear();
-  for (int r = 0; r < 6; ++r) face_.push_back(basis_[r]);
+  on_face_.assign(n_, 0);
+  for (int r = 0; r < 6; ++r) {
+    face_.push_back(basis[r]);
+    on_face_[basis[r]] = 1;
+  }
   for (int j = 0; j < n_; ++j)
-    if (!in_basis_[j] && d_[j] <= deg_tol_) face_.push_back(j);
+    if (!on_face_[j] && d[j] <= deg_tol_) face_.push_back(j);
   const int nf = static_cast<int>(face_.size());
-  if (nf - 6 > structural_dependencies(face_.data(), nf, n_s_)) {
+  if (nf > 6 && nf - 6 > structural_dependencies(face_.data(), nf, n_s_)) {
     degenerate_ = true;
     degeneracy_ = "more than 6 independent wrenches on the facet hit by the ray (non-unique weights)";
     return;
   }
   positive_.clear();
   for (int r = 0; r < 6; ++r)
-    if (xB_[r] > deg_tol_ * gauge) positive_.push_back(basis_[r]);
-  if (xB_.minCoeff() > deg_tol_ * gauge) return;
-  // A basic weight is ~0. If the facet has extra (structural) wrenches the hit point may still be in
-  // its relative interior: max t s.t. W_F b = z, b >= t (b = t 1 + c, c >= 0). t > 0 <=> relative
-  // interior <=> the facet normal y is the unique dual.
-  if (nf > 6) {
-    A_.resize(6, nf + 1);
-    for (int a = 0; a < nf; ++a) A_.col(a) = W_.col(face_[a]);
-    A_.col(nf) = A_.leftCols(nf).rowwise().sum();
-    c_.setZero(nf + 1);
-    c_[nf] = -1.0;
-    LpOptions o;
-    o.degeneracy_tol = deg_tol_;
-    const LpSolution& s = lp_.solve(A_, z, c_, o);
-    if (s.status == LpStatus::Optimal && s.x[nf] > deg_tol_ * gauge) {
-      positive_.assign(face_.begin(), face_.end());
-      return;
-    }
-  }
+    if (xB[r] > deg_tol_ * gauge) positive_.push_back(basis[r]);
+  if (xB.minCoeff() > deg_tol_ * gauge) return;
+  // A basic weight is ~0: the hit point may lie on a lower-dimensional face, where y is not unique
+  // (or, on a non-simplicial facet, only this basis is degenerate). pong_from_vlps decides whether the
+  // derivative depends on the choice of y (it evaluates it along the null space of the positive columns),
+  // which is cheaper than an LP here and conservative.
   dual_nonunique_ = true;
   degeneracy_ = "ray meets the wrench hull on a lower-dimensional face (non-unique duals)";
 }
@@ -175,7 +169,7 @@ void VlpBatch::resize(int nf, int ns, int k) {
 }
 
 void solve_vlps(const ContactSet& c, const PyramidOptions& o, const Matrix6Xd& W, int K, double deg_tol,
-                double tie_tol, RayShooter& shooter, VlpBatch& out) {
+                double tie_tol, RayShooter& shooter, VlpBatch& out, bool classify) {
   const int nf = c.size(), ns = o.n_s;
   out.resize(nf, ns, K);
   shooter.reset(W, ns, deg_tol);
@@ -189,6 +183,7 @@ void solve_vlps(const ContactSet& c, const PyramidOptions& o, const Matrix6Xd& W
     cj[j] = std::cos(generator_angle(j, o));
     sj[j] = std::sin(generator_angle(j, o));
   }
+  thread_local Eigen::VectorXd best_d;
   for (int i = 0; i < nf; ++i) {
     const Eigen::Vector3d r = torque_arm(c.points.col(i), o);
     const Eigen::Vector3d t1 = c.t1.col(i), t2 = c.t2.col(i);
@@ -196,10 +191,10 @@ void solve_vlps(const ContactSet& c, const PyramidOptions& o, const Matrix6Xd& W
       VlpEntry& e = out.at(i, k);
       e.theta = std::numeric_limits<double>::infinity();
       e.runner_up = std::numeric_limits<double>::infinity();
-    }
-    for (int j = 0; j < ns; ++j) {
-      const Eigen::Vector3d g = cj[j] * t1 + sj[j] * t2;
-      for (int k = 0; k < K; ++k) {
+      const Eigen::Vector3d d = ck[k] * t1 + sk[k] * t2;
+      std::array<int, 6> best_basis{};
+      Vector6d best_xB = Vector6d::Zero(), best_z = Vector6d::Zero();
+      for (int j = 0; j < ns; ++j) {
         // Rays of edges with the same sin(phi_k - phi_j) are identical: reuse the first one's theta.
         const double key = sk[k] * cj[j] - ck[k] * sj[j];
         int dup = -1;
@@ -209,8 +204,9 @@ void solve_vlps(const ContactSet& c, const PyramidOptions& o, const Matrix6Xd& W
           out.theta_all(k * ns + j, i) = out.theta_all(k * ns + dup, i);
           continue;
         }
-        const Eigen::Vector3d d = ck[k] * t1 + sk[k] * t2;
-        const RayStatus st = shooter.shoot(vlp_ray(r, g, d, o.mu));
+        const Eigen::Vector3d g = cj[j] * t1 + sj[j] * t2;
+        const Vector6d v = vlp_ray(r, g, d, o.mu);
+        const RayStatus st = shooter.shoot(v);
         if (st != RayStatus::Ok) {
           out.status = st;
           out.reason = std::string(st == RayStatus::Infeasible ? "VLP infeasible" : "VLP solver failed") +
@@ -222,7 +218,6 @@ void solve_vlps(const ContactSet& c, const PyramidOptions& o, const Matrix6Xd& W
         }
         const double th = shooter.theta();
         out.theta_all(k * ns + j, i) = th;
-        VlpEntry& e = out.at(i, k);
         if (th < e.theta) {
           e.runner_up = e.theta;
           e.theta = th;
@@ -234,14 +229,24 @@ void solve_vlps(const ContactSet& c, const PyramidOptions& o, const Matrix6Xd& W
             e.idx[b] = shooter.basis()[b];
             e.alpha[b] = th * shooter.weights()[b];
           }
-          e.degenerate = shooter.degenerate();
-          e.dual_nonunique = shooter.dual_nonunique();
-          e.positive_count = 0;
-          for (int col : shooter.positive_support())
-            if (e.positive_count < 7) e.positive[e.positive_count++] = col;
+          if (classify) {
+            best_basis = shooter.basis();
+            best_xB = shooter.weights();
+            best_d = shooter.reduced_costs();
+            best_z = -v;
+          }
         } else if (th < e.runner_up) {
           e.runner_up = th;
         }
+      }
+      e.degenerate = e.dual_nonunique = false;
+      e.positive_count = 0;
+      if (classify) {
+        shooter.classify(best_basis, best_xB, best_d, best_z);
+        e.degenerate = shooter.degenerate();
+        e.dual_nonunique = shooter.dual_nonunique();
+        for (int col : shooter.positive_support())
+          if (e.positive_count < 7) e.positive[e.positive_count++] = col;
       }
     }
   }

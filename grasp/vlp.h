@@ -53,9 +53,14 @@ class RayShooter {
   const Vector6d& y() const { return y_; }
   const std::array<int, 6>& basis() const { return basis_; }
   const Vector6d& weights() const { return xB_; }  // gauge weights a_B (sum 1/theta)
-  bool degenerate() const { return degenerate_; }        // weights not unique beyond structure
-  bool dual_nonunique() const { return dual_nonunique_; }  // hit point on a ridge: y not unique
-  // Columns with strictly positive weight in the representation found (valid after shoot()).
+  const Eigen::VectorXd& reduced_costs() const { return d_; }  // 1 - W_j . y
+  // Degeneracy of the optimum described by (basis, weights, reduced costs) for the query z = -v, e.g. a
+  // state saved after shoot(): sets degenerate() (weights not unique beyond structure), dual_nonunique()
+  // (hit point on a lower-dimensional face: y not unique) and positive_support().
+  void classify(const std::array<int, 6>& basis, const Vector6d& weights, const Eigen::VectorXd& reduced_costs,
+                const Vector6d& z);
+  bool degenerate() const { return degenerate_; }
+  bool dual_nonunique() const { return dual_nonunique_; }
   const std::vector<int>& positive_support() const { return positive_; }
   const char* degeneracy() const { return degeneracy_; }
   long pivots() const { return total_pivots_; }     // dual simplex pivots since reset
@@ -63,7 +68,7 @@ class RayShooter {
 
  private:
   bool cold_start(const Vector6d& z);
-  void classify_degeneracy(const Vector6d& z, double gauge);
+  std::vector<char> on_face_;
   void refactor();
   void pivot(int r, int q, const Vector6d& u);
 
@@ -134,11 +139,14 @@ inline Vector6d vlp_ray(const Eigen::Vector3d& r, const Eigen::Vector3d& g, cons
   return v;
 }
 
-// Solves all n_f n_s K VLPs with the warm-started RayShooter. W is the mean wrench matrix built with
+// Solves all n_f n_s K VLPs with the warm-started RayShooter (for each finger, direction by direction,
+// the distinct rays of the edges one after the other, so consecutive rays are close). With classify,
+// the optimum of each active entry (the minimising edge of eq. 26) is classified for degeneracy (needed
+// for a gradient); ties in eq. 26 are always detected. W is the mean wrench matrix built with
 // `pyramid` (its torque scale must match). 0 must be in the interior of conv(W).
 // Queries whose theta values for two edges differ by less than tie_tol * theta are flagged as ties.
 // K <= kMaxDirections, pyramid.n_s <= kMaxDirections.
 void solve_vlps(const ContactSet& c, const PyramidOptions& pyramid, const Matrix6Xd& W, int K,
-                double degeneracy_tol, double tie_tol, RayShooter& shooter, VlpBatch& out);
+                double degeneracy_tol, double tie_tol, RayShooter& shooter, VlpBatch& out, bool classify = true);
 
 }  // namespace pong::grasp

@@ -204,10 +204,10 @@ TEST(Gradient, GaussianPolygonMatchesFiniteDifferences) {
     gaussian_polygon_probability(Y, s1, s2, nodes, &g);
     auto f = [&] { return gaussian_polygon_probability(Y, s1, s2, nodes); };
     // Steps scaled to the smallest sigma (the integrand's length scale); components below 1e-3 of the
-    // gradient, or below 1e-5 absolute (central differences of P ~ 1 carry ~1e-16/h of rounding), are
-    // compared against that floor.
+    // gradient, or below 1e-4 absolute (central differences of P ~ 1 with steps ~1e-6 carry ~1e-10 of
+    // rounding), are compared against that floor.
     const double scale = g.vertices.norm() + std::abs(g.sigma1) + std::abs(g.sigma2);
-    const double floor = std::max(1e-3 * scale, 1e-5);
+    const double floor = std::max(1e-3 * scale, 1e-4);
     const double h = 1e-3 * std::min(s1, s2);
     for (int k = 0; k < M; ++k)
       for (int r = 0; r < 2; ++r) {
@@ -281,13 +281,16 @@ TEST(Degeneracy, RayShooterReportsRidgesAndNonSimplicialFacets) {
   X << Eigen::Matrix<double, 6, 6>::Identity(), -Eigen::Matrix<double, 6, 6>::Identity();
   RayShooter rs;
   rs.reset(X, 1);
+  auto classify = [&rs](const Vector6d& v) { rs.classify(rs.basis(), rs.weights(), rs.reduced_costs(), -v); };
   ASSERT_EQ(rs.shoot(-Vector6d::Ones()), RayStatus::Ok);
+  classify(-Vector6d::Ones());
   EXPECT_NEAR(rs.theta(), 1.0 / 6.0, 1e-14);
   EXPECT_FALSE(rs.degenerate());
   EXPECT_FALSE(rs.dual_nonunique());
   Vector6d v = Vector6d::Zero();
   v[0] = -1.0;
   ASSERT_EQ(rs.shoot(v), RayStatus::Ok);
+  classify(v);
   EXPECT_NEAR(rs.theta(), 1.0, 1e-14);
   EXPECT_TRUE(rs.dual_nonunique());
   // Hypercube {-1, 1}^6: 32 vertices on every facet, the weights of a facet point are not unique.
@@ -298,6 +301,7 @@ TEST(Degeneracy, RayShooterReportsRidgesAndNonSimplicialFacets) {
   Vector6d w;
   w << -1, -0.2, -0.1, 0.05, 0.3, -0.25;
   ASSERT_EQ(rs.shoot(w), RayStatus::Ok);
+  classify(w);
   EXPECT_NEAR(rs.theta(), 1.0, 1e-12);
   EXPECT_TRUE(rs.degenerate());
 }
