@@ -25,7 +25,7 @@ TEST(Fit, TinySphereReachesHeldOutPsnr) {
   }(), data.test, 2);
   std::printf("tiny sphere: held-out PSNR %.2f dB, SSIM %.4f, object-only %.2f dB\n", e.psnr, e.ssim, e.psnr_object);
   // Measured 32.7 dB (SSIM 0.96) here; 26 dB leaves room for libm / compiler differences while
-  // failing on a broken gradient or occupancy (the initial field, a uniform fog, gives ~12 dB).
+  // failing on a broken gradient or occupancy.
   EXPECT_GT(e.psnr, 26.0);
   EXPECT_GT(e.ssim, 0.9);
   EXPECT_GT(e.psnr_object, 18.0);

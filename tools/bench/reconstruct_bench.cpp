@@ -115,10 +115,11 @@ int objects(int argc, char** argv) {
     const fs::path cap = work / obj / "capture", fit = work / obj / "fit";
     if (!fs::exists(cap / "transforms.json")) {
       const std::string cmd = std::string(PONG_BINARY) + " capture render " + obj + " --views " + views + " --size " +
-                              size + "x" + size + " -q --out " + cap.string();
+                              size + "x" + size + " -q --out " + cap.string() + " 1>&2";
       if (std::system(cmd.c_str()) != 0) throw Error("bench: failed: " + cmd);
     }
-    const std::string cmd = std::string(PONG_BINARY) + " reconstruct fit " + cap.string() + " --out " + fit.string() + extra;
+    // The child's stdout goes to stderr: stdout carries only this benchmark's JSON.
+    const std::string cmd = std::string(PONG_BINARY) + " reconstruct fit " + cap.string() + " --out " + fit.string() + extra + " 1>&2";
     std::fprintf(stderr, "[bench] %s\n", cmd.c_str());
     if (std::system(cmd.c_str()) != 0) throw Error("bench: failed: " + cmd);
     const JsonReader m = JsonReader::from_file(fit / "metrics.json");
