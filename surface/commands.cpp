@@ -1,0 +1,203 @@
+// `pong surface ...`: thin layer over extract.h, convex_decomposition.h and implicit_surface.h.
+// Errors derived from pong::Error reach tools/pong_main.cpp (one line, exit code per kind).
+#include "surface/commands.h"
+
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "datasets/core/error.h"
+#include "datasets/core/files.h"
+#include "datasets/mesh_check.h"
+#include "datasets/mesh_io.h"
+#include "surface/convex_decomposition.h"
+#include "surface/curvature_sigma.h"
+#include "surface/extract.h"
+
+namespace pong::surface {
+namespace {
+
+struct SigmaArgs {
+  std::string model = "shifted_log";
+  SigmaOptions o;
+  void add(CLI::App* c) {
+    c->add_option("--sigma-model", model, "eq. 12 variant: shifted_log (sigma^2 = log(1 + K|kappa|) + sigma0^2) or paper_log")
+        ->capture_default_str();
+    c->add_option("--k-curv", o.k_curv_m, "K_curv (m)")->capture_default_str();
+    c->add_option("--sigma0", o.sigma0, "prior sigma at zero curvature (shifted_log)")->capture_default_str();
+    c->add_option("--epsilon", o.epsilon, "the paper's epsilon (paper_log)")->capture_default_str();
+  }
+  SigmaOptions get() {
+    SigmaOptions s = o;
+    s.model = parse_sigma_model(model);
+    s.validate();
+    return s;
+  }
+};
+
+double parse_level(const std::string& text) {
+  if (text == "auto") return NAN;
+  try {
+    size_t used = 0;
+    const double v = std::stod(text, &used);
+    if (used != text.size() || !std::isfinite(v)) throw std::invalid_argument(text);
+    return v;
+  } catch (const std::exception&) {
+    throw InputError("--level: '" + text + "' is neither 'auto' nor a number");
+  }
+}
+
+void add_extract(CLI::App& group) {
+  struct Args {
+    std::string input, out, level = "auto", capture;
+    double smoothing = -1, spacing = 0;
+    int64_t faces = 0;
+    bool no_capture = false;
+    SigmaArgs sigma;
+  };
+  auto a = std::make_shared<Args>();
+  auto* c = group.add_subcommand(
+      "extract",
+      "Implicit surface, level, mesh and curvature of a density grid folder or an object (builtin name or folder); "
+      "writes <out>/surface.json, mesh.ply, curvature.ply");
+  c->add_option("input", a->input, "grid folder (grid.json) or object")->required();
+  c->add_option("--out", a->out, "output folder (e.g. runs/x/surface)")->required();
+  c->add_option("--level", a->level, "density level, or auto (silhouettes when a capture with masks is found, else "
+                                     "the largest mean density gradient)")->capture_default_str();
+  c->add_option("--smoothing", a->smoothing, "Gaussian smoothing of the density (m); -1 = 1.5 voxels")->capture_default_str();
+  c->add_option("--faces", a->faces, "simplify the mesh to about N triangles (0 = no simplification)")->capture_default_str();
+  c->add_option("--capture", a->capture, "capture for silhouette level selection (default: <grid>/../capture)");
+  c->add_flag("--no-capture", a->no_capture, "never use silhouettes");
+  c->add_option("--sdf-spacing", a->spacing, "objects: SDF grid spacing (m; 0 = diagonal / 160)");
+  a->sigma.add(c);
+  c->callback([a] {
+    ExtractOptions o;
+    const double l = parse_level(a->level);
+    if (!std::isnan(l)) o.level = l;
+    o.smoothing_m = a->smoothing;
+    o.target_faces = a->faces;
+    o.capture = a->capture;
+    o.use_capture = !a->no_capture;
+    o.object_spacing_m = a->spacing;
+    o.sigma = a->sigma.get();
+    const ExtractResult r = extract_surface(a->input, a->out, o);
+    const Json& s = r.summary;
+    std::printf("surface: %s\n", s["description"].get<std::string>().c_str());
+    std::printf("level: %.6g (%s) - %s\n", s["level"]["value"].get<double>(), s["level"]["method"].get<std::string>().c_str(),
+                s["level"]["reason"].get<std::string>().c_str());
+    std::printf("mesh: %lld triangles, %lld vertices, watertight %s, %.2f s in all -> %s\n",
+                static_cast<long long>(s["mesh"]["faces"].get<int64_t>()), static_cast<long long>(s["mesh"]["vertices"].get<int64_t>()),
+                s["mesh"]["watertight"].get<bool>() ? "yes" : "no", s["seconds"].get<double>(), a->out.c_str());
+  });
+}
+
+void add_decompose(CLI::App& group) {
+  struct Args {
+    std::string mesh, out;
+    int pieces = 16, hull_vertices = 64;
+    double concavity = 0.2;
+  };
+  auto a = std::make_shared<Args>();
+  auto* c = group.add_subcommand("decompose",
+                                 "Approximate convex decomposition of a closed mesh (HACD baseline); writes "
+                                 "<out>/hull_XX.obj and .stl and decomposition.json with excess volume, coverage, time");
+  c->add_option("mesh", a->mesh, "closed mesh file (PLY, OBJ, STL, ...) or a surface folder (its mesh.ply)")->required();
+  c->add_option("--out", a->out, "output folder (e.g. runs/x/surface/hulls)")->required();
+  c->add_option("--pieces", a->pieces, "at most N convex pieces")->capture_default_str();
+  c->add_option("--hull-vertices", a->hull_vertices, "at most this many vertices per piece")->capture_default_str();
+  c->add_option("--concavity", a->concavity, "HACD concavity threshold (fraction of the diagonal)")->capture_default_str();
+  c->callback([a] {
+    if (a->pieces < 1) throw InputError("--pieces: must be at least 1 (got " + std::to_string(a->pieces) + ")");
+    fs::path mp = a->mesh;
+    if (fs::is_directory(mp)) mp /= "mesh.ply";
+    require_file(mp, "mesh");
+    const TriangleMesh mesh = datasets::read_mesh(mp);
+    datasets::require_watertight(mesh, mp.string());
+    DecompositionOptions o;
+    o.max_pieces = a->pieces;
+    o.max_hull_vertices = a->hull_vertices;
+    o.hacd_concavity = a->concavity;
+    double secs = 0;
+    const auto pieces = decompose_hacd(mesh, o, &secs);
+    DecompositionMetrics m = decomposition_metrics(mesh, pieces);
+    m.seconds = secs;
+    Json j = m.to_json();
+    j["method"] = "hacd";
+    j["input"] = fs::absolute(mp).string();
+    j["input_triangles"] = mesh.num_faces();
+    j["options"] = {{"max_pieces", o.max_pieces}, {"max_hull_vertices", o.max_hull_vertices}, {"concavity", o.hacd_concavity}};
+    Json files = Json::array();
+    StagingDir stage(a->out);
+    for (size_t i = 0; i < pieces.size(); ++i) {
+      char name[32];
+      std::snprintf(name, sizeof name, "hull_%02zu", i);
+      datasets::write_obj(pieces[i].mesh, stage.path() / (std::string(name) + ".obj"));
+      datasets::write_stl(pieces[i].mesh, stage.path() / (std::string(name) + ".stl"));
+      files.push_back({{"obj", std::string(name) + ".obj"}, {"stl", std::string(name) + ".stl"},
+                       {"vertices", pieces[i].mesh.num_vertices()}, {"volume_m3", pieces[i].volume_m3}});
+    }
+    j["hulls"] = files;
+    write_json_atomic(stage.path() / "decomposition.json", j);
+    stage.commit();
+    std::printf("%zu pieces in %.2f s: excess volume %.2f%%, missing %.2f%%, mesh surface uncovered up to %.3f%% of the "
+                "diagonal, piece surface outside up to %.3f%% -> %s\n",
+                pieces.size(), secs, 100 * m.excess_volume, 100 * m.missing_volume, m.uncovered_pct, m.outside_pct,
+                a->out.c_str());
+  });
+}
+
+void add_query(CLI::App& group) {
+  struct Args {
+    std::string surface, level = "auto";
+    std::vector<double> x;
+    SigmaArgs sigma;
+  };
+  auto a = std::make_shared<Args>();
+  auto* c = group.add_subcommand("query", "Value, gradient, Hessian, normal, curvatures and eq. 12 sigmas at a point (JSON)");
+  c->add_option("surface", a->surface, "surface folder, grid folder or object")->required();
+  c->add_option("xyz", a->x, "point (m, object frame)")->required()->expected(3);
+  c->add_option("--level", a->level, "for a grid folder: density level or auto")->capture_default_str();
+  a->sigma.add(c);
+  c->callback([a] {
+    ExtractOptions o;
+    const double l = parse_level(a->level);
+    if (!std::isnan(l)) o.level = l;
+    const SigmaOptions so = a->sigma.get();
+    Json summary;
+    const auto s = load_surface(a->surface, o, &summary);
+    const Eigen::Vector3d x(a->x[0], a->x[1], a->x[2]);
+    const SurfacePoint p = s->point(x);
+    const ContactUncertainty u = contact_uncertainty(p.curvature, so);
+    Json j;
+    j["x"] = to_json_vector(x);
+    j["value"] = p.value;
+    j["gradient"] = to_json_vector(p.gradient);
+    j["hessian"] = to_json(p.hessian);
+    j["normal"] = to_json_vector(p.normal());
+    j["kappa1"] = p.curvature.kappa1;
+    j["kappa2"] = p.curvature.kappa2;
+    j["dir1"] = to_json_vector(p.curvature.dir1);
+    j["dir2"] = to_json_vector(p.curvature.dir2);
+    j["t1"] = to_json_vector(p.curvature.t1);
+    j["t2"] = to_json_vector(p.curvature.t2);
+    j["umbilic"] = p.curvature.umbilic;
+    j["sigma1"] = u.sigma1;
+    j["sigma2"] = u.sigma2;
+    j["sigma_model"] = sigma_model_name(so.model);
+    j["level"] = summary["level"]["value"];
+    j["surface"] = summary["description"];
+    std::printf("%s\n", j.dump(2).c_str());
+  });
+}
+
+}  // namespace
+
+void add_commands(CLI::App& app) {
+  auto* group = app.add_subcommand("surface", "Implicit surface, curvature, mesh and convex decomposition: extract, decompose, query");
+  group->require_subcommand(1);
+  add_extract(*group);
+  add_decompose(*group);
+  add_query(*group);
+}
+
+}  // namespace pong::surface

@@ -1,0 +1,178 @@
+#include "surface/extract.h"
+
+#include <chrono>
+#include <cstdio>
+
+#include "capture/transforms.h"
+#include "datasets/core/error.h"
+#include "datasets/core/files.h"
+#include "datasets/mesh_check.h"
+#include "datasets/mesh_io.h"
+#include "datasets/mesher.h"
+#include "datasets/object.h"
+#include "reconstruct/grid_io.h"
+#include "surface/density_surface.h"
+#include "surface/mesh_sdf_surface.h"
+
+namespace pong::surface {
+
+namespace {
+
+bool is_grid(const fs::path& p) {
+  return (fs::is_directory(p) && fs::exists(p / "grid.json")) || (p.filename() == "grid.json" && fs::exists(p));
+}
+bool is_surface(const fs::path& p) {
+  return (fs::is_directory(p) && fs::exists(p / "surface.json")) || (p.filename() == "surface.json" && fs::exists(p));
+}
+fs::path grid_dir(const fs::path& p) { return fs::is_directory(p) ? p : p.parent_path(); }
+
+struct Built {
+  std::unique_ptr<ImplicitSurface> surface;
+  Json summary;
+  const ScalarGrid* density = nullptr;  // for density grids: the smoothed samples
+  double level = 0;
+  const TriangleMesh* object_mesh = nullptr;
+  datasets::Object object;
+};
+
+Built build(const std::string& input, const ExtractOptions& o) {
+  Built b;
+  const fs::path path(input);
+  b.summary["format"] = "pong.surface";
+  b.summary["version"] = 1;
+  b.summary["sign_convention"] = "s < 0 inside, s > 0 outside; outward normal grad s / |grad s|; kappa > 0 convex";
+  if (is_grid(path)) {
+    const reconstruct::GridFile gf = reconstruct::read_grid(path);
+    ScalarGrid samples = density_samples(gf.grid, gf.metres_per_unit, (grid_dir(path) / "grid.npy").string().c_str());
+    const double smoothing = resolve_smoothing(o.smoothing_m, samples);
+    ScalarGrid smoothed = gaussian_smoothed(samples, smoothing);
+    LevelOptions lo;
+    lo.user_level = o.level;
+    std::optional<capture::Capture> cap;
+    std::string capture_note;
+    if (!o.level && o.use_capture) {
+      fs::path cp = o.capture;
+      const bool explicit_capture = !cp.empty();
+      if (cp.empty()) cp = grid_dir(path).parent_path() / "capture";
+      if (explicit_capture || fs::exists(cp / "transforms.json")) {
+        try {
+          cap = capture::read_capture(cp);
+          lo.capture = &*cap;
+        } catch (const Error& e) {
+          if (explicit_capture) throw;
+          capture_note = std::string("capture not used: ") + e.what();
+        }
+      }
+    }
+    LevelChoice choice;
+    try {
+      choice = select_level(smoothed, lo);
+    } catch (const InputError& e) {
+      if (lo.capture && !o.capture.empty()) throw;
+      if (!lo.capture) throw;
+      capture_note = std::string("silhouettes not used: ") + e.what();
+      lo.capture = nullptr;
+      choice = select_level(smoothed, lo);
+    }
+    auto ds = std::make_unique<DensitySurface>(smoothed, choice.level, smoothing, true);
+    b.summary["source"] = {{"kind", "density_grid"}, {"path", fs::absolute(grid_dir(path)).string()},
+                           {"dims", {gf.grid.dims.x(), gf.grid.dims.y(), gf.grid.dims.z()}},
+                           {"voxel_m", gf.grid.voxel * gf.metres_per_unit}, {"metres_per_unit", gf.metres_per_unit}};
+    b.summary["level"] = choice.to_json();
+    if (!capture_note.empty()) b.summary["level"]["note"] = capture_note;
+    b.summary["smoothing_m"] = smoothing;
+    b.summary["gradient_scale"] = ds->gradient_scale();
+    b.summary["function"] = "s(x) = (level - rho_smoothed(x)) / gradient_scale, tricubic natural B-spline";
+    b.level = choice.level;
+    b.surface = std::move(ds);
+    b.density = &static_cast<DensitySurface*>(b.surface.get())->smoothed_density();
+  } else {
+    datasets::BuiltinOptions bo;
+    b.object = datasets::resolve_object(input, bo);
+    MeshSdfOptions mo;
+    mo.spacing_m = o.object_spacing_m;
+    auto ms = std::make_unique<MeshSdfSurface>(b.object.mesh, mo);
+    b.summary["source"] = {{"kind", "object"}, {"name", b.object.name}, {"spec", input},
+                           {"triangles", b.object.mesh.num_faces()}};
+    b.summary["level"] = {{"value", 0.0}, {"method", "ground_truth"}, {"reason", "signed distance of the object's mesh: level 0"}};
+    b.summary["smoothing_m"] = 0.0;
+    b.summary["sdf_spacing_m"] = ms->samples().spacing;
+    b.summary["function"] = "s(x) = signed distance of the mesh sampled on a grid (narrow band), tricubic natural B-spline";
+    b.surface = std::move(ms);
+    b.object_mesh = &b.object.mesh;
+  }
+  b.summary["description"] = b.surface->description();
+  return b;
+}
+
+}  // namespace
+
+std::unique_ptr<ImplicitSurface> load_surface(const std::string& spec, const ExtractOptions& options, Json* summary) {
+  const fs::path p(spec);
+  ExtractOptions o = options;
+  std::string source = spec;
+  if (is_surface(p)) {
+    const fs::path file = fs::is_directory(p) ? p / "surface.json" : p;
+    const JsonReader r = JsonReader::from_file(file);
+    const JsonReader src = r.at("source");
+    const std::string kind = src.at("kind").string();
+    if (kind == "density_grid") {
+      source = src.at("path").string();
+      o.level = r.at("level").at("value").number();
+      o.smoothing_m = r.at("smoothing_m").number();
+    } else if (kind == "object") {
+      source = src.at("spec").string();
+      if (auto s = r.find("sdf_spacing_m")) o.object_spacing_m = s->number();
+    } else {
+      r.at("source").at("kind").fail("unknown kind '" + kind + "'");
+    }
+  }
+  Built b = build(source, o);
+  if (summary) *summary = b.summary;
+  return std::move(b.surface);
+}
+
+ExtractResult extract_surface(const std::string& input, const fs::path& out_dir, const ExtractOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  o.sigma.validate();
+  if (o.target_faces < 0) throw InputError("--faces must be >= 0");
+  Built b = build(input, o);
+  MeshOptions mo;
+  mo.target_faces = o.target_faces;
+  MeshStats st;
+  TriangleMesh mesh;
+  if (b.density) {
+    mesh = extract_mesh(*b.density, b.level, true, mo, b.surface.get(), &st);
+  } else {
+    mesh = o.target_faces > 0 ? datasets::decimate_mesh(*b.object_mesh, o.target_faces) : *b.object_mesh;
+    mesh.colors.resize(0, 3);
+    mesh.vertex_scalars.clear();
+    datasets::require_watertight(mesh, "object mesh after simplification");
+    st.faces = mesh.num_faces();
+    st.vertices = mesh.num_vertices();
+    st.watertight = true;
+  }
+  TriangleMesh curv = mesh;
+  add_curvature_scalars(curv, *b.surface, o.sigma);
+  b.summary["mesh"] = {{"file", "mesh.ply"}, {"curvature_file", "curvature.ply"},
+                       {"faces", st.faces}, {"vertices", st.vertices}, {"watertight", st.watertight},
+                       {"contour_faces", st.contour_faces}, {"components", st.components},
+                       {"removed_faces", st.removed_faces}, {"target_faces", o.target_faces},
+                       {"volume_m3", datasets::mesh_volume(mesh)}, {"area_m2", datasets::mesh_area(mesh)},
+                       {"seconds", {{"contour", st.seconds_contour}, {"clean", st.seconds_clean},
+                                    {"decimate", st.seconds_decimate}, {"check", st.seconds_check}}}};
+  b.summary["sigma"] = {{"model", sigma_model_name(o.sigma.model)}, {"k_curv_m", o.sigma.k_curv_m},
+                        {"sigma0", o.sigma.sigma0}, {"epsilon", o.sigma.epsilon}, {"sigma_min", o.sigma.sigma_min}};
+  b.summary["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  StagingDir stage(out_dir);
+  datasets::write_ply(mesh, stage.path() / "mesh.ply");
+  datasets::write_ply(curv, stage.path() / "curvature.ply");
+  write_json_atomic(stage.path() / "surface.json", b.summary);
+  stage.commit();
+  ExtractResult res;
+  res.summary = b.summary;
+  res.surface = std::move(b.surface);
+  return res;
+}
+
+}  // namespace pong::surface

@@ -1,0 +1,54 @@
+// The surface stage as a whole: from a density grid folder (reconstruct/grid_io.h) or a dataset
+// object (a builtin name or an object folder) to the run directory's surface/ folder
+// (/work/shared/design/pipeline.md):
+//   surface.json    format "pong.surface" v1: the source, the level and how it was chosen
+//                   (LevelChoice::to_json), the smoothing, the normalisation g_ref, the sign
+//                   convention, the mesh statistics and the eq. 12 options used for curvature.ply
+//   mesh.ply        the cleaned, watertight, outward mesh (marching cubes; for an object: its own mesh,
+//                   decimated to --faces when asked)
+//   curvature.ply   the same mesh with per-vertex kappa1, kappa2, mean/gaussian curvature,
+//                   sigma1, sigma2, s (marching_cubes.h)
+// The folder is written through a StagingDir: on any error nothing (or the earlier folder) remains.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "datasets/core/json_io.h"
+#include "surface/curvature_sigma.h"
+#include "surface/implicit_surface.h"
+#include "surface/level_selection.h"
+#include "surface/marching_cubes.h"
+
+namespace pong::surface {
+
+namespace fs = std::filesystem;
+
+struct ExtractOptions {
+  std::optional<double> level;     // unset: automatic (silhouettes when a capture with masks is found)
+  double smoothing_m = -1;         // density smoothing (m); < 0: 1.5 voxels
+  int64_t target_faces = 0;        // mesh simplification; 0: keep the marching-cubes resolution
+  fs::path capture;                // capture for silhouettes; empty: <grid dir>/../capture if present
+  bool use_capture = true;         // false: never use silhouettes
+  double object_spacing_m = 0;     // objects: SDF grid spacing (0: diagonal / 160)
+  SigmaOptions sigma;
+};
+
+struct ExtractResult {
+  Json summary;                    // the surface.json content
+  std::unique_ptr<ImplicitSurface> surface;
+};
+
+// Throws InputError / IoError naming the input for a missing or bad grid / object, no surface at
+// the level, NaNs; NumericalError when the mesh cannot be made watertight.
+ExtractResult extract_surface(const std::string& input, const fs::path& out_dir, const ExtractOptions& options);
+
+// An implicit surface from: a surface folder (or its surface.json; rebuilt from its source with its
+// recorded level and smoothing), a density grid folder (automatic level unless `level`), or an
+// object (builtin name or folder; ground-truth SDF). `summary` receives what was chosen.
+std::unique_ptr<ImplicitSurface> load_surface(const std::string& spec, const ExtractOptions& options = {},
+                                              Json* summary = nullptr);
+
+}  // namespace pong::surface

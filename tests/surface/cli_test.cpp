@@ -1,0 +1,91 @@
+// End to end through the `pong` binary: a density grid in a run folder -> surface extract (automatic
+// level, reported) -> query -> decompose; bad inputs give one-line errors and no output folder.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "datasets/core/json_io.h"
+#include "reconstruct/grid_io.h"
+#include "surface_fixtures.h"
+
+using namespace pong;
+using namespace pong::surface::testing;
+namespace fs = std::filesystem;
+
+namespace {
+struct CmdResult {
+  int code;
+  std::string out;
+};
+CmdResult run_pong(const std::string& args) {
+  const std::string cmd = std::string(PONG_BINARY) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+  const int st = pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+int lines(const std::string& s) { return int(std::count(s.begin(), s.end(), '\n')); }
+}  // namespace
+
+TEST(SurfaceCli, ExtractQueryDecompose) {
+  const fs::path dir = temp_dir("cli");
+  reconstruct::GridFile gf;
+  gf.grid = density_grid([](const Eigen::Vector3d& x) { return sphere_sdf(x, 0.05); }, 0.08, 48);
+  reconstruct::write_grid(dir / "run" / "reconstruct", gf);
+  const fs::path out = dir / "run" / "surface";
+
+  CmdResult r = run_pong("surface extract " + (dir / "run" / "reconstruct").string() + " --out " + out.string() + " --faces 400");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const JsonReader j = JsonReader::from_file(out / "surface.json");
+  EXPECT_EQ(j.at("level").at("method").string(), "gradient");  // no capture in this run folder
+  EXPECT_GT(j.at("level").at("value").number(), 0);
+  EXPECT_TRUE(j.at("mesh").at("watertight").boolean());
+  EXPECT_TRUE(fs::exists(out / "mesh.ply"));
+  EXPECT_TRUE(fs::exists(out / "curvature.ply"));
+
+  r = run_pong("surface query " + out.string() + " 0.05 0 0");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const JsonReader q = JsonReader::from_string(r.out, "query output");
+  EXPECT_NEAR(q.at("value").number(), 0, 1e-3);
+  EXPECT_NEAR(q.at("kappa1").number(), 20, 2.0);  // 48 cells: measured 7% (density_surface.h)
+  EXPECT_NEAR(q.at("normal").vector(3)[0], 1, 1e-3);
+
+  r = run_pong("surface decompose " + out.string() + " --out " + (out / "hulls").string() + " --pieces 4");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const JsonReader d = JsonReader::from_file(out / "hulls" / "decomposition.json");
+  EXPECT_GE(d.at("pieces").integer(), 1);
+  EXPECT_TRUE(fs::exists(out / "hulls" / "hull_00.obj"));
+  fs::remove_all(dir);
+}
+
+TEST(SurfaceCli, BadInputsFailWithOneLineAndNoOutput) {
+  const fs::path dir = temp_dir("cli_bad");
+  reconstruct::GridFile gf;
+  gf.grid = density_grid([](const Eigen::Vector3d& x) { return sphere_sdf(x, 0.05); }, 0.08, 16);
+  reconstruct::write_grid(dir / "grid", gf);
+  // A level with no surface.
+  CmdResult r = run_pong("surface extract " + (dir / "grid").string() + " --out " + (dir / "s1").string() + " --level 1e6");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("no surface at density level"), std::string::npos) << r.out;
+  EXPECT_EQ(lines(r.out), 1) << r.out;
+  EXPECT_FALSE(fs::exists(dir / "s1"));
+  // An empty grid: no level crossing.
+  reconstruct::GridFile empty;
+  empty.grid = reconstruct::Grid::covering(Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-0.1), Eigen::Vector3d::Constant(0.1)), 8, 1.0, -5.0f);
+  reconstruct::write_grid(dir / "empty", empty);
+  r = run_pong("surface extract " + (dir / "empty").string() + " --out " + (dir / "s2").string());
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("no level crossing"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir / "s2"));
+  // N = 0 pieces.
+  r = run_pong("surface decompose sphere --out " + (dir / "h").string() + " --pieces 0");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("--pieces"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir / "h"));
+  fs::remove_all(dir);
+}

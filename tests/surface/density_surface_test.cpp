@@ -1,0 +1,186 @@
+// Density-grid and mesh-SDF surfaces against known geometry, level selection, bad grids.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <chrono>
+#include <random>
+
+#include "capture/image.h"
+#include "datasets/core/error.h"
+#include "datasets/object.h"
+#include "surface/density_surface.h"
+#include "surface/level_selection.h"
+#include "surface/mesh_sdf_surface.h"
+#include "surface_fixtures.h"
+
+using namespace pong;
+using namespace pong::surface;
+using namespace pong::surface::testing;
+using Eigen::Vector3d;
+
+namespace {
+std::vector<Vector3d> directions(int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g;
+  std::vector<Vector3d> d;
+  for (int i = 0; i < n; ++i) d.push_back(Vector3d(g(rng), g(rng), g(rng)).normalized());
+  return d;
+}
+}  // namespace
+
+TEST(DensitySurface, RecoversTheSpheresRadiusNormalAndCurvature) {
+  const double r = 0.05;
+  const reconstruct::Grid grid = density_grid([&](const Vector3d& x) { return sphere_sdf(x, r); }, 0.08, 64);
+  const DensitySurface s(grid, 1.0, 50.0);  // half maximum
+  EXPECT_NEAR(s.smoothing_m(), 1.5 * grid.voxel, 1e-12);  // the default
+  // Accuracy measured on this case (density edge sharper than a voxel, radius 20 voxels):
+  // radius 0.29 mm, normal 0.07 deg, curvature 6.8%, |grad s| - 1 6%; limits leave a small margin.
+  for (const Vector3d& d : directions(40, 11)) {
+    const Vector3d x = s.project(r * d, 1e-10);
+    // The blurred sphere's half-maximum level set sits within 0.2 mm of the true radius.
+    EXPECT_NEAR(x.norm(), r, 4e-4);
+    const SurfacePoint p = s.point(x);
+    EXPECT_LT(std::acos(std::min(1.0, p.normal().dot(d))), 0.2 * M_PI / 180);  // < 0.2 degree
+    EXPECT_NEAR(p.curvature.kappa1, 1 / r, 0.08 / r);
+    EXPECT_NEAR(p.curvature.kappa2, 1 / r, 0.08 / r);
+    // Normalised: |grad s| ~ 1 on the surface, so s ~ signed distance nearby.
+    EXPECT_NEAR(p.curvature.gradient_norm, 1, 0.1);
+    EXPECT_NEAR(s.value(x + 0.001 * d), 0.001, 2e-4);
+    EXPECT_LT(s.value(x - 0.001 * d), 0);  // negative inside
+  }
+  // Defined far off the grid: finite value and gradient.
+  double v;
+  Vector3d g;
+  s.evaluate(Vector3d(3, -2, 1), &v, &g, nullptr);
+  EXPECT_TRUE(std::isfinite(v) && g.allFinite());
+  EXPECT_GT(v, 0);
+}
+
+TEST(DensitySurface, LevelWithoutSurfaceAndNaNsAreClearErrors) {
+  const reconstruct::Grid grid = density_grid([](const Vector3d& x) { return sphere_sdf(x); }, 0.08, 16);
+  try {
+    DensitySurface s(grid, 1.0, 1e6);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no surface at density level 1e+06"), std::string::npos) << e.what();
+  }
+  reconstruct::Grid bad = grid;
+  bad.at(3, 4, 5)[0] = NAN;
+  try {
+    DensitySurface s(bad, 1.0, 50.0);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("non-finite raw density"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("(3, 4, 5)"), std::string::npos) << e.what();
+  }
+}
+
+TEST(LevelSelection, GradientCriterionFindsTheHalfMaximumOfABlurredSphere) {
+  const double r = 0.05;
+  const reconstruct::Grid grid = density_grid([&](const Vector3d& x) { return sphere_sdf(x, r); }, 0.08, 64);
+  const ScalarGrid d = gaussian_smoothed(density_samples(grid, 1.0), grid.voxel);
+  const LevelChoice c = select_level(d, {});
+  EXPECT_EQ(c.method, LevelMethod::kGradient);
+  EXPECT_NE(c.reason.find("automatic"), std::string::npos);
+  const DensitySurface s(d, c.level, grid.voxel);
+  EXPECT_NEAR(s.project(Vector3d(r, 0, 0)).norm(), r, 5e-4) << "level " << c.level;
+  // The user's level is kept and reported.
+  LevelOptions user;
+  user.user_level = 20.0;
+  const LevelChoice u = select_level(d, user);
+  EXPECT_EQ(u.method, LevelMethod::kUser);
+  EXPECT_EQ(u.level, 20.0);
+  user.user_level = 1e9;
+  EXPECT_THROW(select_level(d, user), InputError);
+}
+
+TEST(LevelSelection, EmptyGridHasNoLevelCrossing) {
+  ScalarGrid d;
+  d.dims = {8, 8, 8};
+  d.spacing = 0.01;
+  d.values.assign(512, 0.0);
+  try {
+    select_level(d, {});
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no level crossing"), std::string::npos) << e.what();
+  }
+}
+
+TEST(LevelSelection, SilhouettesFindTheMaskedSurfaceWhereTheGradientCriterionDoesNot) {
+  // The density's half maximum sits 2 mm outside the true sphere (whose silhouettes are the masks).
+  const double r = 0.04, shift = 0.002;
+  const reconstruct::Grid grid = density_grid([&](const Vector3d& x) { return sphere_sdf(x, r); }, 0.07, 64, 100, 1e-3, shift);
+  const ScalarGrid d = gaussian_smoothed(density_samples(grid, 1.0), grid.voxel);
+  const auto dir = temp_dir("silhouettes");
+  capture::Capture cap;
+  cap.root = dir;
+  const int W = 160, H = 120;
+  capture::Intrinsics in;
+  in.width = W, in.height = H, in.fx = in.fy = 300, in.cx = W / 2.0, in.cy = H / 2.0;
+  int n = 0;
+  for (const Vector3d& eye_dir : directions(6, 5)) {
+    const Vector3d eye = 0.3 * eye_dir;
+    // Camera looking at the origin (OpenGL axes: -z forward).
+    const Vector3d back = eye.normalized();
+    const Vector3d right = Vector3d::UnitZ().cross(back).normalized(), up = back.cross(right);
+    capture::Frame f;
+    f.intrinsics = in;
+    f.c2w_gl.setIdentity();
+    f.c2w_gl.block<3, 1>(0, 0) = right;
+    f.c2w_gl.block<3, 1>(0, 1) = up;
+    f.c2w_gl.block<3, 1>(0, 2) = back;
+    f.c2w_gl.block<3, 1>(0, 3) = eye;
+    capture::ImageU8 mask(W, H, 1, 0);
+    const Eigen::Matrix4d cv = f.c2w_cv();
+    for (int v = 0; v < H; ++v)
+      for (int u = 0; u < W; ++u) {
+        const Vector3d ray = (cv.block<3, 3>(0, 0) * Vector3d((u + 0.5 - in.cx) / in.fx, (v + 0.5 - in.cy) / in.fy, 1)).normalized();
+        const double b = (eye - eye.dot(ray) * ray).norm();  // closest approach to the centre
+        mask.at(u, v) = b < r ? 255 : 0;
+      }
+    f.mask_path = dir / ("mask_" + std::to_string(n++) + ".png");
+    capture::write_image_atomic(*f.mask_path, mask);
+    cap.frames.push_back(f);
+  }
+  LevelOptions o;
+  o.capture = &cap;
+  o.rays_per_view = W * H;
+  const LevelChoice c = select_level(d, o);
+  EXPECT_EQ(c.method, LevelMethod::kSilhouettes);
+  EXPECT_EQ(c.views_used, 6);
+  EXPECT_GT(c.silhouette_iou, 0.97);
+  const double r_sil = DensitySurface(d, c.level, grid.voxel).project(Vector3d(r, 0, 0)).norm();
+  EXPECT_NEAR(r_sil, r, 6e-4) << "level " << c.level;
+  const LevelChoice g = select_level(d, {});
+  const double r_grad = DensitySurface(d, g.level, grid.voxel).project(Vector3d(r, 0, 0)).norm();
+  EXPECT_GT(r_grad - r, 1.5e-3);  // the gradient criterion alone lands on the density's half maximum
+  std::filesystem::remove_all(dir);
+}
+
+TEST(MeshSdfSurface, MatchesTheExactDistanceAndTheSpheresCurvature) {
+  datasets::BuiltinOptions bo;
+  bo.resolution = 64;  // 38k triangles
+  const datasets::Object sphere = datasets::make_builtin_object("sphere", bo);  // radius 0.05, resting on z = 0
+  const Vector3d c = 0.5 * (sphere.mesh.bbox_min() + sphere.mesh.bbox_max());
+  MeshSdfOptions o;
+  o.spacing_m = 0.003;  // default smoothing: one spacing. Measured: radius 0.19 mm inside, kappa 1.6%, normal 0.03 deg
+  // (without smoothing the facets give 40% curvature errors).
+  const MeshSdfSurface s(sphere.mesh, o);
+  int checked = 0;
+  for (const Vector3d& d : directions(30, 3)) {
+    for (double off : {-0.004, 0.0, 0.003, 0.02}) {
+      const Vector3d x = c + (0.05 + off) * d;
+      EXPECT_NEAR(s.value(x), s.exact_signed_distance(x), 3e-4) << off;
+      ++checked;
+    }
+    const SurfacePoint p = s.point(s.project(c + 0.05 * d));
+    EXPECT_NEAR(p.curvature.kappa1, 20, 0.6);
+    EXPECT_NEAR(p.curvature.kappa2, 20, 0.6);
+    EXPECT_LT(std::acos(std::min(1.0, p.normal().dot(d))), 0.1 * M_PI / 180);
+  }
+  EXPECT_EQ(checked, 120);
+  // Far outside the sampled box: finite and growing.
+  EXPECT_GT(s.value(c + Vector3d(1, 0, 0)), s.value(c + Vector3d(0.5, 0, 0)));
+}
+
