@@ -25,6 +25,8 @@ packages=(
   libceres-dev libnlopt-cxx-dev libglpk-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # real meshes for the import tests (CGAL's bear, elephant, ...; assimp's test models)
+  libcgal-demo assimp-testmodels
   # plots and evaluation glue (run by /usr/bin/python3)
   python3-numpy python3-matplotlib
 )
