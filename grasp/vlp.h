@@ -20,8 +20,9 @@
 // functions of every parameter), so each distinct ray is solved once and such duplicates are not ties.
 //
 // A query is degenerate (theta not differentiable, or its derivative not unique) when
-//  - the ray meets the hull on a lower-dimensional face (y not unique): detected when a basic weight is
-//    ~0 and an LP over the facet's wrenches finds no strictly positive representation of the hit point;
+//  - the ray meets the hull on a lower-dimensional face (y not unique): a basic weight is ~0. This is
+//    often structural and harmless (see VlpEntry::dual_nonunique); pong_from_vlps then checks whether
+//    the derivative along the dual's free directions vanishes;
 //  - the optimal weights are not unique beyond the structural dependencies of each finger's wrenches
 //    (contact_model.h: structural_dependencies): more than 6 + structural wrenches on the facet;
 //  - two edges with different rays tie in eq. 26 (within tie_tol).

@@ -111,7 +111,7 @@ TEST(Gradient, PongBoundMatchesFiniteDifferencesOnRandomGrasps) {
   std::uniform_real_distribution<double> U(0.0, 1.0);
   Worst worst;
   int checked = 0, degenerate = 0, tried = 0;
-  while (checked < 60) {
+  while (checked < 120) {
     ++tried;
     const int ns = (tried % 3 == 0) ? 3 : ((tried % 3 == 1) ? 4 : 6);
     const PyramidOptions p = fd_pyramid(0.4 + 0.6 * U(rng), ns);
@@ -307,19 +307,27 @@ TEST(Degeneracy, RayShooterReportsRidgesAndNonSimplicialFacets) {
 }
 
 TEST(Degeneracy, TiesBetweenDistinctRaysAreReported) {
-  // Mirror-symmetric grasp: fingers placed so that two different edges give the same theta.
-  // Case A's tetrahedral symmetry gives equal thetas for distinct rays; any tie must be flagged unless
-  // the rays coincide, and a flagged entry must not be counted as valid.
-  const Eigen::Matrix2Xd s = Eigen::Matrix2Xd::Constant(2, 4, 0.3);
-  PongEvaluator ev(PongOptions{}, PyramidOptions{});
-  const PongResult& r = ev.evaluate(case_a(), s, true);
-  int ties = 0;
-  for (const VlpEntry& e : ev.vlps().entries)
-    if (e.runner_up - e.theta <= 1e-7 * e.theta) {
-      ++ties;
-      EXPECT_TRUE(e.degenerate);
-    }
-  if (ties > 0) EXPECT_FALSE(r.gradient_valid);
+  // Two edges with different rays whose thetas are within tie_tol of each other make eq. 26's min
+  // non-differentiable. Exact ties are measure-zero on random grasps, so widen tie_tol to 0.9% and
+  // check the report on grasps whose smallest gap falls inside it (and not with the default tolerance).
+  std::mt19937_64 rng(25);
+  PongOptions wide;
+  wide.tie_tol = 0.009;
+  int found = 0;
+  for (int t = 0; t < 200 && found < 5; ++t) {
+    const ContactSet c = random_fc_grasp(rng, 4, PyramidOptions{}, 0.1);
+    const Eigen::Matrix2Xd s = Eigen::Matrix2Xd::Constant(2, 4, 0.2);
+    PongEvaluator ev(PongOptions{}, PyramidOptions{});
+    const PongResult r = ev.evaluate(c, s, true);
+    const double gap = min_tie_gap(ev);
+    if (!(gap > 1e-7 && gap < 0.009) || !r.gradient_valid) continue;
+    ++found;
+    const PongResult w = pong_bound(c, s, PyramidOptions{}, wide, true);
+    EXPECT_FALSE(w.gradient_valid);
+    EXPECT_NE(w.gradient_note.find("tie"), std::string::npos) << w.gradient_note;
+    EXPECT_NEAR(w.L, r.L, 1e-15);  // the value itself is unaffected
+  }
+  EXPECT_EQ(found, 5);
 }
 
 TEST(Degeneracy, NotForceClosureGivesZeroWithReason) {

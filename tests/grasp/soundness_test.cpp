@@ -17,7 +17,7 @@ TEST(Soundness, BoundBelowMonteCarloOnRandomForceClosureGrasps) {
   std::mt19937_64 rng(31);
   std::uniform_real_distribution<double> U(0.0, 1.0);
   constexpr int kGrasps = 2000;
-  constexpr int kSamples = 400;
+  constexpr int kSamples = 1000;
   int violations = 0, informative = 0;
   double worst_margin = -1.0, sum_L = 0.0, sum_p = 0.0;
   for (int g = 0; g < kGrasps; ++g) {
