@@ -118,19 +118,22 @@ TriangleMesh extract_mesh(const ScalarGrid& field, double level, bool inside_gre
     const vtkIdType nv = pd->GetNumberOfPoints();
     mesh.vertices.resize(nv, 3);
     vtkPoints* pts = pd->GetPoints();
-    for (vtkIdType i = 0; i < nv; ++i) {
-      double q[3];
-      pts->GetPoint(i, q);
-      mesh.vertices.row(i) << q[0], q[1], q[2];
-    }
+    tbb::parallel_for(tbb::blocked_range<vtkIdType>(0, nv, 8192), [&](const tbb::blocked_range<vtkIdType>& r) {
+      for (vtkIdType i = r.begin(); i != r.end(); ++i) {
+        double q[3];
+        pts->GetPoint(i, q);
+        mesh.vertices.row(i) << q[0], q[1], q[2];
+      }
+    });
     vtkCellArray* polys = pd->GetPolys();
     mesh.faces.resize(polys->GetNumberOfCells(), 3);
-    auto ids = vtkSmartPointer<vtkIdList>::New();
     Eigen::Index nf = 0;
-    for (vtkIdType c = 0; c < polys->GetNumberOfCells(); ++c) {
-      polys->GetCellAtId(c, ids);
-      if (ids->GetNumberOfIds() != 3) continue;
-      const int a = int(ids->GetId(0)), b = int(ids->GetId(1)), cc = int(ids->GetId(2));
+    vtkIdType npts = 0;
+    const vtkIdType* ids = nullptr;
+    polys->InitTraversal();
+    while (polys->GetNextCell(npts, ids)) {
+      if (npts != 3) continue;
+      const int a = int(ids[0]), b = int(ids[1]), cc = int(ids[2]);
       if (a == b || b == cc || a == cc) continue;
       mesh.faces.row(nf++) << a, b, cc;
     }

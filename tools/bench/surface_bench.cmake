@@ -1,0 +1,7 @@
+# pong_bench_surface: marching cubes + cleaning at 128^3 and 256^3, implicit-surface queries, and the
+# convex decomposition (HACD baseline) with its metrics as counters (Google Benchmark, JSON output):
+#   pong_bench_surface --benchmark_format=json --benchmark_out=surface.json
+if(TARGET pong_surface)
+  add_executable(pong_bench_surface ${CMAKE_CURRENT_LIST_DIR}/surface_bench.cpp)
+  target_link_libraries(pong_bench_surface PRIVATE pong_surface benchmark::benchmark pong_warnings)
+endif()

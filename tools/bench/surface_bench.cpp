@@ -1,0 +1,122 @@
+// Surface-stage benchmarks (see surface_bench.cmake). Inputs are synthetic and deterministic:
+// a density grid of a smooth non-convex blob (a sphere with a bump and a dent), the builtin
+// objects for the decomposition.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <map>
+#include <memory>
+#include <random>
+
+#include "datasets/mesher.h"
+#include "datasets/object.h"
+#include "reconstruct/grid.h"
+#include "surface/convex_decomposition.h"
+#include "surface/density_surface.h"
+#include "surface/marching_cubes.h"
+#include "surface/mesh_sdf_surface.h"
+
+using namespace pong;
+using namespace pong::surface;
+using Eigen::Vector3d;
+
+namespace {
+
+double blob_sdf(const Vector3d& x) {
+  const double s = x.norm() - 0.05;
+  const double bump = (x - Vector3d(0.04, 0, 0.02)).norm() - 0.02;
+  const double dent = (x - Vector3d(-0.05, 0.0, 0.0)).norm() - 0.02;
+  return std::max(std::min(s, bump), -dent);
+}
+
+reconstruct::Grid blob_grid(int cells) {
+  reconstruct::Grid g = reconstruct::Grid::covering(
+      Eigen::AlignedBox3d(Vector3d::Constant(-0.08), Vector3d::Constant(0.08)), cells, 1.0, 0.0f);
+  for (int i = 0; i < g.dims.x(); ++i)
+    for (int j = 0; j < g.dims.y(); ++j)
+      for (int k = 0; k < g.dims.z(); ++k) {
+        const double rho = std::max(100 * reconstruct::sigmoid(-blob_sdf(g.point_position(i, j, k)) / 1e-3), 1e-30);
+        g.at(i, j, k)[0] = float(reconstruct::softplus_inverse(rho));
+      }
+  return g;
+}
+
+const DensitySurface& blob_surface(int cells) {
+  static std::map<int, std::unique_ptr<DensitySurface>> cache;
+  auto& s = cache[cells];
+  if (!s) s = std::make_unique<DensitySurface>(blob_grid(cells), 1.0, 50.0);
+  return *s;
+}
+
+// Marching cubes + cleaning (largest component, Newton projection, orientation); arg 1: with the
+// CGAL watertight check.
+void BM_MarchingCubes(benchmark::State& state) {
+  const int n = int(state.range(0));
+  const DensitySurface& s = blob_surface(n);
+  MeshOptions o;
+  o.check = state.range(1) != 0;
+  MeshStats st;
+  for (auto _ : state) {
+    TriangleMesh m = extract_mesh(s.smoothed_density(), 50.0, true, o, &s, &st);
+    benchmark::DoNotOptimize(m.vertices.data());
+  }
+  state.counters["faces"] = double(st.faces);
+  state.counters["contour_s"] = st.seconds_contour;
+  state.counters["clean_s"] = st.seconds_clean;
+  state.counters["check_s"] = st.seconds_check;
+}
+BENCHMARK(BM_MarchingCubes)->Args({128, 0})->Args({128, 1})->Args({256, 0})->Args({256, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// One query: value + gradient + Hessian (arg 0), or the full SurfacePoint with curvature (arg 1).
+void BM_DensityQuery(benchmark::State& state) {
+  const DensitySurface& s = blob_surface(128);
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> u(-0.06, 0.06);
+  std::vector<Vector3d> xs(4096);
+  for (auto& x : xs) x = Vector3d(u(rng), u(rng), u(rng));
+  size_t i = 0;
+  double v;
+  Vector3d g;
+  Eigen::Matrix3d h;
+  for (auto _ : state) {
+    const Vector3d& x = xs[i++ & 4095];
+    if (state.range(0) == 0) {
+      s.evaluate(x, &v, &g, &h);
+      benchmark::DoNotOptimize(h.data());
+    } else {
+      SurfacePoint p = s.point(x);
+      benchmark::DoNotOptimize(p.curvature.kappa1);
+    }
+  }
+}
+BENCHMARK(BM_DensityQuery)->Arg(0)->Arg(1);
+
+TriangleMesh decimated(const std::string& name, int faces) {
+  datasets::BuiltinOptions bo;
+  bo.resolution = 64;
+  bo.target_faces = faces;
+  return datasets::make_builtin_object(name, bo).mesh;
+}
+
+// HACD with 16 pieces on builtin objects decimated to `faces` triangles; metrics as counters.
+void BM_DecomposeHacd(benchmark::State& state, const std::string& name) {
+  const TriangleMesh mesh = decimated(name, int(state.range(0)));
+  DecompositionOptions o;
+  o.max_pieces = 16;
+  std::vector<ConvexPiece> pieces;
+  double secs = 0;
+  for (auto _ : state) pieces = decompose_hacd(mesh, o, &secs);
+  const DecompositionMetrics m = decomposition_metrics(mesh, pieces);
+  state.counters["triangles"] = double(mesh.num_faces());
+  state.counters["pieces"] = m.pieces;
+  state.counters["excess_volume_pct"] = 100 * m.excess_volume;
+  state.counters["missing_volume_pct"] = 100 * m.missing_volume;
+  state.counters["uncovered_pct_diag"] = m.uncovered_pct;
+  state.counters["outside_pct_diag"] = m.outside_pct;
+}
+BENCHMARK_CAPTURE(BM_DecomposeHacd, teddy_bear, std::string("teddy_bear"))->Arg(1000)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_DecomposeHacd, teacup, std::string("teacup"))->Arg(1000)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
