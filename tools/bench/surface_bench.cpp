@@ -115,7 +115,6 @@ void BM_DecomposeHacd(benchmark::State& state, const std::string& name) {
   state.counters["outside_pct_diag"] = m.outside_pct;
 }
 BENCHMARK_CAPTURE(BM_DecomposeHacd, teddy_bear, std::string("teddy_bear"))->Arg(1000)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_DecomposeHacd, teacup, std::string("teacup"))->Arg(1000)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
 }  // namespace
 
