@@ -5,3 +5,7 @@ pong_add_test(grasp_test
   LIBS pong_grasp pong_core)
 # The Monte Carlo soundness run (2000 random grasps) in its own binary so it can run in parallel.
 pong_add_test(grasp_soundness_test SOURCES soundness_test.cpp LIBS pong_grasp)
+# input_test.cpp runs the `pong grasp eval` command through the binary (PONG_BINARY).
+if(TARGET pong)
+  add_dependencies(grasp_test pong)
+endif()
