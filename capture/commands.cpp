@@ -9,26 +9,11 @@
 #include "capture/plan.h"
 #include "capture/synthetic.h"
 #include "datasets/core/error.h"
+#include "datasets/core/text.h"
 #include "datasets/object.h"
 
 namespace pong::capture {
 namespace {
-
-std::vector<double> parse_numbers(const std::string& text, const std::string& option) {
-  std::vector<double> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    try {
-      size_t used = 0;
-      out.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      throw InputError(option + ": '" + item + "' is not a number");
-    }
-  }
-  return out;
-}
 
 // Options shared by `plan` and `render`, parsed into PlanOptions after CLI11 has run.
 struct PlanArgs {
@@ -60,7 +45,7 @@ struct PlanArgs {
     PlanOptions o;
     o.views = views;
     if (radius > 0) o.radius_m = radius;
-    o.elevations_deg = parse_numbers(elevations, "--elevations");
+    o.elevations_deg = parse_number_list(elevations, "--elevations");
     int w = 0, h = 0;
     char x = 0;
     std::stringstream ss(size);
@@ -69,7 +54,7 @@ struct PlanArgs {
     o.height = h;
     o.vertical_fov_deg = fov;
     if (!target.empty()) {
-      const auto t = parse_numbers(target, "--target");
+      const auto t = parse_number_list(target, "--target");
       if (t.size() != 3) throw InputError("--target: expected x,y,z");
       o.target = Eigen::Vector3d(t[0], t[1], t[2]);
     }

@@ -59,16 +59,6 @@ std::vector<HalfEdge> half_edges(const TriangleMesh& m) {
   return he;
 }
 
-double soup_volume(const TriangleMesh& m) {
-  double v = 0;
-  for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
-    const Eigen::Vector3d a = m.vertices.row(m.faces(f, 0)), b = m.vertices.row(m.faces(f, 1)),
-                          c = m.vertices.row(m.faces(f, 2));
-    v += a.dot(b.cross(c));
-  }
-  return v / 6.0;
-}
-
 double soup_area(const TriangleMesh& m) {
   double a = 0;
   for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
@@ -133,6 +123,17 @@ std::string MeshReport::problem() const {
   return "zero or negative volume (" + fmt(volume_m3) + " m^3)";
 }
 
+double signed_volume(const TriangleMesh& m) {
+  // Divergence theorem: the sum of signed tetrahedra (origin, a, b, c).
+  double v = 0;
+  for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
+    const Eigen::Vector3d a = m.vertices.row(m.faces(f, 0)), b = m.vertices.row(m.faces(f, 1)),
+                          c = m.vertices.row(m.faces(f, 2));
+    v += a.dot(b.cross(c));
+  }
+  return v / 6.0;
+}
+
 MeshReport check_mesh(const TriangleMesh& m) {
   MeshReport r;
   r.vertices = m.num_vertices();
@@ -194,13 +195,13 @@ MeshReport check_mesh(const TriangleMesh& m) {
   const bool combinatorially_closed = r.boundary_edges == 0 && r.non_manifold_edges == 0 &&
                                       r.inconsistent_edges == 0 && r.non_manifold_vertices == 0;
   if (!combinatorially_closed) {
-    r.volume_m3 = soup_volume(m);
+    r.volume_m3 = signed_volume(m);
     r.closed = r.boundary_edges == 0 && r.non_manifold_edges == 0 && r.non_manifold_vertices == 0;
     return r;
   }
   SurfaceMesh sm;
   if (!build_surface_mesh(m, sm)) {
-    r.volume_m3 = soup_volume(m);
+    r.volume_m3 = signed_volume(m);
     return r;
   }
   r.closed = CGAL::is_closed(sm);

@@ -42,6 +42,10 @@ struct MeshReport {
 
 MeshReport check_mesh(const TriangleMesh& mesh);
 
+// Signed volume enclosed by the faces (m^3): positive for a closed outward mesh, negative for an
+// inward one; meaningful only for closed meshes.
+double signed_volume(const TriangleMesh& mesh);
+
 // Throws InputError "<what>: <problem>" unless check_mesh(mesh).ok(). `what` names the file or object.
 void require_watertight(const TriangleMesh& mesh, const std::string& what);
 

@@ -21,6 +21,7 @@
 #include <string>
 
 #include "datasets/core/error.h"
+#include "datasets/mesh_check.h"
 
 namespace pong::datasets {
 namespace {
@@ -65,16 +66,6 @@ vtkSmartPointer<vtkPolyData> to_polydata(const TriangleMesh& m) {
   pd->SetPoints(points);
   pd->SetPolys(polys);
   return pd;
-}
-
-double signed_volume(const TriangleMesh& m) {
-  double v = 0;
-  for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
-    const Eigen::Vector3d a = m.vertices.row(m.faces(f, 0)), b = m.vertices.row(m.faces(f, 1)),
-                          c = m.vertices.row(m.faces(f, 2));
-    v += a.dot(b.cross(c));
-  }
-  return v / 6.0;
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include "capture/transforms.h"
 #include "datasets/core/error.h"
 #include "datasets/core/files.h"
+#include "datasets/core/text.h"
 #include "reconstruct/fit.h"
 #include "reconstruct/grid_io.h"
 #include "reconstruct/memory.h"
@@ -16,26 +17,9 @@
 namespace pong::reconstruct {
 namespace {
 
-std::vector<double> parse_list(const std::string& text, const std::string& option) {
-  std::vector<double> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    try {
-      size_t used = 0;
-      out.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      throw InputError(option + ": '" + item + "' is not a number");
-    }
-  }
-  if (out.empty()) throw InputError(option + ": empty list");
-  return out;
-}
-
 std::vector<int> parse_ints(const std::string& text, const std::string& option) {
   std::vector<int> out;
-  for (double v : parse_list(text, option)) {
+  for (double v : parse_number_list(text, option)) {
     if (v != std::floor(v)) throw InputError(option + ": '" + std::to_string(v) + "' is not an integer");
     out.push_back(int(v));
   }
@@ -112,7 +96,7 @@ void add_fit(CLI::App& group) {
     o.memory_limit_bytes = a->memory_limit_gb * double(int64_t(1) << 30);
     o.bounds.use_workspace = !a->no_workspace;
     o.check();
-    const auto bg = parse_list(a->background, "--background");
+    const auto bg = parse_number_list(a->background, "--background");
     if (bg.size() != 3) throw InputError("--background: expected r,g,b");
     LoadOptions lo;
     lo.holdout_every = a->holdout;
