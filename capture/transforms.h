@@ -1,5 +1,5 @@
 // Reading and writing captures in the `transforms.json` convention (see capture/camera.h for the
-// axes and pixel conventions, /work/shared/design/pipeline.md for the file conventions).
+// axes and pixel conventions, shared/design/pipeline.md for the file conventions).
 //
 // Three layouts are read unchanged:
 //  - nerfstudio (`ns-process-data`, Polycam, Record3D exports): top-level `fl_x fl_y cx cy w h`,

@@ -1,7 +1,7 @@
 // Normals, principal curvatures and principal directions of a level set {s = c} of any C2 function s
 // (a signed distance or a density), and the stable tangent frame used by the grasp stage.
 //
-// Conventions (the project's, see /work/shared/design/pong-math.md):
+// Conventions (the project's, see shared/design/pong-math.md):
 //  - s < 0 inside, s > 0 outside; the outward unit normal is n = grad s / |grad s|, the inward one -n
 //    (the paper's n-bar of eq. 12, which assumes s grows into the object, is our -n).
 //  - Shape operator (valid for any level-set function, not only |grad s| = 1):

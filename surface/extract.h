@@ -1,6 +1,6 @@
 // The surface stage as a whole: from a density grid folder (reconstruct/grid_io.h) or a dataset
 // object (a builtin name or an object folder) to the run directory's surface/ folder
-// (/work/shared/design/pipeline.md):
+// (shared/design/pipeline.md):
 //   surface.json    format "pong.surface" v1: the source, the level and how it was chosen
 //                   (LevelChoice::to_json), the smoothing, the normalisation g_ref, the sign
 //                   convention, the mesh statistics and the eq. 12 options used for curvature.ply

@@ -1,4 +1,4 @@
-// Reference values of /work/shared/design/pong-math.md (independent SciPy/HiGHS prototype, same
+// Reference values of shared/design/pong-math.md (independent SciPy/HiGHS prototype, same
 // conventions). Each value must match to the digits given (half a unit of the last digit), which is at
 // least as strict as 1e-6 for every value given with 6 or more decimals.
 #include <gtest/gtest.h>
