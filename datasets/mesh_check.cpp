@@ -206,6 +206,16 @@ MeshReport check_mesh(const TriangleMesh& m) {
   }
   r.closed = CGAL::is_closed(sm);
   if (r.closed) {
+    // PMP::is_outward_oriented requires a non-degenerate neighbourhood of the extreme vertex (a
+    // CGAL precondition, unchecked in release builds): a closed mesh that encloses no volume (e.g.
+    // two triangles back to back) is reported as "zero volume" without asking it.
+    const double diag = (m.bbox_max() - m.bbox_min()).norm();
+    const double soup = signed_volume(m);
+    if (std::abs(soup) <= 1e-12 * diag * diag * diag) {
+      r.outward = true;
+      r.volume_m3 = soup;
+      return r;
+    }
     r.outward = PMP::is_outward_oriented(sm);
     r.volume_m3 = PMP::volume(sm);
     r.area_m2 = PMP::area(sm);
