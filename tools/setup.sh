@@ -23,12 +23,15 @@ packages=(
   libcgal-dev libvtk9-dev mpi-default-dev libqhull-dev libbullet-dev libbullet-extras-dev
   # solvers: reconstruct (Ceres), synthesis (NLopt), LP reference (GLPK)
   libceres-dev libnlopt-cxx-dev libglpk-dev
+  # robot model, kinematics, collisions, planning, simulation (grasp synthesis, execute)
+  liburdfdom-dev liborocos-kdl-dev libkdl-parser-dev libfcl-dev libompl-dev libmujoco-dev libosmesa6-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # real meshes for the import tests (CGAL's bear, elephant, ...; assimp's test models)
   libcgal-demo assimp-testmodels
-  # plots and evaluation glue (run by /usr/bin/python3)
-  python3-numpy python3-matplotlib
+  # plots and evaluation glue (run by /usr/bin/python3); the evaluation workflow engine; a headless
+  # browser for the report's screenshot test
+  python3-numpy python3-matplotlib snakemake chromium
 )
 
 missing=()
