@@ -9,7 +9,7 @@
     <inertial>
       <origin xyz="-0.0093 0 -0.0475" rpy="0 0 0"/>
       <mass value="0.4154"/>
-      <inertia ixx="0.0007544356333" ixy="0" ixz="0" iyy="0.0003700397047" iyz="0" izz="0.0004996445047"/>
+      <inertia ixx="0.0007544356333333333" ixy="0" ixz="0" iyy="0.0003700397046666667" iyz="0" izz="0.0004996445046666667"/>
     </inertial>
     <visual>
       <origin xyz="-0.0093 0 -0.0475" rpy="0 0 0"/>
@@ -24,7 +24,7 @@
     <inertial>
       <origin xyz="0 0 0.0082" rpy="0 0 0"/>
       <mass value="0.0119"/>
-      <inertia ixx="1.016666583e-06" ixy="0" ixz="0" iyy="6.476773333e-07" iyz="0" izz="1.130906583e-06"/>
+      <inertia ixx="1.0166665833333335e-06" ixy="0" ixz="0" iyy="6.476773333333334e-07" iyz="0" izz="1.1309065833333334e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0082" rpy="0 0 0"/>
@@ -47,7 +47,7 @@
     <inertial>
       <origin xyz="0 0 0.027" rpy="0 0 0"/>
       <mass value="0.065"/>
-      <inertia ixx="1.989135417e-05" ixy="0" ixz="0" iyy="1.787586667e-05" iyz="0" izz="6.177220833e-06"/>
+      <inertia ixx="1.9891354166666666e-05" ixy="0" ixz="0" iyy="1.7875866666666666e-05" iyz="0" izz="6.1772208333333324e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.027" rpy="0 0 0"/>
@@ -70,7 +70,7 @@
     <inertial>
       <origin xyz="0 0 0.0192" rpy="0 0 0"/>
       <mass value="0.0355"/>
-      <inertia ixx="6.599479583e-06" ixy="0" ixz="0" iyy="5.498713333e-06" iyz="0" izz="3.373712917e-06"/>
+      <inertia ixx="6.5994795833333314e-06" ixy="0" ixz="0" iyy="5.4987133333333316e-06" iyz="0" izz="3.373712916666666e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0192" rpy="0 0 0"/>
@@ -93,7 +93,7 @@
     <inertial>
       <origin xyz="0 0 0.01335" rpy="0 0 0"/>
       <mass value="0.0264"/>
-      <inertia ixx="3.232108e-06" ixy="0" ixz="0" iyy="2.41351e-06" iyz="0" izz="2.508902e-06"/>
+      <inertia ixx="3.2321079999999997e-06" ixy="0" ixz="0" iyy="2.41351e-06" iyz="0" izz="2.508902e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.01335" rpy="0 0 0"/>
@@ -131,7 +131,7 @@
     <inertial>
       <origin xyz="0 0 0.0082" rpy="0 0 0"/>
       <mass value="0.0119"/>
-      <inertia ixx="1.016666583e-06" ixy="0" ixz="0" iyy="6.476773333e-07" iyz="0" izz="1.130906583e-06"/>
+      <inertia ixx="1.0166665833333335e-06" ixy="0" ixz="0" iyy="6.476773333333334e-07" iyz="0" izz="1.1309065833333334e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0082" rpy="0 0 0"/>
@@ -154,7 +154,7 @@
     <inertial>
       <origin xyz="0 0 0.027" rpy="0 0 0"/>
       <mass value="0.065"/>
-      <inertia ixx="1.989135417e-05" ixy="0" ixz="0" iyy="1.787586667e-05" iyz="0" izz="6.177220833e-06"/>
+      <inertia ixx="1.9891354166666666e-05" ixy="0" ixz="0" iyy="1.7875866666666666e-05" iyz="0" izz="6.1772208333333324e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.027" rpy="0 0 0"/>
@@ -177,7 +177,7 @@
     <inertial>
       <origin xyz="0 0 0.0192" rpy="0 0 0"/>
       <mass value="0.0355"/>
-      <inertia ixx="6.599479583e-06" ixy="0" ixz="0" iyy="5.498713333e-06" iyz="0" izz="3.373712917e-06"/>
+      <inertia ixx="6.5994795833333314e-06" ixy="0" ixz="0" iyy="5.4987133333333316e-06" iyz="0" izz="3.373712916666666e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0192" rpy="0 0 0"/>
@@ -200,7 +200,7 @@
     <inertial>
       <origin xyz="0 0 0.01335" rpy="0 0 0"/>
       <mass value="0.0264"/>
-      <inertia ixx="3.232108e-06" ixy="0" ixz="0" iyy="2.41351e-06" iyz="0" izz="2.508902e-06"/>
+      <inertia ixx="3.2321079999999997e-06" ixy="0" ixz="0" iyy="2.41351e-06" iyz="0" izz="2.508902e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.01335" rpy="0 0 0"/>
@@ -238,7 +238,7 @@
     <inertial>
       <origin xyz="0 0 0.0082" rpy="0 0 0"/>
       <mass value="0.0119"/>
-      <inertia ixx="1.016666583e-06" ixy="0" ixz="0" iyy="6.476773333e-07" iyz="0" izz="1.130906583e-06"/>
+      <inertia ixx="1.0166665833333335e-06" ixy="0" ixz="0" iyy="6.476773333333334e-07" iyz="0" izz="1.1309065833333334e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0082" rpy="0 0 0"/>
@@ -261,7 +261,7 @@
     <inertial>
       <origin xyz="0 0 0.027" rpy="0 0 0"/>
       <mass value="0.065"/>
-      <inertia ixx="1.989135417e-05" ixy="0" ixz="0" iyy="1.787586667e-05" iyz="0" izz="6.177220833e-06"/>
+      <inertia ixx="1.9891354166666666e-05" ixy="0" ixz="0" iyy="1.7875866666666666e-05" iyz="0" izz="6.1772208333333324e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.027" rpy="0 0 0"/>
@@ -284,7 +284,7 @@
     <inertial>
       <origin xyz="0 0 0.0192" rpy="0 0 0"/>
       <mass value="0.0355"/>
-      <inertia ixx="6.599479583e-06" ixy="0" ixz="0" iyy="5.498713333e-06" iyz="0" izz="3.373712917e-06"/>
+      <inertia ixx="6.5994795833333314e-06" ixy="0" ixz="0" iyy="5.4987133333333316e-06" iyz="0" izz="3.373712916666666e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0192" rpy="0 0 0"/>
@@ -307,7 +307,7 @@
     <inertial>
       <origin xyz="0 0 0.01335" rpy="0 0 0"/>
       <mass value="0.0264"/>
-      <inertia ixx="3.232108e-06" ixy="0" ixz="0" iyy="2.41351e-06" iyz="0" izz="2.508902e-06"/>
+      <inertia ixx="3.2321079999999997e-06" ixy="0" ixz="0" iyy="2.41351e-06" iyz="0" izz="2.508902e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.01335" rpy="0 0 0"/>
@@ -345,7 +345,7 @@
     <inertial>
       <origin xyz="-0.0179 0.009 0.0145" rpy="0 0 0"/>
       <mass value="0.0176"/>
-      <inertia ixx="4.731833333e-06" ixy="0" ixz="0" iyy="4.916105333e-06" iyz="0" izz="3.575205333e-06"/>
+      <inertia ixx="4.7318333333333336e-06" ixy="0" ixz="0" iyy="4.916105333333333e-06" iyz="0" izz="3.575205333333334e-06"/>
     </inertial>
     <visual>
       <origin xyz="-0.0179 0.009 0.0145" rpy="0 0 0"/>
@@ -368,7 +368,7 @@
     <inertial>
       <origin xyz="0 0 0.00885" rpy="0 0 0"/>
       <mass value="0.0119"/>
-      <inertia ixx="1.060627167e-06" ixy="0" ixz="0" iyy="6.916379167e-07" iyz="0" izz="1.130906583e-06"/>
+      <inertia ixx="1.0606271666666665e-06" ixy="0" ixz="0" iyy="6.916379166666668e-07" iyz="0" izz="1.1309065833333334e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.00885" rpy="0 0 0"/>
@@ -391,7 +391,7 @@
     <inertial>
       <origin xyz="0 0 0.0257" rpy="0 0 0"/>
       <mass value="0.038"/>
-      <inertia ixx="1.076099833e-05" ixy="0" ixz="0" iyy="9.582713333e-06" iyz="0" izz="3.611298333e-06"/>
+      <inertia ixx="1.0760998333333333e-05" ixy="0" ixz="0" iyy="9.582713333333333e-06" iyz="0" izz="3.611298333333333e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0257" rpy="0 0 0"/>
@@ -414,7 +414,7 @@
     <inertial>
       <origin xyz="0 0 0.02115" rpy="0 0 0"/>
       <mass value="0.0556"/>
-      <inertia ixx="1.179433533e-05" ixy="0" ixz="0" iyy="1.007031833e-05" iyz="0" izz="5.283899667e-06"/>
+      <inertia ixx="1.179433533333333e-05" ixy="0" ixz="0" iyy="1.0070318333333331e-05" iyz="0" izz="5.2838996666666655e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.02115" rpy="0 0 0"/>

@@ -12,11 +12,11 @@
       <inertia ixx="0.01024" ixy="0" ixz="0" iyy="0.01864" iyz="0" izz="0.01864"/>
     </inertial>
     <visual>
-      <origin xyz="-0.04 0 0.08" rpy="0 1.570796327 0"/>
+      <origin xyz="-0.04 0 0.08" rpy="0 1.5707963267948966 0"/>
       <geometry><cylinder radius="0.08" length="0.1"/></geometry>
     </visual>
     <collision>
-      <origin xyz="-0.04 0 0.08" rpy="0 1.570796327 0"/>
+      <origin xyz="-0.04 0 0.08" rpy="0 1.5707963267948966 0"/>
       <geometry><cylinder radius="0.08" length="0.1"/></geometry>
     </collision>
     <visual>
@@ -28,11 +28,11 @@
       <geometry><sphere radius="0.08"/></geometry>
     </collision>
     <visual>
-      <origin xyz="0.01 0 0.08" rpy="0 0 0"/>
+      <origin xyz="0.010000000000000002 0 0.08" rpy="0 0 0"/>
       <geometry><sphere radius="0.08"/></geometry>
     </visual>
     <collision>
-      <origin xyz="0.01 0 0.08" rpy="0 0 0"/>
+      <origin xyz="0.010000000000000002 0 0.08" rpy="0 0 0"/>
       <geometry><sphere radius="0.08"/></geometry>
     </collision>
   </link>
@@ -113,19 +113,19 @@
       <geometry><cylinder radius="0.06" length="0.15"/></geometry>
     </collision>
     <visual>
-      <origin xyz="0 0 -0.22" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.21999999999999997" rpy="0 0 0"/>
       <geometry><sphere radius="0.06"/></geometry>
     </visual>
     <collision>
-      <origin xyz="0 0 -0.22" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.21999999999999997" rpy="0 0 0"/>
       <geometry><sphere radius="0.06"/></geometry>
     </collision>
     <visual>
-      <origin xyz="0 0 -0.07" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.06999999999999999" rpy="0 0 0"/>
       <geometry><sphere radius="0.06"/></geometry>
     </visual>
     <collision>
-      <origin xyz="0 0 -0.07" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.06999999999999999" rpy="0 0 0"/>
       <geometry><sphere radius="0.06"/></geometry>
     </collision>
   </link>
@@ -133,7 +133,7 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="2.62"/>
-      <inertia ixx="0.01572" ixy="0" ixz="0" iyy="0.01572" iyz="0" izz="0.006288"/>
+      <inertia ixx="0.01572" ixy="0" ixz="0" iyy="0.01572" iyz="0" izz="0.006287999999999999"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -164,7 +164,7 @@
     <inertial>
       <origin xyz="0 0 -0.26" rpy="0 0 0"/>
       <mass value="2.33"/>
-      <inertia ixx="0.01219366667" ixy="0" ixz="0" iyy="0.01219366667" iyz="0" izz="0.005592"/>
+      <inertia ixx="0.012193666666666665" ixy="0" ixz="0" iyy="0.012193666666666665" iyz="0" izz="0.005592"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.26" rpy="0 0 0"/>
@@ -183,11 +183,11 @@
       <geometry><sphere radius="0.06"/></geometry>
     </collision>
     <visual>
-      <origin xyz="0 0 -0.21" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.21000000000000002" rpy="0 0 0"/>
       <geometry><sphere radius="0.06"/></geometry>
     </visual>
     <collision>
-      <origin xyz="0 0 -0.21" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.21000000000000002" rpy="0 0 0"/>
       <geometry><sphere radius="0.06"/></geometry>
     </collision>
     <visual>
@@ -219,7 +219,7 @@
     <inertial>
       <origin xyz="0 0 -0.03" rpy="0 0 0"/>
       <mass value="1.82"/>
-      <inertia ixx="0.006430666667" ixy="0" ixz="0" iyy="0.006430666667" iyz="0" izz="0.003033333333"/>
+      <inertia ixx="0.006430666666666667" ixy="0" ixz="0" iyy="0.006430666666666667" iyz="0" izz="0.003033333333333334"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.03" rpy="0 0 0"/>
@@ -238,11 +238,11 @@
       <geometry><sphere radius="0.05"/></geometry>
     </collision>
     <visual>
-      <origin xyz="0 0 0.01" rpy="0 0 0"/>
+      <origin xyz="0 0 0.010000000000000002" rpy="0 0 0"/>
       <geometry><sphere radius="0.05"/></geometry>
     </visual>
     <collision>
-      <origin xyz="0 0 0.01" rpy="0 0 0"/>
+      <origin xyz="0 0 0.010000000000000002" rpy="0 0 0"/>
       <geometry><sphere radius="0.05"/></geometry>
     </collision>
   </link>
@@ -250,7 +250,7 @@
     <inertial>
       <origin xyz="0 0 0.01" rpy="0 0 0"/>
       <mass value="0.63"/>
-      <inertia ixx="0.002877" ixy="0" ixz="0" iyy="0.002877" iyz="0" izz="0.000672"/>
+      <inertia ixx="0.002877000000000001" ixy="0" ixz="0" iyy="0.002877000000000001" iyz="0" izz="0.000672"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.01" rpy="0 0 0"/>
@@ -261,11 +261,11 @@
       <geometry><cylinder radius="0.04" length="0.14"/></geometry>
     </collision>
     <visual>
-      <origin xyz="0 0 -0.06" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.060000000000000005" rpy="0 0 0"/>
       <geometry><sphere radius="0.04"/></geometry>
     </visual>
     <collision>
-      <origin xyz="0 0 -0.06" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.060000000000000005" rpy="0 0 0"/>
       <geometry><sphere radius="0.04"/></geometry>
     </collision>
     <visual>
@@ -287,42 +287,42 @@
   <joint name="fr3_joint2" type="revolute">
     <parent link="fr3_link1"/>
     <child link="fr3_link2"/>
-    <origin xyz="0 0 0" rpy="-1.570796327 0 0"/>
+    <origin xyz="0 0 0" rpy="-1.5707963267948966 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-1.5133" upper="1.5133" velocity="1" effort="87"/>
   </joint>
   <joint name="fr3_joint3" type="revolute">
     <parent link="fr3_link2"/>
     <child link="fr3_link3"/>
-    <origin xyz="0 -0.316 0" rpy="1.570796327 0 0"/>
+    <origin xyz="0 -0.316 0" rpy="1.5707963267948966 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-2.4937" upper="2.4937" velocity="1.5" effort="87"/>
   </joint>
   <joint name="fr3_joint4" type="revolute">
     <parent link="fr3_link3"/>
     <child link="fr3_link4"/>
-    <origin xyz="0.0825 0 0" rpy="1.570796327 0 0"/>
+    <origin xyz="0.0825 0 0" rpy="1.5707963267948966 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-2.7478" upper="-0.4461" velocity="1.25" effort="87"/>
   </joint>
   <joint name="fr3_joint5" type="revolute">
     <parent link="fr3_link4"/>
     <child link="fr3_link5"/>
-    <origin xyz="-0.0825 0.384 0" rpy="-1.570796327 0 0"/>
+    <origin xyz="-0.0825 0.384 0" rpy="-1.5707963267948966 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-2.48" upper="2.48" velocity="3" effort="12"/>
   </joint>
   <joint name="fr3_joint6" type="revolute">
     <parent link="fr3_link5"/>
     <child link="fr3_link6"/>
-    <origin xyz="0 0 0" rpy="1.570796327 0 0"/>
+    <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="0.8521" upper="4.2094" velocity="1.5" effort="12"/>
   </joint>
   <joint name="fr3_joint7" type="revolute">
     <parent link="fr3_link6"/>
     <child link="fr3_link7"/>
-    <origin xyz="0.088 0 0" rpy="1.570796327 0 0"/>
+    <origin xyz="0.088 0 0" rpy="1.5707963267948966 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-2.6895" upper="2.6895" velocity="3" effort="12"/>
   </joint>
@@ -338,13 +338,13 @@
   <joint name="fr3_flange_joint" type="fixed">
     <parent link="fr3_link8"/>
     <child link="fr3_flange"/>
-    <origin xyz="0 0 0" rpy="0 0 -0.7853981634"/>
+    <origin xyz="0 0 0" rpy="0 0 -0.7853981633974483"/>
   </joint>
   <link name="connector">
     <inertial>
       <origin xyz="0.045 0 0.02" rpy="0 0 0"/>
       <mass value="0.2"/>
-      <inertia ixx="8.666666667e-05" ixy="0" ixz="0" iyy="0.0001616666667" iyz="0" izz="0.000195"/>
+      <inertia ixx="8.666666666666665e-05" ixy="0" ixz="0" iyy="0.00016166666666666668" iyz="0" izz="0.00019499999999999997"/>
     </inertial>
     <visual>
       <origin xyz="0.045 0 0.02" rpy="0 0 0"/>
@@ -364,7 +364,7 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.166"/>
-      <inertia ixx="0.0004360958333" ixy="0" ixz="0" iyy="2.49e-05" iyz="0" izz="0.0004360958333"/>
+      <inertia ixx="0.00043609583333333333" ixy="0" ixz="0" iyy="2.49e-05" iyz="0" izz="0.00043609583333333333"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -378,18 +378,18 @@
   <joint name="camera_joint" type="fixed">
     <parent link="connector"/>
     <child link="camera_link"/>
-    <origin xyz="-0.05568 0 0.021804" rpy="0 -1.570796327 0"/>
+    <origin xyz="-0.05568 0 0.021804" rpy="0 -1.5707963267948966 0"/>
   </joint>
   <joint name="palm_joint" type="fixed">
     <parent link="connector"/>
     <child link="palm_link"/>
-    <origin xyz="0.13398 0 0.0265" rpy="3.141592654 -1.570796327 0"/>
+    <origin xyz="0.13398 0 0.0265" rpy="3.141592653589793 -1.5707963267948966 0"/>
   </joint>
   <link name="palm_link">
     <inertial>
       <origin xyz="-0.0093 0 -0.0475" rpy="0 0 0"/>
       <mass value="0.4154"/>
-      <inertia ixx="0.0007544356333" ixy="0" ixz="0" iyy="0.0003700397047" iyz="0" izz="0.0004996445047"/>
+      <inertia ixx="0.0007544356333333333" ixy="0" ixz="0" iyy="0.0003700397046666667" iyz="0" izz="0.0004996445046666667"/>
     </inertial>
     <visual>
       <origin xyz="-0.0093 0 -0.0475" rpy="0 0 0"/>
@@ -404,7 +404,7 @@
     <inertial>
       <origin xyz="0 0 0.0082" rpy="0 0 0"/>
       <mass value="0.0119"/>
-      <inertia ixx="1.016666583e-06" ixy="0" ixz="0" iyy="6.476773333e-07" iyz="0" izz="1.130906583e-06"/>
+      <inertia ixx="1.0166665833333335e-06" ixy="0" ixz="0" iyy="6.476773333333334e-07" iyz="0" izz="1.1309065833333334e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0082" rpy="0 0 0"/>
@@ -427,7 +427,7 @@
     <inertial>
       <origin xyz="0 0 0.027" rpy="0 0 0"/>
       <mass value="0.065"/>
-      <inertia ixx="1.989135417e-05" ixy="0" ixz="0" iyy="1.787586667e-05" iyz="0" izz="6.177220833e-06"/>
+      <inertia ixx="1.9891354166666666e-05" ixy="0" ixz="0" iyy="1.7875866666666666e-05" iyz="0" izz="6.1772208333333324e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.027" rpy="0 0 0"/>
@@ -450,7 +450,7 @@
     <inertial>
       <origin xyz="0 0 0.0192" rpy="0 0 0"/>
       <mass value="0.0355"/>
-      <inertia ixx="6.599479583e-06" ixy="0" ixz="0" iyy="5.498713333e-06" iyz="0" izz="3.373712917e-06"/>
+      <inertia ixx="6.5994795833333314e-06" ixy="0" ixz="0" iyy="5.4987133333333316e-06" iyz="0" izz="3.373712916666666e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0192" rpy="0 0 0"/>
@@ -473,7 +473,7 @@
     <inertial>
       <origin xyz="0 0 0.01335" rpy="0 0 0"/>
       <mass value="0.0264"/>
-      <inertia ixx="3.232108e-06" ixy="0" ixz="0" iyy="2.41351e-06" iyz="0" izz="2.508902e-06"/>
+      <inertia ixx="3.2321079999999997e-06" ixy="0" ixz="0" iyy="2.41351e-06" iyz="0" izz="2.508902e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.01335" rpy="0 0 0"/>
@@ -511,7 +511,7 @@
     <inertial>
       <origin xyz="0 0 0.0082" rpy="0 0 0"/>
       <mass value="0.0119"/>
-      <inertia ixx="1.016666583e-06" ixy="0" ixz="0" iyy="6.476773333e-07" iyz="0" izz="1.130906583e-06"/>
+      <inertia ixx="1.0166665833333335e-06" ixy="0" ixz="0" iyy="6.476773333333334e-07" iyz="0" izz="1.1309065833333334e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0082" rpy="0 0 0"/>
@@ -534,7 +534,7 @@
     <inertial>
       <origin xyz="0 0 0.027" rpy="0 0 0"/>
       <mass value="0.065"/>
-      <inertia ixx="1.989135417e-05" ixy="0" ixz="0" iyy="1.787586667e-05" iyz="0" izz="6.177220833e-06"/>
+      <inertia ixx="1.9891354166666666e-05" ixy="0" ixz="0" iyy="1.7875866666666666e-05" iyz="0" izz="6.1772208333333324e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.027" rpy="0 0 0"/>
@@ -557,7 +557,7 @@
     <inertial>
       <origin xyz="0 0 0.0192" rpy="0 0 0"/>
       <mass value="0.0355"/>
-      <inertia ixx="6.599479583e-06" ixy="0" ixz="0" iyy="5.498713333e-06" iyz="0" izz="3.373712917e-06"/>
+      <inertia ixx="6.5994795833333314e-06" ixy="0" ixz="0" iyy="5.4987133333333316e-06" iyz="0" izz="3.373712916666666e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0192" rpy="0 0 0"/>
@@ -580,7 +580,7 @@
     <inertial>
       <origin xyz="0 0 0.01335" rpy="0 0 0"/>
       <mass value="0.0264"/>
-      <inertia ixx="3.232108e-06" ixy="0" ixz="0" iyy="2.41351e-06" iyz="0" izz="2.508902e-06"/>
+      <inertia ixx="3.2321079999999997e-06" ixy="0" ixz="0" iyy="2.41351e-06" iyz="0" izz="2.508902e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.01335" rpy="0 0 0"/>
@@ -618,7 +618,7 @@
     <inertial>
       <origin xyz="0 0 0.0082" rpy="0 0 0"/>
       <mass value="0.0119"/>
-      <inertia ixx="1.016666583e-06" ixy="0" ixz="0" iyy="6.476773333e-07" iyz="0" izz="1.130906583e-06"/>
+      <inertia ixx="1.0166665833333335e-06" ixy="0" ixz="0" iyy="6.476773333333334e-07" iyz="0" izz="1.1309065833333334e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0082" rpy="0 0 0"/>
@@ -641,7 +641,7 @@
     <inertial>
       <origin xyz="0 0 0.027" rpy="0 0 0"/>
       <mass value="0.065"/>
-      <inertia ixx="1.989135417e-05" ixy="0" ixz="0" iyy="1.787586667e-05" iyz="0" izz="6.177220833e-06"/>
+      <inertia ixx="1.9891354166666666e-05" ixy="0" ixz="0" iyy="1.7875866666666666e-05" iyz="0" izz="6.1772208333333324e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.027" rpy="0 0 0"/>
@@ -664,7 +664,7 @@
     <inertial>
       <origin xyz="0 0 0.0192" rpy="0 0 0"/>
       <mass value="0.0355"/>
-      <inertia ixx="6.599479583e-06" ixy="0" ixz="0" iyy="5.498713333e-06" iyz="0" izz="3.373712917e-06"/>
+      <inertia ixx="6.5994795833333314e-06" ixy="0" ixz="0" iyy="5.4987133333333316e-06" iyz="0" izz="3.373712916666666e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0192" rpy="0 0 0"/>
@@ -687,7 +687,7 @@
     <inertial>
       <origin xyz="0 0 0.01335" rpy="0 0 0"/>
       <mass value="0.0264"/>
-      <inertia ixx="3.232108e-06" ixy="0" ixz="0" iyy="2.41351e-06" iyz="0" izz="2.508902e-06"/>
+      <inertia ixx="3.2321079999999997e-06" ixy="0" ixz="0" iyy="2.41351e-06" iyz="0" izz="2.508902e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.01335" rpy="0 0 0"/>
@@ -725,7 +725,7 @@
     <inertial>
       <origin xyz="-0.0179 0.009 0.0145" rpy="0 0 0"/>
       <mass value="0.0176"/>
-      <inertia ixx="4.731833333e-06" ixy="0" ixz="0" iyy="4.916105333e-06" iyz="0" izz="3.575205333e-06"/>
+      <inertia ixx="4.7318333333333336e-06" ixy="0" ixz="0" iyy="4.916105333333333e-06" iyz="0" izz="3.575205333333334e-06"/>
     </inertial>
     <visual>
       <origin xyz="-0.0179 0.009 0.0145" rpy="0 0 0"/>
@@ -748,7 +748,7 @@
     <inertial>
       <origin xyz="0 0 0.00885" rpy="0 0 0"/>
       <mass value="0.0119"/>
-      <inertia ixx="1.060627167e-06" ixy="0" ixz="0" iyy="6.916379167e-07" iyz="0" izz="1.130906583e-06"/>
+      <inertia ixx="1.0606271666666665e-06" ixy="0" ixz="0" iyy="6.916379166666668e-07" iyz="0" izz="1.1309065833333334e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.00885" rpy="0 0 0"/>
@@ -771,7 +771,7 @@
     <inertial>
       <origin xyz="0 0 0.0257" rpy="0 0 0"/>
       <mass value="0.038"/>
-      <inertia ixx="1.076099833e-05" ixy="0" ixz="0" iyy="9.582713333e-06" iyz="0" izz="3.611298333e-06"/>
+      <inertia ixx="1.0760998333333333e-05" ixy="0" ixz="0" iyy="9.582713333333333e-06" iyz="0" izz="3.611298333333333e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0257" rpy="0 0 0"/>
@@ -794,7 +794,7 @@
     <inertial>
       <origin xyz="0 0 0.02115" rpy="0 0 0"/>
       <mass value="0.0556"/>
-      <inertia ixx="1.179433533e-05" ixy="0" ixz="0" iyy="1.007031833e-05" iyz="0" izz="5.283899667e-06"/>
+      <inertia ixx="1.179433533333333e-05" ixy="0" ixz="0" iyy="1.0070318333333331e-05" iyz="0" izz="5.2838996666666655e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.02115" rpy="0 0 0"/>

@@ -13,7 +13,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 
 
 def f(x):
-    return f"{x:.10g}"
+    return repr(float(x)) if x != int(x) else str(int(x))
 
 
 def vec(v):

@@ -9,3 +9,10 @@ pong_add_test(grasp_soundness_test SOURCES soundness_test.cpp LIBS pong_grasp)
 if(TARGET pong)
   add_dependencies(grasp_test pong)
 endif()
+# Robot model, kinematics (KDL is the reference), collision distances and IK.
+if(TARGET pong_robot)
+  find_library(PONG_KDL_PARSER_LIBRARY NAMES kdl_parser REQUIRED)
+  find_library(PONG_OROCOS_KDL_LIBRARY NAMES orocos-kdl REQUIRED)
+  pong_add_test(robot_kinematics_test SOURCES robot_kinematics_test.cpp robot_model_test.cpp
+    LIBS pong_robot ${PONG_KDL_PARSER_LIBRARY} ${PONG_OROCOS_KDL_LIBRARY})
+endif()
