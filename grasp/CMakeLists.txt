@@ -31,16 +31,18 @@ target_link_libraries(pong_grasp_commands PUBLIC pong_grasp CLI11::CLI11 PRIVATE
 
 # pong_robot: the robot model for grasp synthesis (urdfdom), own forward kinematics / Jacobians (KDL is the
 # test reference), FCL signed distances, fingertip IK. Shipped robot files: datasets/robots/.
+find_package(fcl 0.7 CONFIG REQUIRED)  # not pkg-config: it injects -std=c++11 (robot.md)
 find_library(PONG_URDFDOM_MODEL_LIBRARY NAMES urdfdom_model REQUIRED)
 find_path(PONG_URDFDOM_INCLUDE_DIR urdf_parser/urdf_parser.h PATH_SUFFIXES urdfdom REQUIRED)
 find_path(PONG_URDFDOM_HEADERS_INCLUDE_DIR urdf_model/model.h PATH_SUFFIXES urdfdom_headers REQUIRED)
 add_library(pong_robot
   robot_model.cpp       # URDF + RobotConfig, validation, configuration order, shapes, self pairs
   kinematics.cpp        # FK, point / angular Jacobians, SO(3) helpers (FreeHand palm pose)
+  collision.cpp         # signed distances robot vs object pieces / table / itself (FCL, libccd GJK/EPA)
 )
 target_include_directories(pong_robot PUBLIC ${PONG_SOURCE_ROOT})
 target_include_directories(pong_robot SYSTEM PRIVATE ${PONG_URDFDOM_INCLUDE_DIR} ${PONG_URDFDOM_HEADERS_INCLUDE_DIR})
 target_compile_definitions(pong_robot PRIVATE PONG_ROBOT_DIR="${PONG_SOURCE_ROOT}/datasets/robots")
 target_link_libraries(pong_robot
   PUBLIC pong_core Eigen3::Eigen
-  PRIVATE ${PONG_URDFDOM_MODEL_LIBRARY} pong_warnings)
+  PRIVATE ${PONG_URDFDOM_MODEL_LIBRARY} fcl pong_warnings)

@@ -15,4 +15,5 @@ if(TARGET pong_robot)
   find_library(PONG_OROCOS_KDL_LIBRARY NAMES orocos-kdl REQUIRED)
   pong_add_test(robot_kinematics_test SOURCES robot_kinematics_test.cpp robot_model_test.cpp
     LIBS pong_robot ${PONG_KDL_PARSER_LIBRARY} ${PONG_OROCOS_KDL_LIBRARY})
+  pong_add_test(robot_collision_test SOURCES robot_collision_test.cpp LIBS pong_robot)
 endif()

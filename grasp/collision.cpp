@@ -1,0 +1,288 @@
+// CollisionWorld: bounding-sphere broad phase, FCL (libccd GJK / EPA) signed distances, gradients via the
+// Kinematics point Jacobians.
+#include "grasp/collision.h"
+
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/capsule.h>
+#include <fcl/geometry/shape/convex.h>
+#include <fcl/geometry/shape/cylinder.h>
+#include <fcl/geometry/shape/sphere.h>
+#include <fcl/narrowphase/distance.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <optional>
+
+#include "datasets/core/error.h"
+
+namespace pong::grasp {
+
+namespace {
+
+using Geometry = std::shared_ptr<fcl::CollisionGeometryd>;
+
+Geometry make_geometry(const CollisionShape& s) {
+  switch (s.type) {
+    case ShapeType::Box: return std::make_shared<fcl::Boxd>(s.size[0], s.size[1], s.size[2]);
+    case ShapeType::Sphere: return std::make_shared<fcl::Sphered>(s.size[0]);
+    case ShapeType::Cylinder: return std::make_shared<fcl::Cylinderd>(s.size[0], s.size[1]);
+    case ShapeType::Capsule: return std::make_shared<fcl::Capsuled>(s.size[0], s.size[1]);
+  }
+  return nullptr;
+}
+
+double bounding_radius(const CollisionShape& s) {
+  switch (s.type) {
+    case ShapeType::Box: return 0.5 * s.size.norm();
+    case ShapeType::Sphere: return s.size[0];
+    case ShapeType::Cylinder: return std::hypot(s.size[0], 0.5 * s.size[1]);
+    case ShapeType::Capsule: return s.size[0] + 0.5 * s.size[1];
+  }
+  return 0;
+}
+
+fcl::DistanceRequestd make_request(fcl::GJKSolverType solver) {
+  fcl::DistanceRequestd r;
+  r.enable_nearest_points = true;
+  r.enable_signed_distance = true;
+  r.gjk_solver_type = solver;
+  r.distance_tolerance = 1e-9;
+  return r;
+}
+
+struct Raw {
+  double distance;
+  Eigen::Vector3d pa, pb;  // witnesses on a and b (world)
+};
+
+Raw fcl_distance(const fcl::CollisionGeometryd* a, const Eigen::Isometry3d& ta, const fcl::CollisionGeometryd* b,
+                 const Eigen::Isometry3d& tb) {
+  static const fcl::DistanceRequestd ccd = make_request(fcl::GST_LIBCCD), indep = make_request(fcl::GST_INDEP);
+  const fcl::Transform3d fa(ta.matrix()), fb(tb.matrix());
+  fcl::DistanceResultd r1;
+  fcl::distance(a, fa, b, fb, ccd, r1);
+  Raw out{r1.min_distance, r1.nearest_points[0], r1.nearest_points[1]};
+  // libccd's GJK can stop early on exactly parallel faces (e.g. two box links side by side at zero spread:
+  // 6.6 cm reported for 6.0 cm). Both solvers return distances between points on the two surfaces, i.e.
+  // upper bounds when separated, so for separated pairs of non-spheres the smaller of libccd and FCL's own
+  // GJK is kept. Penetration depths come from libccd's EPA.
+  const bool spheres = a->getNodeType() == fcl::GEOM_SPHERE || b->getNodeType() == fcl::GEOM_SPHERE;
+  if (out.distance > 0 && !spheres) {
+    fcl::DistanceResultd r2;
+    fcl::distance(a, fa, b, fb, indep, r2);
+    if (r2.min_distance > 0 && r2.min_distance < out.distance)
+      out = {r2.min_distance, r2.nearest_points[0], r2.nearest_points[1]};
+  }
+  return out;
+}
+
+}  // namespace
+
+struct CollisionWorld::Impl {
+  const RobotModel& model;
+  std::vector<Geometry> robot;        // per shape
+  std::vector<double> robot_radius;   // bounding sphere about the shape origin
+  struct Piece {
+    Geometry geometry;
+    Eigen::Vector3d centre_local;  // bounding sphere, object frame
+    double radius;
+  };
+  std::vector<Piece> pieces;
+  Eigen::Isometry3d object_pose = Eigen::Isometry3d::Identity();
+  Geometry table;
+  Eigen::Isometry3d table_pose = Eigen::Isometry3d::Identity();
+  double table_radius = 0;
+
+  explicit Impl(const RobotModel& m) : model(m) {
+    for (const auto& s : m.shapes()) {
+      robot.push_back(make_geometry(s));
+      robot_radius.push_back(bounding_radius(s));
+    }
+  }
+
+  // Fills d from raw FCL output; `margin` already known; gradient from the robot witness(es).
+  void finish(const Kinematics& kin, const Raw& raw, double margin, const Eigen::Vector3d& fallback_dir,
+              const DistanceOptions& o, BodyDistance& d) const {
+    d.near = true;
+    d.distance = raw.distance - margin;
+    d.point_robot = raw.pa;
+    d.point_other = raw.pb;
+    Eigen::Vector3d n = raw.pa - raw.pb;  // separated: from other to robot
+    if (raw.distance < 0) n = -n;         // penetrating: pa is inside b, the separating direction is pb - pa
+    const double len = n.norm();
+    if (len > 1e-12 && std::abs(raw.distance) > 1e-12)
+      n /= len;
+    else
+      n = fallback_dir.norm() > 1e-12 ? Eigen::Vector3d(fallback_dir.normalized()) : Eigen::Vector3d::UnitZ();
+    d.normal = n;
+    if (o.gradients) kin.add_point_gradient(model.shapes()[d.shape].link, d.point_robot, n, 1.0, d.gradient);
+  }
+
+  void reset(BodyDistance& d, int shape, int other, const DistanceOptions& o) const {
+    d.shape = shape;
+    d.other = other;
+    d.distance = o.cutoff;
+    d.near = false;
+    d.normal = Eigen::Vector3d::UnitZ();
+    d.point_robot.setZero();
+    d.point_other.setZero();
+    if (o.gradients)
+      d.gradient.setZero(model.dof());
+    else
+      d.gradient.resize(0);
+  }
+
+  // Robot shape vs object pieces: the nearest piece.
+  void vs_object(const Kinematics& kin, int s, const Eigen::Isometry3d& ts, const DistanceOptions& o,
+                 BodyDistance& d) const {
+    reset(d, s, -1, o);
+    const double margin = model.shapes()[s].margin;
+    const Eigen::Vector3d c = ts.translation();
+    double best = std::numeric_limits<double>::infinity();
+    Raw best_raw{};
+    int best_piece = -1;
+    for (size_t p = 0; p < pieces.size(); ++p) {
+      const Eigen::Vector3d pc = object_pose * pieces[p].centre_local;
+      const double lower = (c - pc).norm() - robot_radius[s] - pieces[p].radius - margin;
+      if (lower > o.cutoff || lower > best) continue;
+      const Raw raw = fcl_distance(robot[s].get(), ts, pieces[p].geometry.get(), object_pose);
+      if (raw.distance - margin < best) {
+        best = raw.distance - margin;
+        best_raw = raw;
+        best_piece = static_cast<int>(p);
+      }
+    }
+    if (best_piece < 0 || best > o.cutoff) return;
+    d.other = best_piece;
+    finish(kin, best_raw, margin, c - object_pose * pieces[best_piece].centre_local, o, d);
+  }
+
+  void vs_table(const Kinematics& kin, int s, const Eigen::Isometry3d& ts, const DistanceOptions& o,
+                BodyDistance& d) const {
+    reset(d, s, -1, o);
+    const double margin = model.shapes()[s].margin;
+    const double lower = (ts.translation() - table_pose.translation()).norm() - robot_radius[s] - table_radius - margin;
+    if (lower > o.cutoff) return;
+    const Raw raw = fcl_distance(robot[s].get(), ts, table.get(), table_pose);
+    if (raw.distance - margin > o.cutoff) return;
+    finish(kin, raw, margin, table_pose.linear().col(2), o, d);
+  }
+
+  void self_pair(const Kinematics& kin, int a, int b, const DistanceOptions& o, BodyDistance& d) const {
+    reset(d, a, b, o);
+    const Eigen::Isometry3d ta = kin.shape_pose(a), tb = kin.shape_pose(b);
+    const double lower = (ta.translation() - tb.translation()).norm() - robot_radius[a] - robot_radius[b] - o.self_margin;
+    if (lower > o.cutoff) return;
+    const Raw raw = fcl_distance(robot[a].get(), ta, robot[b].get(), tb);
+    if (raw.distance - o.self_margin > o.cutoff) return;
+    finish(kin, raw, o.self_margin, ta.translation() - tb.translation(), o, d);
+    // The other body moves too: subtract its point velocity along n.
+    if (o.gradients) kin.add_point_gradient(model.shapes()[b].link, d.point_other, d.normal, -1.0, d.gradient);
+  }
+};
+
+CollisionWorld::CollisionWorld(const RobotModel& model) : impl_(std::make_unique<Impl>(model)) {}
+CollisionWorld::~CollisionWorld() = default;
+
+void CollisionWorld::set_object(const std::vector<TriangleMesh>& pieces, const Eigen::Isometry3d& world_from_object) {
+  std::vector<Impl::Piece> out;
+  for (size_t p = 0; p < pieces.size(); ++p) {
+    const TriangleMesh& m = pieces[p];
+    const std::string where = "object piece " + std::to_string(p);
+    if (m.num_vertices() < 4 || m.num_faces() < 4) throw InputError(where + ": fewer than 4 vertices / faces");
+    if (!m.vertices.allFinite()) throw InputError(where + ": non-finite vertices");
+    if ((m.faces.array() < 0).any() || (m.faces.array() >= m.num_vertices()).any())
+      throw InputError(where + ": face index out of range");
+    auto verts = std::make_shared<std::vector<Eigen::Vector3d>>();
+    for (Eigen::Index v = 0; v < m.num_vertices(); ++v) verts->push_back(m.vertices.row(v).transpose());
+    auto faces = std::make_shared<std::vector<int>>();
+    for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
+      faces->push_back(3);
+      for (int k = 0; k < 3; ++k) faces->push_back(m.faces(f, k));
+    }
+    Impl::Piece piece;
+    piece.centre_local = 0.5 * (m.vertices.colwise().minCoeff() + m.vertices.colwise().maxCoeff()).transpose();
+    piece.radius = 0;
+    for (const auto& v : *verts) piece.radius = std::max(piece.radius, (v - piece.centre_local).norm());
+    piece.geometry = std::make_shared<fcl::Convexd>(verts, static_cast<int>(m.num_faces()), faces);
+    out.push_back(std::move(piece));
+  }
+  impl_->pieces = std::move(out);
+  set_object_pose(world_from_object);
+}
+
+void CollisionWorld::set_object_pose(const Eigen::Isometry3d& pose) {
+  if (!pose.matrix().allFinite()) throw InputError("collision world: object pose: non-finite");
+  impl_->object_pose = pose;
+}
+void CollisionWorld::clear_object() { impl_->pieces.clear(); }
+int CollisionWorld::num_pieces() const { return static_cast<int>(impl_->pieces.size()); }
+
+void CollisionWorld::set_table(const Eigen::Vector3d& size, const Eigen::Isometry3d& pose) {
+  if (!size.allFinite() || (size.array() <= 0).any()) throw InputError("collision world: table size must be positive");
+  if (!pose.matrix().allFinite()) throw InputError("collision world: table pose: non-finite");
+  impl_->table = std::make_shared<fcl::Boxd>(size[0], size[1], size[2]);
+  impl_->table_pose = pose;
+  impl_->table_radius = 0.5 * size.norm();
+}
+void CollisionWorld::clear_table() { impl_->table.reset(); }
+bool CollisionWorld::has_table() const { return impl_->table != nullptr; }
+
+void CollisionWorld::distances(const Kinematics& kin, const DistanceOptions& o, DistanceReport& out) const {
+  if (&kin.model() != &impl_->model) throw InputError("collision world: Kinematics built for another RobotModel");
+  if (!(o.cutoff > 0)) throw InputError("collision world: cutoff must be > 0");
+  const RobotModel& m = impl_->model;
+  const int ns = static_cast<int>(m.shapes().size());
+  size_t n_obj = 0, n_tip = 0, n_table = 0;
+  const bool object = o.object && !impl_->pieces.empty();
+  const bool table = o.table && impl_->table;
+  auto slot = [](std::vector<BodyDistance>& v, size_t& n) -> BodyDistance& {
+    if (v.size() <= n) v.resize(n + 1);
+    return v[n++];
+  };
+  for (int s = 0; s < ns; ++s) {
+    const CollisionShape& sh = m.shapes()[s];
+    const Eigen::Isometry3d ts = kin.shape_pose(s);
+    if (sh.fingertip ? (o.fingertips && !impl_->pieces.empty()) : object)
+      impl_->vs_object(kin, s, ts, o, sh.fingertip ? slot(out.fingertip, n_tip) : slot(out.object, n_obj));
+    if (table && m.table_checked(s)) impl_->vs_table(kin, s, ts, o, slot(out.table, n_table));
+  }
+  out.object.resize(n_obj);
+  out.fingertip.resize(n_tip);
+  out.table.resize(n_table);
+  if (o.self) {
+    out.self.resize(m.self_pairs().size());
+    for (size_t k = 0; k < m.self_pairs().size(); ++k)
+      impl_->self_pair(kin, m.self_pairs()[k].first, m.self_pairs()[k].second, o, out.self[k]);
+  } else {
+    out.self.clear();
+  }
+}
+
+DistanceReport CollisionWorld::distances(const Kinematics& kin, const DistanceOptions& options) const {
+  DistanceReport r;
+  distances(kin, options, r);
+  return r;
+}
+
+namespace {
+double min_of(const std::vector<BodyDistance>& v) {
+  double m = std::numeric_limits<double>::infinity();
+  for (const auto& d : v) m = std::min(m, d.distance);
+  return m;
+}
+}  // namespace
+double DistanceReport::min_object() const { return min_of(object); }
+double DistanceReport::min_fingertip() const { return min_of(fingertip); }
+double DistanceReport::min_table() const { return min_of(table); }
+double DistanceReport::min_self() const { return min_of(self); }
+
+PrimitiveDistance primitive_distance(const CollisionShape& a, const Eigen::Isometry3d& pa, const CollisionShape& b,
+                                     const Eigen::Isometry3d& pb) {
+  const Geometry ga = make_geometry(a), gb = make_geometry(b);
+  const Raw r = fcl_distance(ga.get(), pa, gb.get(), pb);
+  return {r.distance, r.pa, r.pb};
+}
+
+}  // namespace pong::grasp
