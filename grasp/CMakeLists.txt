@@ -39,6 +39,7 @@ add_library(pong_robot
   robot_model.cpp       # URDF + RobotConfig, validation, configuration order, shapes, self pairs
   kinematics.cpp        # FK, point / angular Jacobians, SO(3) helpers (FreeHand palm pose)
   collision.cpp         # signed distances robot vs object pieces / table / itself (FCL, libccd GJK/EPA)
+  ik.cpp                # fingertip IK (damped least squares, projected joint limits)
 )
 target_include_directories(pong_robot PUBLIC ${PONG_SOURCE_ROOT})
 target_include_directories(pong_robot SYSTEM PRIVATE ${PONG_URDFDOM_INCLUDE_DIR} ${PONG_URDFDOM_HEADERS_INCLUDE_DIR})

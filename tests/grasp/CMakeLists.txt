@@ -16,4 +16,5 @@ if(TARGET pong_robot)
   pong_add_test(robot_kinematics_test SOURCES robot_kinematics_test.cpp robot_model_test.cpp
     LIBS pong_robot ${PONG_KDL_PARSER_LIBRARY} ${PONG_OROCOS_KDL_LIBRARY})
   pong_add_test(robot_collision_test SOURCES robot_collision_test.cpp LIBS pong_robot)
+  pong_add_test(robot_ik_test SOURCES robot_ik_test.cpp LIBS pong_robot)
 endif()
