@@ -10,6 +10,7 @@
 #include <fcl/narrowphase/distance.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -142,10 +143,24 @@ struct CollisionWorld::Impl {
     double best = std::numeric_limits<double>::infinity();
     Raw best_raw{};
     int best_piece = -1;
+    // Pieces in order of their bounding-sphere lower bound, so that the search stops early.
+    std::array<std::pair<double, int>, 64> order_small;
+    std::vector<std::pair<double, int>> order_big;
+    std::pair<double, int>* order = order_small.data();
+    if (pieces.size() > order_small.size()) {
+      order_big.resize(pieces.size());
+      order = order_big.data();
+    }
+    int count = 0;
     for (size_t p = 0; p < pieces.size(); ++p) {
       const Eigen::Vector3d pc = object_pose * pieces[p].centre_local;
       const double lower = (c - pc).norm() - robot_radius[s] - pieces[p].radius - margin;
-      if (lower > o.cutoff || lower > best) continue;
+      if (lower <= o.cutoff) order[count++] = {lower, static_cast<int>(p)};
+    }
+    std::sort(order, order + count);
+    for (int k = 0; k < count; ++k) {
+      const auto [lower, p] = order[k];
+      if (lower > best) break;
       const Raw raw = fcl_distance(robot[s].get(), ts, pieces[p].geometry.get(), object_pose);
       if (raw.distance - margin < best) {
         best = raw.distance - margin;
