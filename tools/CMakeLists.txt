@@ -1,7 +1,15 @@
-# pong_driver: the end-to-end driver (stages into one run directory).
-add_library(pong_driver driver.cpp)
+# pong_driver: the end-to-end driver (stages into one run directory) and the run report.
+add_library(pong_driver driver.cpp driver_stages.cpp report.cpp)
 target_include_directories(pong_driver PUBLIC ${PONG_SOURCE_ROOT})
-target_link_libraries(pong_driver PUBLIC pong_capture pong_datasets PRIVATE pong_warnings)
+target_include_directories(pong_driver SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(pong_driver PUBLIC pong_capture pong_datasets PRIVATE ${OpenCV_LIBS} pong_warnings)
+# The driver runs the stages in-process through their libraries (tools/driver_stages.cpp picks up
+# grasp/synthesis_stage.h and execute/execute_stage.h by __has_include when they exist).
+foreach(stage reconstruct surface grasp execute)
+  if(TARGET pong_${stage})
+    target_link_libraries(pong_driver PUBLIC pong_${stage})
+  endif()
+endforeach()
 
 add_executable(pong pong_main.cpp commands.cpp run_command.cpp)
 target_link_libraries(pong PRIVATE pong_datasets_commands pong_capture_commands pong_dataset_commands pong_driver CLI11::CLI11 pong_warnings)

@@ -1,13 +1,15 @@
 #include "tools/driver.h"
 
+#include <Eigen/Core>
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 
-#include "capture/synthetic.h"
-#include "capture/transforms.h"
 #include "datasets/core/error.h"
 #include "datasets/core/files.h"
-#include "datasets/object.h"
+#include "tools/driver_stages.h"
+#include "tools/report.h"
 
 namespace pong::tools {
 namespace {
@@ -23,106 +25,271 @@ int stage_index(const std::string& stage, const std::string& option) {
   throw InputError(option + ": unknown stage '" + stage + "' (stages: " + list + ")");
 }
 
-StageResult run_capture(const RunOptions& opt, const JsonReader& cfg) {
-  StageResult r;
-  r.stage = "capture";
-  const fs::path out = opt.run_dir / "capture";
-  if (cfg.has("capture_from")) {
-    // A real capture: validate it and record where it is; it is not copied.
-    const fs::path src = cfg.at("capture_from").string();
-    const capture::Capture cap = capture::read_capture(src);
-    r.figures["frames"] = cap.frames.size();
-    r.figures["source"] = src.string();
-    r.figures["layout"] = cap.layout;
-    r.outputs.push_back(src.string());
-    return r;
-  }
-  const std::string object_spec = cfg.string_or("object", "teacup");
-  datasets::BuiltinOptions bo;
-  const datasets::Object object = datasets::resolve_object(object_spec, bo);
-  capture::SyntheticOptions defaults;
-  defaults.plan.width = defaults.plan.height = 200;
-  capture::SyntheticOptions so = cfg.has("capture")
-                                     ? capture::synthetic_options_from_json(cfg.at("capture"), defaults)
-                                     : defaults;
-  so.seed = cfg.has("seed") ? static_cast<uint64_t>(cfg.at("seed").integer()) : 0;
-  so.quiet = opt.quiet;
-  const auto s = capture::render_synthetic_capture(object, so, out);
-  r.figures = {{"object", object.name},
-               {"triangles", object.mesh.num_faces()},
-               {"views", s.views},
-               {"image_size", {so.plan.width, so.plan.height}},
-               {"render_seconds", s.render_seconds},
-               {"write_seconds", s.write_seconds}};
-  r.outputs = {(out / "transforms.json").string(), (out / "images").string(), (out / "masks").string(),
-               (out / "depth").string(), (out / "normals").string()};
-  return r;
+std::string available_list() {
+  std::string s;
+  for (const auto& d : stage_table())
+    if (d.available) s += (s.empty() ? "" : ", ") + d.name;
+  return s;
 }
 
-void write_run_json(const RunOptions& opt, const std::vector<StageResult>& results, const std::string& failure) {
+// `user` over `base`: objects merge key by key, anything else (numbers, lists) replaces.
+void merge_into(Json& base, const Json& user) {
+  for (auto it = user.begin(); it != user.end(); ++it) {
+    if (it.value().is_object() && base.contains(it.key()) && base[it.key()].is_object())
+      merge_into(base[it.key()], it.value());
+    else
+      base[it.key()] = it.value();
+  }
+}
+
+std::string now_utc() {
+  const std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+
+Json versions() {
+  return {{"pong", kVersion},
+          {"compiler", __VERSION__},
+          {"eigen", std::to_string(EIGEN_WORLD_VERSION) + "." + std::to_string(EIGEN_MAJOR_VERSION) + "." +
+                        std::to_string(EIGEN_MINOR_VERSION)},
+          {"nlohmann_json", std::to_string(NLOHMANN_JSON_VERSION_MAJOR) + "." + std::to_string(NLOHMANN_JSON_VERSION_MINOR) +
+                                "." + std::to_string(NLOHMANN_JSON_VERSION_PATCH)}};
+}
+
+Json stage_json(const StageResult& r) {
+  Json j = {{"status", r.status}, {"seconds", r.seconds}, {"figures", r.figures}, {"outputs", r.outputs}};
+  if (!r.error.empty()) j["error"] = r.error;
+  return j;
+}
+
+struct RunState {
+  Json config;
+  std::string started;
+  std::vector<StageResult> results;
+  std::string failure;
+  double total_seconds = 0;
+};
+
+void write_run_json(const RunOptions& opt, const RunState& st) {
   Json stages = Json::object();
-  for (const auto& r : results)
-    stages[r.stage] = {{"status", r.status}, {"seconds", r.seconds}, {"figures", r.figures}, {"outputs", r.outputs}};
-  Json j = {{"format", "pong-run"}, {"version", 1}, {"pong_version", kVersion}, {"config", opt.config},
-            {"stages", stages}};
-  if (!failure.empty()) j["failure"] = failure;
+  for (const auto& r : st.results) stages[r.stage] = stage_json(r);
+  Json j = {{"format", "pong-run"}, {"version", 1},          {"pong_version", kVersion},
+            {"versions", versions()}, {"started", st.started}, {"updated", now_utc()},
+            {"seed", st.config.value("seed", 0)}, {"threads", st.config.value("threads", 2)},
+            {"config", st.config},  {"stages", stages},      {"total_seconds", st.total_seconds},
+            {"status", st.failure.empty() ? "ok" : "failed"}};
+  if (!st.failure.empty()) j["failure"] = st.failure;
   write_json_atomic(opt.run_dir / "run.json", j);
+}
+
+// Stage records of an earlier run.json (kept on resume for the stages before --from).
+Json earlier_stages(const fs::path& run_dir) {
+  const fs::path p = run_dir / "run.json";
+  if (!fs::exists(p)) return Json::object();
+  try {
+    const JsonReader r = JsonReader::from_file(p);
+    if (r.has("stages") && r.at("stages").raw().is_object()) return r.at("stages").raw();
+  } catch (const Error&) {
+    // An unreadable earlier summary is not a reason to refuse the run; its records are lost.
+  }
+  return Json::object();
+}
+
+StageContext make_context(const RunOptions& opt, const Json& config) {
+  StageContext c;
+  c.run_dir = opt.run_dir;
+  c.config = &config;
+  c.config_name = opt.config_file.empty() ? "run configuration" : opt.config_file;
+  c.quiet = opt.quiet;
+  if (config.contains("capture_from") && config["capture_from"].is_string()) {
+    c.capture_dir = config["capture_from"].get<std::string>();
+    c.external_capture = true;
+  } else {
+    c.capture_dir = opt.run_dir / "capture";
+  }
+  return c;
+}
+
+void write_report_safely(const RunOptions& opt) {
+  if (!opt.write_report) return;
+  try {
+    write_report(opt.run_dir);
+  } catch (const std::exception& e) {
+    // The report must not hide the run's own outcome; say why it is missing.
+    std::fprintf(stderr, "[run] report not written: %s\n", e.what());
+  }
 }
 
 }  // namespace
 
 const std::vector<std::string>& stage_names() {
-  static const std::vector<std::string> names = {"capture", "reconstruct", "surface", "grasp", "execute"};
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> n;
+    for (const auto& d : stage_table()) n.push_back(d.name);
+    return n;
+  }();
   return names;
 }
 
-bool stage_available(const std::string& stage) { return stage == "capture"; }
+bool stage_available(const std::string& stage) {
+  for (const auto& d : stage_table())
+    if (d.name == stage) return d.available;
+  return false;
+}
+
+Json driver_defaults() {
+  return {{"object", "teacup"},
+          {"seed", 0},
+          {"threads", 2},
+          // 200x200 images (the capture command's default is 256x256): fewer rays per view for the fit.
+          {"capture", {{"size", {200, 200}}}},
+          {"reconstruct", reconstruct_defaults()},
+          {"surface", surface_defaults()},
+          {"grasp", Json::object()},
+          {"execute", Json::object()},
+          {"report", {{"enabled", true}}}};
+}
+
+void apply_override(Json& config, const std::string& assignment) {
+  const size_t eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw InputError("--set " + assignment + ": expected section.field=value, e.g. reconstruct.resolution=96");
+  const std::string path = assignment.substr(0, eq), text = assignment.substr(eq + 1);
+  Json value;
+  try {
+    value = Json::parse(text);
+  } catch (const Json::parse_error&) {
+    value = text;  // a bare word: a string (e.g. surface.level=auto)
+  }
+  Json* node = &config;
+  size_t start = 0;
+  while (true) {
+    const size_t dot = path.find('.', start);
+    const std::string key = path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    if (key.empty()) throw InputError("--set " + assignment + ": empty field name in '" + path + "'");
+    if (!node->is_object()) throw InputError("--set " + assignment + ": '" + path.substr(0, start - 1) + "' is not an object");
+    if (dot == std::string::npos) {
+      (*node)[key] = value;
+      return;
+    }
+    node = &(*node)[key];
+    if (node->is_null()) *node = Json::object();
+    start = dot + 1;
+  }
+}
+
+Json resolve_config(const RunOptions& opt) {
+  const std::string name = opt.config_file.empty() ? "run configuration" : opt.config_file;
+  if (!opt.config.is_object()) throw InputError(name + ": expected a JSON object");
+  const JsonReader user(opt.config, name, "");
+  static const std::vector<std::string> known = {"object", "capture_from", "seed", "threads", "capture", "reconstruct",
+                                                 "surface", "grasp", "execute", "report"};
+  for (const auto& k : user.keys())
+    if (std::find(known.begin(), known.end(), k) == known.end()) user.fail("unknown field '" + k + "'");
+  for (const char* section : {"capture", "reconstruct", "surface", "grasp", "execute", "report"})
+    if (user.has(section) && !user.at(section).raw().is_object()) user.at(section).fail("expected an object");
+  Json config = driver_defaults();
+  merge_into(config, opt.config);
+  const JsonReader r(config, name, "");
+  if (r.at("seed").integer() < 0) r.at("seed").fail("must be >= 0");
+  const int64_t threads = r.at("threads").integer();
+  if (threads < 1 || threads > 256) r.at("threads").fail("must be in 1..256");
+  (void)r.at("object").string();
+  if (r.has("capture_from")) (void)r.at("capture_from").string();
+  for (const auto& k : r.at("report").keys())
+    if (k != "enabled") r.at("report").fail("unknown field '" + k + "'");
+  (void)r.at("report").at("enabled").boolean();
+  const StageContext c = make_context(opt, config);
+  for (const auto& d : stage_table()) d.check(c);
+  return config;
+}
 
 std::vector<StageResult> run_pipeline(const RunOptions& opt) {
-  const JsonReader cfg(opt.config, opt.config_file.empty() ? "run configuration" : opt.config_file, "");
-  static const std::vector<std::string> known = {"object", "capture_from", "seed", "capture"};
-  for (const auto& k : cfg.keys())
-    if (std::find(known.begin(), known.end(), k) == known.end()) cfg.fail("unknown field '" + k + "'");
+  if (fs::exists(opt.run_dir) && !fs::is_directory(opt.run_dir))
+    throw InputError(opt.run_dir.string() + ": the run directory is a file, not a folder");
+  const Json config = resolve_config(opt);
   const int from = stage_index(opt.from_stage, "--from");
   int to = -1;
   if (opt.to_stage.empty()) {
-    for (size_t i = 0; i < stage_names().size(); ++i)
-      if (stage_available(stage_names()[i])) to = static_cast<int>(i);
+    for (size_t i = 0; i < stage_table().size(); ++i)
+      if (stage_table()[i].available) to = static_cast<int>(i);
+    if (from > to)
+      throw InputError("--from " + opt.from_stage + ": stage is not available in this build yet (available: " +
+                       available_list() + ")");
   } else {
     to = stage_index(opt.to_stage, "--to");
+    if (from > to) throw InputError("--from " + opt.from_stage + " comes after --to " + opt.to_stage);
     for (int i = from; i <= to; ++i)
-      if (!stage_available(stage_names()[i]))
+      if (!stage_table()[i].available)
         throw InputError("--to " + opt.to_stage + ": stage '" + stage_names()[i] +
-                         "' is not available in this build yet (available: capture)");
+                         "' is not available in this build yet (available: " + available_list() + ")");
   }
-  if (from > to) throw InputError("--from " + opt.from_stage + " comes after --to " + stage_names()[to]);
+  const StageContext ctx = make_context(opt, config);
+  RunOptions ropt = opt;
+  ropt.write_report = opt.write_report && config["report"]["enabled"].get<bool>();
+  // Inputs of the first stage must exist before anything is written (later stages' inputs are made
+  // by the stages before them and checked again when their turn comes).
+  auto check_inputs = [&](const StageDef& d) {
+    for (const auto& p : d.inputs(ctx))
+      if (!fs::exists(p))
+        throw InputError("stage " + d.name + ": missing input " + p.string() +
+                         (ctx.external_capture && d.name == "capture" ? " (--capture)" : " (run the earlier stages first)"));
+  };
+  check_inputs(stage_table()[from]);
+  fs::create_directories(opt.run_dir);
 
-  std::vector<StageResult> results;
+  RunState st;
+  st.config = config;
+  st.started = now_utc();
+  const Json earlier = from > 0 ? earlier_stages(opt.run_dir) : Json::object();
+  const auto t_run = std::chrono::steady_clock::now();
   for (int i = 0; i <= to; ++i) {
-    const std::string& stage = stage_names()[i];
+    const StageDef& d = stage_table()[i];
     StageResult r;
-    r.stage = stage;
+    r.stage = d.name;
     if (i < from) {
-      r.status = "skipped";
-      results.push_back(r);
+      // Resume: keep what the earlier run recorded for this stage.
+      if (earlier.contains(d.name) && earlier[d.name].is_object()) {
+        const Json& e = earlier[d.name];
+        r.status = e.value("status", "") == "done" || e.value("status", "") == "kept" ? "kept" : "skipped";
+        r.seconds = e.value("seconds", 0.0);
+        r.figures = e.value("figures", Json::object());
+        r.outputs = e.value("outputs", std::vector<std::string>{});
+      } else {
+        r.status = "skipped";
+      }
+      st.results.push_back(r);
       continue;
     }
-    if (!opt.quiet) std::fprintf(stderr, "[run] stage %s\n", stage.c_str());
+    if (!opt.quiet) std::fprintf(stderr, "[run] stage %s\n", d.name.c_str());
     const auto t0 = std::chrono::steady_clock::now();
     try {
-      if (stage == "capture") r = run_capture(opt, cfg);
-    } catch (const Error& e) {
+      check_inputs(d);
+      r = d.run(ctx);
+      r.stage = d.name;
+    } catch (const std::exception& e) {
+      r.stage = d.name;
       r.status = "failed";
-      results.push_back(r);
-      write_run_json(opt, results, stage + ": " + e.what());
+      r.error = e.what();
+      r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      st.results.push_back(r);
+      st.failure = d.name + ": " + e.what();
+      st.total_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_run).count();
+      write_run_json(opt, st);
+      write_report_safely(ropt);
       throw;
     }
     r.status = "done";
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    results.push_back(r);
-    write_run_json(opt, results, "");
+    st.results.push_back(r);
+    st.total_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_run).count();
+    write_run_json(opt, st);
+    if (!opt.quiet) std::fprintf(stderr, "[run] stage %s done in %.1f s\n", d.name.c_str(), r.seconds);
   }
-  return results;
+  write_report_safely(ropt);
+  return st.results;
 }
 
 }  // namespace pong::tools

@@ -1,3 +1,6 @@
-# End-to-end tests of the `pong` binary: commands, the run driver, the dataset generator, bad input.
+# End-to-end tests of the `pong` binary: commands, the run driver, the dataset generator, bad input;
+# the run report (headless chromium); the Snakemake evaluation workflow (tools/eval).
 pong_add_test(tools_test SOURCES driver_test.cpp dataset_test.cpp LIBS pong_driver pong_dataset_generator)
 add_dependencies(tools_test pong)
+pong_add_test(report_test SOURCES report_test.cpp LIBS pong_driver)
+add_dependencies(report_test pong)

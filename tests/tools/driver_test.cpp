@@ -7,75 +7,191 @@
 #include "datasets/core/files.h"
 #include "datasets/core/json_io.h"
 #include "run_binary.h"
+#include "tools_fixtures.h"
 
 namespace pong::tools {
 namespace {
 
+using pong::testing::line_count;
 using pong::testing::run_pong;
-
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("pong_tools_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+using pong::testing::temp_dir;
+using pong::testing::tiny_run;
 
 TEST(PongBinary, HelpListsTheStageCommands) {
   const auto r = run_pong("--help");
   EXPECT_EQ(r.exit_code, 0);
-  for (const char* cmd : {"capture", "objects", "dataset", "run"})
+  for (const char* cmd : {"capture", "objects", "dataset", "run", "report"})
     EXPECT_NE(r.output.find(cmd), std::string::npos) << cmd << "\n" << r.output;
   EXPECT_EQ(run_pong("capture render --help").exit_code, 0);
-  EXPECT_EQ(run_pong("capture plan --help").exit_code, 0);
+  EXPECT_EQ(run_pong("run --help").exit_code, 0);
   EXPECT_NE(run_pong("no-such-command").exit_code, 0);
 }
 
-TEST(PongBinary, RunWritesACaptureAndARunSummary) {
+TEST(PongBinary, RunToCaptureWritesACaptureAndARunSummary) {
   const fs::path d = temp_dir("run");
   write_file_atomic(d / "cfg.json", R"({"object": "sphere", "seed": 3, "capture": {"views": 6, "size": [48, 40]}})");
-  const auto r = run_pong("run -q --config " + (d / "cfg.json").string() + " --out " + (d / "run").string());
+  const auto r = run_pong("run -q --to capture --config " + (d / "cfg.json").string() + " --out " + (d / "run").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("wrote"), std::string::npos) << r.output;
   const auto run = JsonReader::from_file(d / "run" / "run.json");
   EXPECT_EQ(run.at("stages").at("capture").at("status").string(), "done");
   EXPECT_EQ(run.at("stages").at("capture").at("figures").at("views").integer(), 6);
-  EXPECT_TRUE(fs::exists(d / "run" / "capture" / "transforms.json"));
+  EXPECT_FALSE(run.has("failure"));
+  EXPECT_EQ(run.at("seed").integer(), 3);
   EXPECT_TRUE(fs::exists(d / "run" / "capture" / "images" / "frame_0005.png"));
+  EXPECT_TRUE(fs::exists(d / "run" / "report.html"));
   fs::remove_all(d);
 }
 
-TEST(PongBinary, RunRefusesBadConfigurationInOneLine) {
-  const fs::path d = temp_dir("runbad");
+// The whole available pipeline on a tiny sphere, then a resume from the surface stage.
+TEST(Driver, RunsCaptureReconstructSurfaceAndResumes) {
+  const fs::path d = temp_dir("full");
+  const fs::path run = d / "run";
+  auto r = tiny_run(run);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  {
+    const auto j = JsonReader::from_file(run / "run.json");
+    EXPECT_EQ(j.at("status").string(), "ok");
+    EXPECT_TRUE(j.at("versions").has("pong"));
+    EXPECT_EQ(j.at("config").at("reconstruct").at("resolution").integer(), 24);  // from --set
+    for (const char* s : {"capture", "reconstruct", "surface"})
+      EXPECT_EQ(j.at("stages").at(s).at("status").string(), "done") << s;
+    const auto rec = j.at("stages").at("reconstruct").at("figures");
+    EXPECT_GT(rec.at("heldout_psnr_db").number(), 15.0);  // a sphere on a white background at 24^3
+    EXPECT_TRUE(rec.has("depth_error_median_mm"));       // synthetic: ground-truth depth exists
+    const auto surf = j.at("stages").at("surface").at("figures");
+    EXPECT_GT(surf.at("triangles").integer(), 100);
+    EXPECT_EQ(surf.at("level_method").string(), "silhouettes");
+    EXPECT_GE(surf.at("pieces").integer(), 1);
+    EXPECT_LE(surf.at("pieces").integer(), 4);
+  }
+  for (const char* f : {"capture/transforms.json", "reconstruct/grid.npy", "reconstruct/grid.json", "reconstruct/metrics.json",
+                        "reconstruct/renders/frame_0000.png", "reconstruct/renders/orbit_001.png", "surface/surface.json",
+                        "surface/mesh.ply", "surface/curvature.ply", "surface/hulls/decomposition.json",
+                        "surface/hulls/hull_00.obj", "report.html"})
+    EXPECT_TRUE(fs::exists(run / f)) << f;
+
+  const auto grid_time = fs::last_write_time(run / "reconstruct" / "grid.npy");
+  r = run_pong("run -q --from surface --set surface.pieces=2 --out " + run.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto j = JsonReader::from_file(run / "run.json");
+  EXPECT_EQ(j.at("stages").at("capture").at("status").string(), "kept");
+  EXPECT_EQ(j.at("stages").at("reconstruct").at("status").string(), "kept");
+  EXPECT_GT(j.at("stages").at("reconstruct").at("figures").at("heldout_psnr_db").number(), 15.0);
+  EXPECT_EQ(j.at("stages").at("surface").at("status").string(), "done");
+  EXPECT_LE(j.at("stages").at("surface").at("figures").at("pieces").integer(), 2);
+  EXPECT_EQ(fs::last_write_time(run / "reconstruct" / "grid.npy"), grid_time);  // not refitted
+  fs::remove_all(d);
+}
+
+// A capture without masks or depth (as a real one): the run starts at reconstruct and leaves the
+// ground-truth-only figures out; the level comes from the gradient criterion.
+TEST(Driver, RunsFromAnExternalCaptureWithoutGroundTruth) {
+  const fs::path d = temp_dir("real");
+  auto r = run_pong("capture render sphere -q --views 12 --size 40x40 --out " + (d / "cap").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // Strip masks, depth and normals from transforms.json: what a phone capture has.
+  Json t = JsonReader::from_file(d / "cap" / "transforms.json").raw();
+  for (auto& f : t["frames"])
+    for (const char* k : {"mask_path", "depth_file_path", "normal_path"}) f.erase(k);
+  write_json_atomic(d / "cap" / "transforms.json", t);
+  const fs::path run = d / "run";
+  r = run_pong("run -q --from reconstruct --capture " + (d / "cap").string() +
+               " --set reconstruct.resolution=16 --set reconstruct.levels=1 --set 'reconstruct.rays=[4000]'"
+               " --set 'reconstruct.solves=[1]' --set 'reconstruct.iterations=[10]' --set reconstruct.orbit_views=1"
+               " --set surface.decompose=false --out " + run.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto j = JsonReader::from_file(run / "run.json");
+  EXPECT_EQ(j.at("stages").at("capture").at("status").string(), "skipped");
+  const auto rec = j.at("stages").at("reconstruct").at("figures");
+  EXPECT_TRUE(rec.has("heldout_psnr_db"));
+  EXPECT_FALSE(rec.has("depth_error_median_mm"));
+  EXPECT_FALSE(rec.has("heldout_psnr_object_db"));
+  EXPECT_EQ(j.at("stages").at("surface").at("figures").at("level_method").string(), "gradient");
+  EXPECT_FALSE(fs::exists(run / "capture"));
+  fs::remove_all(d);
+}
+
+TEST(Driver, RefusesBadInputInOneLine) {
+  const fs::path d = temp_dir("bad");
+  const std::string out = " --out " + (d / "run").string();
+  struct Case {
+    std::string args, expect;
+    int code;
+  };
   write_file_atomic(d / "cfg.json", R"({"object": "sphere", "capture": {"viewz": 6}})");
-  auto r = run_pong("run -q --config " + (d / "cfg.json").string() + " --out " + (d / "run").string());
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("cfg.json: capture: unknown field 'viewz'"), std::string::npos) << r.output;
-  EXPECT_EQ(pong::testing::line_count(r.output), 1) << r.output;
-
-  r = run_pong("run -q --object no_such_object --out " + (d / "run").string());
-  EXPECT_NE(r.exit_code, 0);
-  EXPECT_NE(r.output.find("no_such_object"), std::string::npos) << r.output;
-  EXPECT_EQ(pong::testing::line_count(r.output), 1) << r.output;
-
-  r = run_pong("run -q --to execute --out " + (d / "run").string());
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.output.find("not available"), std::string::npos) << r.output;
+  write_file_atomic(d / "cfg2.json", R"({"object": "sphere", "reconstrukt": {}})");
+  write_file_atomic(d / "afile", "x");
+  const std::vector<Case> cases = {
+      {"--config " + (d / "cfg.json").string() + out, "cfg.json: capture: unknown field 'viewz'", 2},
+      {"--config " + (d / "cfg2.json").string() + out, "cfg2.json: unknown field 'reconstrukt'", 2},
+      {"--set reconstruct.resolutoin=32" + out, "reconstruct: unknown field 'resolutoin'", 2},
+      {"--set reconstruct.resolution=abc" + out, "reconstruct.resolution", 2},
+      {"--set surface.level=high" + out, "surface.level: expected \"auto\" or a number", 2},
+      {"--set reconstruct.rays=[]" + out, "reconstruct.rays: must not be empty", 2},
+      {"--set threads=0" + out, "threads: must be in 1..256", 2},
+      {"--set nonsense" + out, "--set nonsense: expected section.field=value", 2},
+      {"--from nowhere" + out, "--from: unknown stage 'nowhere'", 2},
+      {"--to nowhere" + out, "--to: unknown stage 'nowhere'", 2},
+      {"--from surface --to capture" + out, "--from surface comes after --to capture", 2},
+      {"--to execute" + out, "not available in this build", 2},
+      {"--from surface" + out, "stage surface: missing input " + (d / "run" / "reconstruct" / "grid.json").string(), 2},
+      {"--from reconstruct" + out, "stage reconstruct: missing input " + (d / "run" / "capture" / "transforms.json").string(), 2},
+      {"--capture " + (d / "nocapture").string() + out, "missing input " + (d / "nocapture").string(), 2},
+      {"--out " + (d / "afile").string(), "afile: the run directory is a file", 2},
+      {"--object no_such_object --to capture" + out, "no_such_object", 2},
+  };
+  for (const auto& c : cases) {
+    const auto r = run_pong("run -q " + c.args);
+    EXPECT_EQ(r.exit_code, c.code) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.expect), std::string::npos) << c.args << "\n" << r.output;
+    EXPECT_EQ(line_count(r.output), 1) << c.args << "\n" << r.output;
+  }
+  // None of the refusals before the first stage wrote a run directory.
+  EXPECT_FALSE(fs::exists(d / "run" / "run.json"));
   fs::remove_all(d);
 }
 
-TEST(PongBinary, PlanThenRenderFromThePlan) {
-  const fs::path d = temp_dir("plan");
-  auto r = run_pong("capture plan --views 5 --elevations 20,60 --size 40x30 --radius 0.25 --out " +
-                    (d / "plan.json").string());
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  r = run_pong("capture render box -q --plan " + (d / "plan.json").string() + " --out " + (d / "cap").string());
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_TRUE(fs::exists(d / "cap" / "images" / "frame_0004.png"));
-  r = run_pong("capture plan --views 1 --elevations 20,60 --out " + (d / "bad.json").string());
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.output.find("views"), std::string::npos) << r.output;
-  EXPECT_FALSE(fs::exists(d / "bad.json"));
+// A stage that fails records the failure in run.json and the report, and exits with its kind's code.
+TEST(Driver, AFailedStageIsRecordedInRunJsonAndTheReport) {
+  const fs::path d = temp_dir("fail");
+  const fs::path run = d / "run";
+  const auto r = run_pong("run -q --object sphere --set capture.views=12 --set 'capture.size=[32,32]'"
+                          " --set reconstruct.memory_limit_gb=1e-6 --out " + run.string());
+  EXPECT_EQ(r.exit_code, 5) << r.output;  // ResourceError: the fit's memory estimate is over the limit
+  EXPECT_EQ(line_count(r.output), 1) << r.output;
+  const auto j = JsonReader::from_file(run / "run.json");
+  EXPECT_EQ(j.at("status").string(), "failed");
+  EXPECT_EQ(j.at("stages").at("capture").at("status").string(), "done");
+  EXPECT_EQ(j.at("stages").at("reconstruct").at("status").string(), "failed");
+  EXPECT_NE(j.at("failure").string().find("reconstruct: "), std::string::npos);
+  EXPECT_FALSE(j.at("stages").has("surface"));
+  const std::string html = read_file(run / "report.html");
+  EXPECT_NE(html.find("Run failed"), std::string::npos);
+  EXPECT_NE(html.find(j.at("stages").at("reconstruct").at("error").string().substr(0, 30)), std::string::npos);
   fs::remove_all(d);
+}
+
+TEST(Driver, OverridesParseJsonValuesAndCreateSections) {
+  Json c = Json::object();
+  apply_override(c, "reconstruct.resolution=96");
+  apply_override(c, "reconstruct.rays=[1000,2000]");
+  apply_override(c, "surface.level=auto");
+  apply_override(c, "surface.decompose=false");
+  apply_override(c, "object=teddy_bear");
+  EXPECT_EQ(c["reconstruct"]["resolution"], 96);
+  EXPECT_EQ(c["reconstruct"]["rays"], Json::array({1000, 2000}));
+  EXPECT_EQ(c["surface"]["level"], "auto");
+  EXPECT_EQ(c["surface"]["decompose"], false);
+  EXPECT_EQ(c["object"], "teddy_bear");
+  EXPECT_THROW(apply_override(c, "=3"), InputError);
+  EXPECT_THROW(apply_override(c, "a..b=3"), InputError);
+  EXPECT_THROW(apply_override(c, "object.name=3"), InputError);  // object is a string, not a section
+  RunOptions o;
+  o.config = c;
+  const Json resolved = resolve_config(o);
+  EXPECT_EQ(resolved["reconstruct"]["resolution"], 96);
+  EXPECT_EQ(resolved["reconstruct"]["levels"], driver_defaults()["reconstruct"]["levels"]);
 }
 
 }  // namespace

@@ -1,0 +1,504 @@
+#include "tools/driver_stages.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "capture/plan.h"
+#include "capture/synthetic.h"
+#include "capture/transforms.h"
+#include "datasets/core/error.h"
+#include "datasets/core/files.h"
+#include "datasets/mesh_check.h"
+#include "datasets/mesh_io.h"
+#include "datasets/mesher.h"
+#include "datasets/object.h"
+#include "reconstruct/fit.h"
+#include "reconstruct/grid_io.h"
+#include "reconstruct/memory.h"
+#include "reconstruct/render.h"
+#include "surface/convex_decomposition.h"
+#include "surface/extract.h"
+
+// The grasp and execute stages join the table when their entry points are in the tree (the lead's
+// grasp/synthesis_stage.h and execute/execute_stage.h; tools/CMakeLists.txt links their libraries).
+#if __has_include("grasp/synthesis_stage.h")
+#include "grasp/synthesis_stage.h"
+#define PONG_DRIVER_HAS_GRASP 1
+#endif
+#if __has_include("execute/execute_stage.h")
+#include "execute/execute_stage.h"
+#define PONG_DRIVER_HAS_EXECUTE 1
+#endif
+
+namespace pong::tools {
+
+JsonReader StageContext::section(const std::string& name) const {
+  return JsonReader(*config, config_name, "").at(name);
+}
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void refuse_unknown(const JsonReader& r, const std::vector<std::string>& known) {
+  for (const auto& k : r.keys())
+    if (std::find(known.begin(), known.end(), k) == known.end()) r.fail("unknown field '" + k + "'");
+}
+
+std::vector<int> int_list(const JsonReader& r) {
+  std::vector<int> out;
+  for (const auto& v : r.items()) {
+    const int64_t x = v.integer();
+    if (x < 1) v.fail("must be at least 1");
+    out.push_back(int(x));
+  }
+  if (out.empty()) r.fail("must not be empty");
+  return out;
+}
+
+Json nullable(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
+
+uint64_t run_seed(const StageContext& c) { return c.config->value("seed", uint64_t(0)); }
+int run_threads(const StageContext& c) { return c.config->value("threads", 2); }
+
+// ---------------------------------------------------------------------------------------- capture
+
+void check_capture(const StageContext& c) {
+  if (c.external_capture) return;  // the capture section is not used
+  const JsonReader s = c.section("capture");
+  capture::SyntheticOptions defaults;
+  (void)capture::synthetic_options_from_json(s, defaults).check();
+}
+
+StageResult run_capture(const StageContext& c) {
+  StageResult r;
+  r.stage = "capture";
+  if (c.external_capture) {
+    // A real (or earlier) capture: validated and recorded where it is; it is not copied.
+    const capture::Capture cap = capture::read_capture(c.capture_dir);
+    r.figures = {{"frames", cap.frames.size()}, {"source", fs::absolute(c.capture_dir).string()}, {"layout", cap.layout},
+                 {"masks", std::any_of(cap.frames.begin(), cap.frames.end(), [](const auto& f) { return f.mask_path.has_value(); })}};
+    r.outputs.push_back(c.capture_dir.string());
+    return r;
+  }
+  const JsonReader cfg(*c.config, c.config_name, "");
+  datasets::BuiltinOptions bo;
+  const datasets::Object object = datasets::resolve_object(cfg.at("object").string(), bo);
+  capture::SyntheticOptions so = capture::synthetic_options_from_json(cfg.at("capture"), capture::SyntheticOptions{});
+  so.seed = run_seed(c);
+  so.quiet = c.quiet;
+  const fs::path out = c.run_dir / "capture";
+  const auto s = capture::render_synthetic_capture(object, so, out);
+  r.figures = {{"object", object.name},
+               {"triangles", object.mesh.num_faces()},
+               {"views", s.views},
+               {"image_size", {so.plan.width, so.plan.height}},
+               {"render_seconds", s.render_seconds},
+               {"write_seconds", s.write_seconds}};
+  r.outputs = {(out / "transforms.json").string(), (out / "images").string(), (out / "masks").string(),
+               (out / "depth").string(), (out / "normals").string()};
+  return r;
+}
+
+// ------------------------------------------------------------------------------------ reconstruct
+
+struct ReconstructSettings {
+  reconstruct::FitOptions fit;
+  reconstruct::LoadOptions load;
+  int orbit_views = 0, orbit_w = 0, orbit_h = 0;
+};
+
+Json reconstruct_defaults_json() {
+  // The driver's defaults differ from `pong reconstruct fit`'s (128^3) in resolution only: 96^3 keeps
+  // the main command inside its time budget (README "Running the pipeline" has the measured trade-off).
+  reconstruct::FitOptions f;
+  return {{"resolution", 96},
+          {"levels", f.levels},
+          {"solver", reconstruct::solver_name(f.solver)},
+          {"rays", f.rays},
+          {"solves", f.solves},
+          {"iterations", f.iterations},
+          {"time_budget_s", f.time_budget_s},
+          {"holdout_every", 8},
+          {"masks", true},
+          {"background", {1.0, 1.0, 1.0}},
+          {"rgb_weight", f.loss.rgb},
+          {"mask_weight", f.loss.mask},
+          {"tv_density", f.tv_density},
+          {"tv_color", f.tv_color},
+          {"memory_limit_gb", 0.0},
+          {"orbit_views", 4},
+          {"orbit_size", {160, 160}}};
+}
+
+ReconstructSettings reconstruct_settings(const StageContext& c) {
+  const JsonReader s = c.section("reconstruct");
+  refuse_unknown(s, {"resolution", "levels", "solver", "rays", "solves", "iterations", "time_budget_s", "holdout_every",
+                     "masks", "background", "rgb_weight", "mask_weight", "tv_density", "tv_color", "memory_limit_gb",
+                     "orbit_views", "orbit_size"});
+  ReconstructSettings r;
+  reconstruct::FitOptions& f = r.fit;
+  f.resolution = int(s.at("resolution").integer());
+  f.levels = int(s.at("levels").integer());
+  f.solver = reconstruct::parse_solver(s.at("solver").string());
+  f.rays = int_list(s.at("rays"));
+  f.solves = int_list(s.at("solves"));
+  f.iterations = int_list(s.at("iterations"));
+  f.time_budget_s = s.at("time_budget_s").number();
+  f.loss.rgb = s.at("rgb_weight").number();
+  f.loss.mask = s.at("mask_weight").number();
+  f.tv_density = s.at("tv_density").number();
+  f.tv_color = s.at("tv_color").number();
+  f.memory_limit_bytes = s.at("memory_limit_gb").number() * double(int64_t(1) << 30);
+  f.threads = run_threads(c);
+  f.seed = run_seed(c);
+  f.quiet = c.quiet;
+  try {
+    f.check();
+  } catch (const InputError& e) {
+    s.fail(e.what());
+  }
+  r.load.holdout_every = int(s.at("holdout_every").integer());
+  if (r.load.holdout_every < 1) s.at("holdout_every").fail("must be at least 1 (the driver evaluates held-out views)");
+  r.load.use_masks = s.at("masks").boolean();
+  const Eigen::VectorXd bg = s.at("background").vector(3);
+  r.load.background = bg;
+  r.orbit_views = int(s.at("orbit_views").integer());
+  if (r.orbit_views < 0 || r.orbit_views > 64) s.at("orbit_views").fail("must be in 0..64");
+  const Eigen::VectorXd os = s.at("orbit_size").vector(2);
+  r.orbit_w = int(os[0]);
+  r.orbit_h = int(os[1]);
+  if (r.orbit_w < 8 || r.orbit_h < 8 || r.orbit_w > 2048 || r.orbit_h > 2048) s.at("orbit_size").fail("must be in 8..2048");
+  return r;
+}
+
+// Novel views on a ring at 30 degrees elevation around the grid's box (looking at its centre).
+void render_orbit(const reconstruct::GridFile& gf, const reconstruct::Occupancy& occ, const ReconstructSettings& s,
+                  int threads, const fs::path& dir) {
+  const Eigen::AlignedBox3d box = gf.grid.box();
+  const Eigen::Vector3d centre = box.center();
+  const double fov = 40.0 * M_PI / 180, radius = 0.5 * box.sizes().norm() / std::tan(0.5 * fov) * 1.1;
+  const double f = 0.5 * s.orbit_h / std::tan(0.5 * fov);
+  Eigen::Matrix3d K;
+  K << f, 0, 0.5 * s.orbit_w, 0, f, 0.5 * s.orbit_h, 0, 0, 1;
+  for (int i = 0; i < s.orbit_views; ++i) {
+    const double az = 2 * M_PI * i / s.orbit_views, el = M_PI / 6;
+    const Eigen::Vector3d eye =
+        centre + radius * Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+    char name[32];
+    std::snprintf(name, sizeof name, "orbit_%03d", i);
+    reconstruct::write_rendered(dir, name,
+                                reconstruct::render_view(gf.grid, occ, gf.march, K, capture::look_at(eye, centre),
+                                                         s.orbit_w, s.orbit_h, threads),
+                                gf.metres_per_unit);
+  }
+}
+
+StageResult run_reconstruct(const StageContext& c) {
+  using namespace reconstruct;
+  const ReconstructSettings s = reconstruct_settings(c);
+  const capture::Capture cap = capture::read_capture(c.capture_dir);
+  const Dataset data = load_dataset(cap, s.load);
+  const FitResult r = fit(data, s.fit);
+  GridFile gf;
+  gf.grid = r.grid;
+  gf.march = s.fit.march;
+  gf.march.background = r.background;
+  gf.metres_per_unit = data.metres_per_unit;
+  const Eigen::AlignedBox3d& b = r.bounds.box;
+  gf.fit = {{"capture", fs::absolute(c.capture_dir).string()},
+            {"solver", solver_name(s.fit.solver)},
+            {"resolution", s.fit.resolution},
+            {"levels", s.fit.levels},
+            {"seed", s.fit.seed},
+            {"threads", s.fit.threads},
+            {"bounds_source", r.bounds.source},
+            {"bounds_min", {b.min().x(), b.min().y(), b.min().z()}},
+            {"bounds_max", {b.max().x(), b.max().y(), b.max().z()}},
+            {"fit_seconds", r.seconds}};
+  const fs::path out = c.run_dir / "reconstruct";
+  StagingDir staging(out);
+  write_grid(staging.path(), gf);
+  const fs::path renders = staging.path() / "renders";
+  fs::create_directories(renders);
+  const EvalResult e = evaluate_views(r.grid, r.occupancy, gf.march, data.test, s.fit.threads, &renders,
+                                      data.metres_per_unit);
+  const auto t_orbit = std::chrono::steady_clock::now();
+  render_orbit(gf, render_occupancy(gf.grid, gf.march), s, s.fit.threads, renders);
+  const double orbit_seconds = seconds_since(t_orbit);
+  Json views = Json::array(), solves = Json::array();
+  for (const auto& v : e.views)
+    views.push_back({{"frame", v.frame}, {"psnr_db", v.psnr}, {"ssim", v.ssim}, {"psnr_object_db", nullable(v.psnr_object)},
+                     {"depth_error_median", nullable(v.depth_error_median)}});
+  for (const auto& sr : r.solves)
+    solves.push_back({{"level", sr.level}, {"cells", sr.cells}, {"solve", sr.solve}, {"iterations", sr.iterations},
+                      {"evaluations", sr.evaluations}, {"loss", sr.loss}, {"train_psnr_db", sr.train_psnr},
+                      {"seconds", sr.seconds}});
+  // Same layout as `pong reconstruct fit`'s metrics.json, so either can feed the report and the evaluation.
+  const Json metrics = {{"fit", gf.fit},
+                        {"solves", solves},
+                        {"train_views", data.train.size()},
+                        {"heldout_views", data.test.size()},
+                        {"holdout_every", s.load.holdout_every},
+                        {"masks", data.has_masks},
+                        {"active_points", r.active_points},
+                        {"peak_rss_bytes", peak_rss_bytes()},
+                        {"process_cpu_seconds", process_cpu_seconds()},
+                        {"heldout",
+                         {{"psnr_db", e.psnr}, {"ssim", e.ssim}, {"psnr_object_db", nullable(e.psnr_object)},
+                          {"depth_error_median", nullable(e.depth_error_median)}, {"views", views}, {"seconds", e.seconds}}},
+                        {"orbit_views", s.orbit_views}};
+  write_json_atomic(staging.path() / "metrics.json", metrics);
+  staging.commit();
+  StageResult res;
+  res.stage = "reconstruct";
+  res.figures = {{"resolution", s.fit.resolution},
+                 {"grid_points", {r.grid.dims.x(), r.grid.dims.y(), r.grid.dims.z()}},
+                 {"active_points", r.active_points},
+                 {"train_views", data.train.size()},
+                 {"heldout_views", data.test.size()},
+                 {"fit_seconds", r.seconds},
+                 {"heldout_psnr_db", e.psnr},
+                 {"heldout_ssim", e.ssim},
+                 {"eval_seconds", e.seconds},
+                 {"orbit_seconds", orbit_seconds},
+                 {"peak_rss_bytes", peak_rss_bytes()}};
+  // Ground-truth-only figures (synthetic captures: masks and depth maps) appear only when defined.
+  if (std::isfinite(e.psnr_object)) res.figures["heldout_psnr_object_db"] = e.psnr_object;
+  if (std::isfinite(e.depth_error_median))
+    res.figures["depth_error_median_mm"] = e.depth_error_median * data.metres_per_unit * 1e3;
+  res.outputs = {(out / "grid.npy").string(), (out / "grid.json").string(), (out / "metrics.json").string(),
+                 (out / "renders").string()};
+  return res;
+}
+
+// ---------------------------------------------------------------------------------------- surface
+
+struct SurfaceSettings {
+  surface::ExtractOptions extract;
+  bool decompose = true;
+  surface::DecompositionOptions pieces;
+  int64_t decompose_faces = 0;
+};
+
+Json surface_defaults_json() {
+  surface::ExtractOptions e;
+  surface::DecompositionOptions d;
+  return {{"level", "auto"},
+          {"smoothing_m", e.smoothing_m},
+          {"faces", e.target_faces},
+          {"sigma_model", surface::sigma_model_name(e.sigma.model)},
+          {"k_curv_m", e.sigma.k_curv_m},
+          {"sigma0", e.sigma.sigma0},
+          {"decompose", true},
+          {"pieces", d.max_pieces},
+          {"hull_vertices", d.max_hull_vertices},
+          {"concavity", d.hacd_concavity},
+          // HACD runs on a decimated copy of the mesh (its cost grows quickly with the face count;
+          // the surface benchmark times it at 1000 faces); mesh.ply keeps full resolution.
+          {"decompose_faces", 3000}};
+}
+
+SurfaceSettings surface_settings(const StageContext& c) {
+  const JsonReader s = c.section("surface");
+  refuse_unknown(s, {"level", "smoothing_m", "faces", "sigma_model", "k_curv_m", "sigma0", "decompose", "pieces",
+                     "hull_vertices", "concavity", "decompose_faces"});
+  SurfaceSettings r;
+  const JsonReader level = s.at("level");
+  if (level.raw().is_string()) {
+    if (level.string() != "auto") level.fail("expected \"auto\" or a number, got '" + level.string() + "'");
+  } else {
+    r.extract.level = level.number();
+  }
+  r.extract.smoothing_m = s.at("smoothing_m").number();
+  r.extract.target_faces = s.at("faces").integer();
+  if (r.extract.target_faces < 0) s.at("faces").fail("must be >= 0");
+  r.extract.sigma.model = surface::parse_sigma_model(s.at("sigma_model").string());
+  r.extract.sigma.k_curv_m = s.at("k_curv_m").number();
+  r.extract.sigma.sigma0 = s.at("sigma0").number();
+  try {
+    r.extract.sigma.validate();
+  } catch (const InputError& e) {
+    s.fail(e.what());
+  }
+  r.decompose = s.at("decompose").boolean();
+  r.pieces.max_pieces = int(s.at("pieces").integer());
+  if (r.pieces.max_pieces < 1) s.at("pieces").fail("must be at least 1");
+  r.pieces.max_hull_vertices = int(s.at("hull_vertices").integer());
+  if (r.pieces.max_hull_vertices < 4) s.at("hull_vertices").fail("must be at least 4");
+  r.pieces.hacd_concavity = s.at("concavity").number();
+  r.decompose_faces = s.at("decompose_faces").integer();
+  if (r.decompose_faces < 0) s.at("decompose_faces").fail("must be >= 0 (0: the full mesh)");
+  return r;
+}
+
+// The mesh HACD sees: decimated to about `faces` triangles when that keeps it watertight (quadric
+// decimation can break manifoldness on thin parts; then twice the faces is tried, up to the full mesh).
+TriangleMesh decomposition_input(const TriangleMesh& mesh, int64_t faces, std::string* note) {
+  for (int64_t target = faces; target > 0 && target < mesh.num_faces(); target *= 2) {
+    TriangleMesh d = datasets::decimate_mesh(mesh, target);
+    const datasets::MeshReport rep = datasets::check_mesh(d);
+    if (rep.ok()) {
+      *note = "decimated to " + std::to_string(d.num_faces()) + " faces";
+      return d;
+    }
+  }
+  *note = "full mesh";
+  return mesh;
+}
+
+Json decompose_into(const TriangleMesh& mesh, const SurfaceSettings& s, const fs::path& out, double* seconds) {
+  std::string note;
+  const TriangleMesh input = decomposition_input(mesh, s.decompose_faces, &note);
+  const auto t0 = std::chrono::steady_clock::now();
+  double hacd_seconds = 0;
+  const auto pieces = surface::decompose_hacd(input, s.pieces, &hacd_seconds);
+  // Metrics against the full-resolution mesh: that is the surface the pieces stand for.
+  surface::DecompositionMetrics m = surface::decomposition_metrics(mesh, pieces);
+  m.seconds = hacd_seconds;
+  Json j = m.to_json();
+  j["method"] = "hacd";
+  j["input"] = fs::absolute(out.parent_path() / "mesh.ply").string();
+  j["input_triangles"] = mesh.num_faces();
+  j["hacd_input_triangles"] = input.num_faces();
+  j["hacd_input"] = note;
+  j["options"] = {{"max_pieces", s.pieces.max_pieces}, {"max_hull_vertices", s.pieces.max_hull_vertices},
+                  {"concavity", s.pieces.hacd_concavity}};
+  Json files = Json::array();
+  StagingDir stage(out);
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "hull_%02zu", i);
+    datasets::write_obj(pieces[i].mesh, stage.path() / (std::string(name) + ".obj"));
+    datasets::write_stl(pieces[i].mesh, stage.path() / (std::string(name) + ".stl"));
+    files.push_back({{"obj", std::string(name) + ".obj"}, {"stl", std::string(name) + ".stl"},
+                     {"vertices", pieces[i].mesh.num_vertices()}, {"volume_m3", pieces[i].volume_m3}});
+  }
+  j["hulls"] = files;
+  write_json_atomic(stage.path() / "decomposition.json", j);
+  stage.commit();
+  *seconds = seconds_since(t0);
+  return j;
+}
+
+StageResult run_surface(const StageContext& c) {
+  SurfaceSettings s = surface_settings(c);
+  if (c.external_capture) {
+    // Silhouettes need masks; a real capture without them gets the gradient criterion instead.
+    const capture::Capture cap = capture::read_capture(c.capture_dir);
+    const bool masks = std::any_of(cap.frames.begin(), cap.frames.end(), [](const auto& f) { return f.mask_path.has_value(); });
+    if (masks) s.extract.capture = c.capture_dir;
+    else s.extract.use_capture = false;
+  }
+  const fs::path out = c.run_dir / "surface";
+  const auto t0 = std::chrono::steady_clock::now();
+  const surface::ExtractResult e = surface::extract_surface((c.run_dir / "reconstruct").string(), out, s.extract);
+  const double extract_seconds = seconds_since(t0);
+  const Json& sj = e.summary;
+  StageResult r;
+  r.stage = "surface";
+  r.figures = {{"level", sj["level"]["value"]},
+               {"level_method", sj["level"]["method"]},
+               {"smoothing_m", sj["smoothing_m"]},
+               {"triangles", sj["mesh"]["faces"]},
+               {"vertices", sj["mesh"]["vertices"]},
+               {"watertight", sj["mesh"]["watertight"]},
+               {"volume_m3", sj["mesh"]["volume_m3"]},
+               {"area_m2", sj["mesh"]["area_m2"]},
+               {"extract_seconds", extract_seconds}};
+  if (sj["level"].contains("silhouette_iou")) r.figures["silhouette_iou"] = sj["level"]["silhouette_iou"];
+  r.outputs = {(out / "surface.json").string(), (out / "mesh.ply").string(), (out / "curvature.ply").string()};
+  if (s.decompose) {
+    double secs = 0;
+    const TriangleMesh mesh = datasets::read_mesh(out / "mesh.ply");
+    const Json d = decompose_into(mesh, s, out / "hulls", &secs);
+    r.figures["pieces"] = d["hulls"].size();
+    for (const char* k : {"excess_volume_pct", "missing_volume_pct", "uncovered_pct_of_diagonal", "outside_pct_of_diagonal"})
+      if (d.contains(k)) r.figures[k] = d[k];
+    r.figures["hacd_input_triangles"] = d["hacd_input_triangles"];
+    r.figures["decompose_seconds"] = secs;
+    r.outputs.push_back((out / "hulls").string());
+  }
+  return r;
+}
+
+// ----------------------------------------------------------------------------- grasp and execute
+
+#ifdef PONG_DRIVER_HAS_GRASP
+StageResult run_grasp(const StageContext& c) {
+  StageResult r;
+  r.stage = "grasp";
+  r.figures = grasp::run_grasp_stage(c.run_dir / "surface", c.run_dir / "grasp", c.config->at("grasp"));
+  r.outputs = {(c.run_dir / "grasp" / "grasps.json").string()};
+  return r;
+}
+#endif
+#ifdef PONG_DRIVER_HAS_EXECUTE
+StageResult run_execute(const StageContext& c) {
+  StageResult r;
+  r.stage = "execute";
+  r.figures = execute::run_execute_stage(c.run_dir, c.config->at("execute"));
+  r.outputs = {(c.run_dir / "execute").string()};
+  return r;
+}
+#endif
+
+void check_object_section(const StageContext& c, const std::string& name) {
+  const JsonReader s = c.section(name);
+  if (!s.raw().is_object()) s.fail("expected an object");
+}
+
+}  // namespace
+
+Json reconstruct_defaults() { return reconstruct_defaults_json(); }
+Json surface_defaults() { return surface_defaults_json(); }
+
+const std::vector<StageDef>& stage_table() {
+  static const std::vector<StageDef> table = [] {
+    std::vector<StageDef> t;
+    t.push_back({"capture", true, [](const StageContext& c) {
+                   return c.external_capture ? std::vector<fs::path>{c.capture_dir} : std::vector<fs::path>{};
+                 },
+                 check_capture, run_capture});
+    t.push_back({"reconstruct", true,
+                 [](const StageContext& c) {
+                   return std::vector<fs::path>{fs::is_directory(c.capture_dir) ? c.capture_dir / "transforms.json"
+                                                                                : c.capture_dir};
+                 },
+                 [](const StageContext& c) { (void)reconstruct_settings(c); }, run_reconstruct});
+    t.push_back({"surface", true,
+                 [](const StageContext& c) {
+                   return std::vector<fs::path>{c.run_dir / "reconstruct" / "grid.json",
+                                                c.run_dir / "reconstruct" / "grid.npy"};
+                 },
+                 [](const StageContext& c) { (void)surface_settings(c); }, run_surface});
+    // grasp: reads surface/ (surface.json, mesh.ply, hulls/), writes grasp/grasps.json.
+    StageDef grasp{"grasp", false,
+                   [](const StageContext& c) {
+                     return std::vector<fs::path>{c.run_dir / "surface" / "surface.json", c.run_dir / "surface" / "mesh.ply"};
+                   },
+                   [](const StageContext& c) { check_object_section(c, "grasp"); }, nullptr};
+#ifdef PONG_DRIVER_HAS_GRASP
+    grasp.available = true;
+    grasp.run = run_grasp;
+#endif
+    t.push_back(grasp);
+    // execute: reads grasp/grasps.json (and surface/), writes execute/.
+    StageDef execute{"execute", false,
+                     [](const StageContext& c) { return std::vector<fs::path>{c.run_dir / "grasp" / "grasps.json"}; },
+                     [](const StageContext& c) { check_object_section(c, "execute"); }, nullptr};
+#ifdef PONG_DRIVER_HAS_EXECUTE
+    execute.available = true;
+    execute.run = run_execute;
+#endif
+    t.push_back(execute);
+    return t;
+  }();
+  return table;
+}
+
+}  // namespace pong::tools
