@@ -165,6 +165,7 @@ void VlpBatch::resize(int nf, int ns, int k) {
   status = RayStatus::Ok;
   reason.clear();
   degenerate_count = 0;
+  dual_nonunique_count = 0;
   pivots = cold_starts = 0;
 }
 

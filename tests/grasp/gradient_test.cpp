@@ -330,6 +330,28 @@ TEST(Degeneracy, TiesBetweenDistinctRaysAreReported) {
   EXPECT_EQ(found, 5);
 }
 
+TEST(Degeneracy, CountsDoNotCarryOverBetweenEvaluations) {
+  // A reused evaluator must report the same degeneracy counts as a fresh one: the per-batch counters
+  // (VlpBatch::degenerate_count, dual_nonunique_count) are reset for every evaluation.
+  std::mt19937_64 rng(31);
+  PongEvaluator reused(PongOptions{}, PyramidOptions{});
+  int with_ridges = 0;
+  for (int t = 0; t < 40; ++t) {
+    const ContactSet c = random_fc_grasp(rng, 4, PyramidOptions{}, 0.05);
+    const Eigen::Matrix2Xd s = Eigen::Matrix2Xd::Constant(2, 4, 0.2);
+    for (const bool grad : {true, false}) {
+      PongEvaluator fresh(PongOptions{}, PyramidOptions{});
+      const PongResult& f = fresh.evaluate(c, s, grad);
+      const PongResult& r = reused.evaluate(c, s, grad);
+      EXPECT_EQ(r.degenerate_vlps, f.degenerate_vlps) << "grasp " << t << " gradient " << grad;
+      EXPECT_EQ(reused.vlps().dual_nonunique_count, fresh.vlps().dual_nonunique_count);
+      EXPECT_EQ(reused.vlps().degenerate_count, fresh.vlps().degenerate_count);
+      if (grad && fresh.vlps().dual_nonunique_count > 0) ++with_ridges;
+    }
+  }
+  EXPECT_GT(with_ridges, 0);  // the check exercises non-zero counts
+}
+
 TEST(Degeneracy, NotForceClosureGivesZeroWithReason) {
   // Two opposing fingers cannot resist the torque about their axis: rank deficient, L_fc = 0.
   Eigen::Matrix3Xd x(3, 2), n(3, 2);
