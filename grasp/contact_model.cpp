@@ -2,8 +2,10 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <sstream>
+#include <vector>
 
 #include "datasets/core/error.h"
 
@@ -106,6 +108,16 @@ void PyramidOptions::check() const {
     throw InputError("unit_tolerance: must be in (0, 0.1), got " + fmt(unit_tolerance));
 }
 
+GeneratorTrig::GeneratorTrig(const PyramidOptions& o) {
+  if (o.n_s < 1 || o.n_s > static_cast<int>(c.size()))
+    throw InputError("n_s: pyramid sides must be in [1, 64] here, got " + std::to_string(o.n_s));
+  for (int j = 0; j < o.n_s; ++j) {
+    const double a = generator_angle(j, o);
+    c[j] = std::cos(a);
+    s[j] = std::sin(a);
+  }
+}
+
 Eigen::Matrix<double, 6, 3> basis_map(const Eigen::Vector3d& r, const Eigen::Vector3d& g, double mu) {
   Eigen::Matrix<double, 6, 3> T;
   const Eigen::Matrix3d F = Eigen::Matrix3d::Identity() + mu * cross_matrix(g);
@@ -117,11 +129,12 @@ Eigen::Matrix<double, 6, 3> basis_map(const Eigen::Vector3d& r, const Eigen::Vec
 void wrench_matrix(const ContactSet& c, const PyramidOptions& o, Matrix6Xd& W) {
   const int nf = c.size(), ns = o.n_s;
   W.resize(6, nf * ns);
+  const GeneratorTrig trig(o);
   for (int i = 0; i < nf; ++i) {
     const Eigen::Vector3d r = torque_arm(c.points.col(i), o);
     const Eigen::Vector3d n = c.normals.col(i);
     for (int j = 0; j < ns; ++j) {
-      const Eigen::Vector3d g = generator(c.t1.col(i), c.t2.col(i), j, o);
+      const Eigen::Vector3d g = trig.c[j] * c.t1.col(i) + trig.s[j] * c.t2.col(i);
       const Eigen::Vector3d f = n + o.mu * g.cross(n);  // eq. 5-6
       W.col(i * ns + j) << f, r.cross(f);
     }
@@ -150,21 +163,31 @@ Matrix6Xd unit_wrench_matrix(const ContactSet& c, const PyramidOptions& o) {
 }
 
 int structural_dependencies(const int* columns, int count, int n_s) {
-  // Count per finger without allocating: columns are few (<= n_w), sort-free double loop.
   if (count <= 3) return 0;
+  // Finger of each column (one integer division per column, not per pair), then a double loop over
+  // the few columns (<= n_w) counting each finger once.
+  constexpr int kStack = 64;
+  std::array<int, kStack> stack;
+  std::vector<int> heap;
+  int* finger = stack.data();
+  if (count > kStack) {
+    heap.resize(count);
+    finger = heap.data();
+  }
+  for (int a = 0; a < count; ++a) finger[a] = columns[a] / n_s;
   int total = 0;
   for (int a = 0; a < count; ++a) {
-    const int f = columns[a] / n_s;
+    const int f = finger[a];
     bool first = true;
     for (int b = 0; b < a; ++b)
-      if (columns[b] / n_s == f) {
+      if (finger[b] == f) {
         first = false;
         break;
       }
     if (!first) continue;
     int s = 0;
-    for (int b = 0; b < count; ++b)
-      if (columns[b] / n_s == f) ++s;
+    for (int b = a; b < count; ++b)
+      if (finger[b] == f) ++s;
     total += std::max(0, s - 3);
   }
   return total;
@@ -178,36 +201,39 @@ void ContactGradient::resize_zero(int n_f) {
   sigma.setZero(2, n_f);
 }
 
+void accumulate_finger_wrench_gradient(const ContactSet& c, const PyramidOptions& o, const GeneratorTrig& trig,
+                                       const Matrix6Xd& G, int i, ContactGradient& out) {
+  const int ns = o.n_s;
+  const double mu = o.mu;
+  const Eigen::Vector3d r = torque_arm(c.points.col(i), o);
+  const Eigen::Vector3d n = c.normals.col(i);
+  Eigen::Vector3d dx = Eigen::Vector3d::Zero(), dn = Eigen::Vector3d::Zero();
+  Eigen::Vector3d dt1 = Eigen::Vector3d::Zero(), dt2 = Eigen::Vector3d::Zero();
+  for (int j = 0; j < ns; ++j) {
+    const double cj = trig.c[j], sj = trig.s[j];
+    const Eigen::Vector3d g = cj * c.t1.col(i) + sj * c.t2.col(i);
+    const Eigen::Vector3d f = n + mu * g.cross(n);
+    const Eigen::Vector3d gf = G.col(i * ns + j).head<3>();
+    const Eigen::Vector3d gt = G.col(i * ns + j).tail<3>();
+    // M depends on w = [f; r x f]: a.(r x f) = r.(f x a) = f.(a x r).
+    dx += f.cross(gt);
+    const Eigen::Vector3d h = gf + gt.cross(r);  // dM/df
+    // f = n + mu g x n: h.(g x n) = n.(h x g) = g.(n x h).
+    dn += h + mu * h.cross(g);
+    const Eigen::Vector3d dg = mu * n.cross(h);
+    dt1 += cj * dg;
+    dt2 += sj * dg;
+  }
+  out.x.col(i) += dx / o.torque_scale;
+  out.n.col(i) += dn;
+  out.t1.col(i) += dt1;
+  out.t2.col(i) += dt2;
+}
+
 void accumulate_wrench_gradient(const ContactSet& c, const PyramidOptions& o, const Matrix6Xd& G,
                                 ContactGradient& out) {
-  const int nf = c.size(), ns = o.n_s;
-  const double mu = o.mu;
-  for (int i = 0; i < nf; ++i) {
-    const Eigen::Vector3d r = torque_arm(c.points.col(i), o);
-    const Eigen::Vector3d n = c.normals.col(i);
-    Eigen::Vector3d dx = Eigen::Vector3d::Zero(), dn = Eigen::Vector3d::Zero();
-    Eigen::Vector3d dt1 = Eigen::Vector3d::Zero(), dt2 = Eigen::Vector3d::Zero();
-    for (int j = 0; j < ns; ++j) {
-      const double a = generator_angle(j, o);
-      const double cj = std::cos(a), sj = std::sin(a);
-      const Eigen::Vector3d g = cj * c.t1.col(i) + sj * c.t2.col(i);
-      const Eigen::Vector3d f = n + mu * g.cross(n);
-      const Eigen::Vector3d gf = G.col(i * ns + j).head<3>();
-      const Eigen::Vector3d gt = G.col(i * ns + j).tail<3>();
-      // M depends on w = [f; r x f]: a.(r x f) = r.(f x a) = f.(a x r).
-      dx += f.cross(gt);
-      const Eigen::Vector3d h = gf + gt.cross(r);  // dM/df
-      // f = n + mu g x n: h.(g x n) = n.(h x g) = g.(n x h).
-      dn += h + mu * h.cross(g);
-      const Eigen::Vector3d dg = mu * n.cross(h);
-      dt1 += cj * dg;
-      dt2 += sj * dg;
-    }
-    out.x.col(i) += dx / o.torque_scale;
-    out.n.col(i) += dn;
-    out.t1.col(i) += dt1;
-    out.t2.col(i) += dt2;
-  }
+  const GeneratorTrig trig(o);
+  for (int i = 0; i < c.size(); ++i) accumulate_finger_wrench_gradient(c, o, trig, G, i, out);
 }
 
 }  // namespace pong::grasp

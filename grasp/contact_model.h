@@ -25,6 +25,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <array>
 #include <cmath>
 #include <string>
 
@@ -86,6 +87,13 @@ inline Eigen::Vector3d generator(const Eigen::Vector3d& t1, const Eigen::Vector3
   return std::cos(a) * t1 + std::sin(a) * t2;
 }
 
+// cos and sin of every generator angle (generator_angle(j, o), j < n_s), computed once per call instead of
+// once per (finger, edge): the same values as generator(). Throws InputError unless 1 <= n_s <= 64.
+struct GeneratorTrig {
+  std::array<double, 64> c{}, s{};
+  explicit GeneratorTrig(const PyramidOptions& o);
+};
+
 // Effective torque arm (x - p) / torque_scale used in the torque rows.
 inline Eigen::Vector3d torque_arm(const Eigen::Vector3d& x, const PyramidOptions& o) {
   return (x - o.torque_origin) / o.torque_scale;
@@ -123,6 +131,9 @@ struct ContactGradient {
 // dM/dt2 to `out` (which must be sized). Uses w_j = [f_j; r x f_j], f_j = n + mu (g_j x n).
 void accumulate_wrench_gradient(const ContactSet& c, const PyramidOptions& o, const Matrix6Xd& G,
                                 ContactGradient& out);
+// The same for finger i only (columns i n_s .. i n_s + n_s - 1 of G), with the generators' trig table.
+void accumulate_finger_wrench_gradient(const ContactSet& c, const PyramidOptions& o, const GeneratorTrig& trig,
+                                       const Matrix6Xd& G, int i, ContactGradient& out);
 
 // ---- inline definitions ----
 inline Eigen::Vector3d frame_direction(const Eigen::Vector3d& t1, const Eigen::Vector3d& t2, int j, int n) {

@@ -10,7 +10,6 @@
 
 namespace pong::grasp {
 namespace {
-constexpr double kTwoPi = 2.0 * 3.14159265358979323846;
 
 std::string fmt(double v) {
   std::ostringstream s;
@@ -95,7 +94,8 @@ void accumulate_entry(const ContactSet& c, const PyramidOptions& po, const Trig&
 }  // namespace
 
 void pong_from_vlps(const ContactSet& c, const Eigen::Matrix2Xd& sigmas, const PyramidOptions& po,
-                    const PongOptions& opt, const VlpBatch& batch, bool gradient, PongResult& out) {
+                    const PongOptions& opt, const VlpBatch& batch, bool gradient, PongResult& out,
+                    const Matrix6Xd* W) {
   const int nf = c.size(), K = opt.K, ns = po.n_s;
   thread_local Eigen::Matrix2Xd Y;
   thread_local PolygonGradient pg;
@@ -103,15 +103,9 @@ void pong_from_vlps(const ContactSet& c, const Eigen::Matrix2Xd& sigmas, const P
   thread_local Eigen::Matrix2Xd dP_dsigma;
   thread_local Eigen::VectorXd others;
   thread_local Matrix6Xd GW;
-  std::array<double, kMaxDirections> ck, sk, cj, sj;
-  for (int k = 0; k < K; ++k) {
-    ck[k] = std::cos(kTwoPi * k / K);
-    sk[k] = std::sin(kTwoPi * k / K);
-  }
-  for (int j = 0; j < ns; ++j) {
-    cj[j] = std::cos(generator_angle(j, po));
-    sj[j] = std::sin(generator_angle(j, po));
-  }
+  const DirectionTrig& dir = direction_trig(K);
+  const GeneratorTrig gen(po);
+  const double *ck = dir.c.data(), *sk = dir.s.data(), *cj = gen.c.data(), *sj = gen.s.data();
   Y.resize(2, K);
   dP_dtheta.resize(K, nf);
   dP_dsigma.resize(2, nf);
@@ -154,7 +148,7 @@ void pong_from_vlps(const ContactSet& c, const Eigen::Matrix2Xd& sigmas, const P
     suf *= out.per_finger[i];
   }
   GW.setZero(6, static_cast<Eigen::Index>(nf) * ns);
-  const Trig trig{ck.data(), sk.data(), cj.data(), sj.data()};
+  const Trig trig{ck, sk, cj, sj};
   for (int i = 0; i < nf; ++i) {
     for (int k = 0; k < K; ++k) {
       const double gth = others[i] * dP_dtheta(k, i);
@@ -168,31 +162,46 @@ void pong_from_vlps(const ContactSet& c, const Eigen::Matrix2Xd& sigmas, const P
   int bad = batch.degenerate_count;
   std::string note = batch.reason;
   if (batch.dual_nonunique_count > 0) {
-    thread_local Matrix6Xd W;
+    thread_local Matrix6Xd W_local;
     thread_local ContactGradient g_real, g_free;
     thread_local Matrix6Xd GW2;
-    wrench_matrix(c, po, W);
+    if (W == nullptr) {
+      wrench_matrix(c, po, W_local);
+      W = &W_local;
+    }
     for (int i = 0; i < nf; ++i)
       for (int k = 0; k < K; ++k) {
         const VlpEntry& e = batch.at(i, k);
         if (!e.dual_nonunique || e.degenerate) continue;
-        Eigen::Matrix<double, Eigen::Dynamic, 6> P(e.positive_count, 6);
-        for (int a = 0; a < e.positive_count; ++a) P.row(a) = W.col(e.positive[a]).transpose();
-        Eigen::FullPivLU<Eigen::Matrix<double, Eigen::Dynamic, 6>> lu(P);
+        Eigen::Matrix<double, Eigen::Dynamic, 6, 0, 7, 6> P(e.positive_count, 6);
+        for (int a = 0; a < e.positive_count; ++a) P.row(a) = W->col(e.positive[a]).transpose();
+        Eigen::FullPivLU<Eigen::Matrix<double, Eigen::Dynamic, 6, 0, 7, 6>> lu(P);
         lu.setThreshold(1e-10);
-        const Eigen::MatrixXd ker = lu.kernel();
-        g_real.resize_zero(nf);
-        GW2.setZero(6, W.cols());
-        accumulate_entry(c, po, trig, i, k, e, e.nu, 1.0, g_real, GW2);
-        accumulate_wrench_gradient(c, po, GW2, g_real);
+        const Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6> ker = lu.kernel();
+        // The entry's derivative touches finger i (the ray) and the fingers of its support columns
+        // (through W): chain only those; the other fingers' partials are exactly zero.
+        std::array<char, 64> touched_small{};
+        std::vector<char> touched_large;
+        char* touched = touched_small.data();
+        if (nf > 64) {
+          touched_large.assign(nf, 0);
+          touched = touched_large.data();
+        }
+        touched[i] = 1;
+        for (int s = 0; s < e.support; ++s) touched[e.idx[s] / ns] = 1;
+        auto derivative = [&](const Vector6d& nu, ContactGradient& g) {
+          g.resize_zero(nf);
+          GW2.setZero(6, W->cols());
+          accumulate_entry(c, po, trig, i, k, e, nu, 1.0, g, GW2);
+          for (int f = 0; f < nf; ++f)
+            if (touched[f]) accumulate_finger_wrench_gradient(c, po, gen, GW2, f, g);
+        };
+        derivative(e.nu, g_real);
         const double ref = max_abs(g_real);
         bool ok = true;
         for (int q = 0; q < ker.cols() && ok; ++q) {
           const Vector6d delta = ker.col(q).normalized() * e.nu.norm();
-          g_free.resize_zero(nf);
-          GW2.setZero(6, W.cols());
-          accumulate_entry(c, po, trig, i, k, e, delta, 1.0, g_free, GW2);
-          accumulate_wrench_gradient(c, po, GW2, g_free);
+          derivative(delta, g_free);
           ok = max_abs(g_free) <= 1e-7 * ref + 1e-14;
         }
         if (!ok) {
@@ -256,7 +265,7 @@ const PongResult& PongEvaluator::evaluate(const ContactSet& contacts, const Eige
   out.lp_pivots = batch_.pivots;
   out.lp_cold_starts = batch_.cold_starts;
   if (batch_.status != RayStatus::Ok) return zero_result(PongStatus::VlpFailure, batch_.reason);
-  pong_from_vlps(contacts, sigmas, po, options_, batch_, gradient, out);
+  pong_from_vlps(contacts, sigmas, po, options_, batch_, gradient, out, &W_);
   return out;
 }
 

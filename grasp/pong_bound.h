@@ -89,8 +89,10 @@ PongResult pong_bound(const ContactSet& contacts, const Eigen::Matrix2Xd& sigmas
                       const PyramidOptions& pyramid = {}, const PongOptions& options = {}, bool gradient = false);
 
 // The second stage shared by the fast path and the GLPK reference: polygons, Prop. 1, the product and
-// the gradient from a solved VLP batch. `pyramid_used` is the pyramid (incl. torque scale) that built W.
+// the gradient from a solved VLP batch. `pyramid_used` is the pyramid (incl. torque scale) that built W;
+// `W`, if given, is that wrench matrix (otherwise rebuilt when the ridge check needs it).
 void pong_from_vlps(const ContactSet& contacts, const Eigen::Matrix2Xd& sigmas, const PyramidOptions& pyramid_used,
-                    const PongOptions& options, const VlpBatch& batch, bool gradient, PongResult& out);
+                    const PongOptions& options, const VlpBatch& batch, bool gradient, PongResult& out,
+                    const Matrix6Xd* W = nullptr);
 
 }  // namespace pong::grasp

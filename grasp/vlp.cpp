@@ -3,8 +3,28 @@
 #include <Eigen/LU>
 #include <cmath>
 #include <limits>
+#include <memory>
+
+#include "datasets/core/error.h"
 
 namespace pong::grasp {
+
+const DirectionTrig& direction_trig(int K) {
+  if (K < 1 || K > kMaxDirections)
+    throw InputError("K: search directions must be in [1, " + std::to_string(kMaxDirections) + "], got " +
+                     std::to_string(K));
+  thread_local std::array<std::unique_ptr<DirectionTrig>, kMaxDirections + 1> cache;
+  std::unique_ptr<DirectionTrig>& t = cache[K];
+  if (!t) {
+    constexpr double kTwoPi = 2.0 * 3.14159265358979323846;
+    t = std::make_unique<DirectionTrig>();
+    for (int k = 0; k < K; ++k) {
+      t->c[k] = std::cos(kTwoPi * k / K);
+      t->s[k] = std::sin(kTwoPi * k / K);
+    }
+  }
+  return *t;
+}
 
 void RayShooter::reset(const Matrix6Xd& W, int n_s, double degeneracy_tol) {
   W_ = W;
@@ -174,16 +194,9 @@ void solve_vlps(const ContactSet& c, const PyramidOptions& o, const Matrix6Xd& W
   const int nf = c.size(), ns = o.n_s;
   out.resize(nf, ns, K);
   shooter.reset(W, ns, deg_tol);
-  constexpr double kTwoPi = 2.0 * 3.14159265358979323846;
-  std::array<double, kMaxDirections> ck, sk, cj, sj;
-  for (int k = 0; k < K; ++k) {
-    ck[k] = std::cos(kTwoPi * k / K);
-    sk[k] = std::sin(kTwoPi * k / K);
-  }
-  for (int j = 0; j < ns; ++j) {
-    cj[j] = std::cos(generator_angle(j, o));
-    sj[j] = std::sin(generator_angle(j, o));
-  }
+  const DirectionTrig& dir = direction_trig(K);
+  const GeneratorTrig gen(o);
+  const double *ck = dir.c.data(), *sk = dir.s.data(), *cj = gen.c.data(), *sj = gen.s.data();
   thread_local Eigen::VectorXd best_d;
   for (int i = 0; i < nf; ++i) {
     const Eigen::Vector3d r = torque_arm(c.points.col(i), o);

@@ -41,6 +41,14 @@ enum class RayStatus { Ok, Infeasible, Failed };
 
 constexpr int kMaxDirections = 256;  // upper bound on K and n_s
 
+// cos and sin of the search-direction angles 2 pi k / K (contact_model.h), k < K.
+struct DirectionTrig {
+  std::array<double, kMaxDirections> c{}, s{};
+};
+// Computed once per K and thread; the reference stays valid for the thread's lifetime.
+// Throws InputError unless 1 <= K <= kMaxDirections.
+const DirectionTrig& direction_trig(int K);
+
 // Warm-started dual simplex for theta = max{t >= 0 : -t v in conv(W)}, 6-row wrench space.
 class RayShooter {
  public:
