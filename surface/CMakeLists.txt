@@ -21,6 +21,7 @@ add_library(pong_surface
   level_selection.cpp       # user level, automatic level (silhouettes / gradient criterion)
   marching_cubes.cpp        # vtkFlyingEdges3D + cleaning + curvature PLY
   convex_decomposition.cpp  # HACD baseline + metrics
+  concavity_decomposition.cpp  # our decomposition: voxel cuts by Hausdorff-type concavity, merging
   extract.cpp               # the `surface extract` pipeline and surface loading
 )
 target_include_directories(pong_surface PUBLIC ${PONG_SOURCE_ROOT})

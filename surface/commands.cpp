@@ -1,4 +1,4 @@
-// `pong surface ...`: thin layer over extract.h, convex_decomposition.h and implicit_surface.h.
+// `pong surface ...`: thin layer over extract.h, concavity_decomposition.h, convex_decomposition.h and implicit_surface.h.
 // Errors derived from pong::Error reach tools/pong_main.cpp (one line, exit code per kind).
 #include "surface/commands.h"
 
@@ -10,6 +10,7 @@
 #include "datasets/core/files.h"
 #include "datasets/mesh_check.h"
 #include "datasets/mesh_io.h"
+#include "surface/concavity_decomposition.h"
 #include "surface/convex_decomposition.h"
 #include "surface/curvature_sigma.h"
 #include "surface/extract.h"
@@ -93,19 +94,23 @@ void add_extract(CLI::App& group) {
 
 void add_decompose(CLI::App& group) {
   struct Args {
-    std::string mesh, out;
-    int pieces = 16, hull_vertices = 64;
+    std::string mesh, out, method = "ours";
+    int pieces = 16, hull_vertices = 64, voxels = ConcavityOptions{}.voxels;
     double concavity = 0.2;
   };
   auto a = std::make_shared<Args>();
   auto* c = group.add_subcommand("decompose",
-                                 "Approximate convex decomposition of a closed mesh (HACD baseline); writes "
-                                 "<out>/hull_XX.obj and .stl and decomposition.json with excess volume, coverage, time");
+                                 "Approximate convex decomposition of a closed mesh (ours: concavity-driven cuts, or "
+                                 "the HACD baseline); writes <out>/hull_XX.obj and .stl and decomposition.json with "
+                                 "excess volume, coverage, time");
   c->add_option("mesh", a->mesh, "closed mesh file (PLY, OBJ, STL, ...) or a surface folder (its mesh.ply)")->required();
   c->add_option("--out", a->out, "output folder (e.g. runs/x/surface/hulls)")->required();
+  c->add_option("--method", a->method, "ours (concavity_decomposition.h) or hacd (Mamou's HACD, libbullet-extras)")
+      ->check(CLI::IsMember({"ours", "hacd"}))->capture_default_str();
   c->add_option("--pieces", a->pieces, "at most N convex pieces")->capture_default_str();
-  c->add_option("--hull-vertices", a->hull_vertices, "at most this many vertices per piece")->capture_default_str();
-  c->add_option("--concavity", a->concavity, "HACD concavity threshold (fraction of the diagonal)")->capture_default_str();
+  c->add_option("--voxels", a->voxels, "ours: voxels along the longest side")->capture_default_str();
+  c->add_option("--hull-vertices", a->hull_vertices, "hacd: at most this many vertices per piece")->capture_default_str();
+  c->add_option("--concavity", a->concavity, "hacd: concavity threshold (fraction of the diagonal)")->capture_default_str();
   c->callback([a] {
     if (a->pieces < 1) throw InputError("--pieces: must be at least 1 (got " + std::to_string(a->pieces) + ")");
     fs::path mp = a->mesh;
@@ -113,19 +118,34 @@ void add_decompose(CLI::App& group) {
     require_file(mp, "mesh");
     const TriangleMesh mesh = datasets::read_mesh(mp);
     datasets::require_watertight(mesh, mp.string());
-    DecompositionOptions o;
-    o.max_pieces = a->pieces;
-    o.max_hull_vertices = a->hull_vertices;
-    o.hacd_concavity = a->concavity;
     double secs = 0;
-    const auto pieces = decompose_hacd(mesh, o, &secs);
+    std::vector<ConvexPiece> pieces;
+    Json options;
+    if (a->method == "hacd") {
+      DecompositionOptions o;
+      o.max_pieces = a->pieces;
+      o.max_hull_vertices = a->hull_vertices;
+      o.hacd_concavity = a->concavity;
+      pieces = decompose_hacd(mesh, o, &secs);
+      options = {{"max_pieces", o.max_pieces}, {"max_hull_vertices", o.max_hull_vertices}, {"concavity", o.hacd_concavity}};
+    } else {
+      ConcavityOptions o;
+      o.max_pieces = a->pieces;
+      o.voxels = a->voxels;
+      ConcavityStats st;
+      pieces = decompose_concavity(mesh, o, &secs, &st);
+      options = {{"max_pieces", o.max_pieces},         {"voxels", o.voxels},
+                 {"concavity", o.concavity},           {"merge_concavity", o.merge_concavity},
+                 {"volume_weight", o.volume_weight},   {"candidates_per_axis", o.candidates_per_axis},
+                 {"stats", st.to_json()}};
+    }
     DecompositionMetrics m = decomposition_metrics(mesh, pieces);
     m.seconds = secs;
     Json j = m.to_json();
-    j["method"] = "hacd";
+    j["method"] = a->method;
     j["input"] = fs::absolute(mp).string();
     j["input_triangles"] = mesh.num_faces();
-    j["options"] = {{"max_pieces", o.max_pieces}, {"max_hull_vertices", o.max_hull_vertices}, {"concavity", o.hacd_concavity}};
+    j["options"] = options;
     Json files = Json::array();
     StagingDir stage(a->out);
     for (size_t i = 0; i < pieces.size(); ++i) {
@@ -139,10 +159,10 @@ void add_decompose(CLI::App& group) {
     j["hulls"] = files;
     write_json_atomic(stage.path() / "decomposition.json", j);
     stage.commit();
-    std::printf("%zu pieces in %.2f s: excess volume %.2f%%, missing %.2f%%, mesh surface uncovered up to %.3f%% of the "
-                "diagonal, piece surface outside up to %.3f%% -> %s\n",
-                pieces.size(), secs, 100 * m.excess_volume, 100 * m.missing_volume, m.uncovered_pct, m.outside_pct,
-                a->out.c_str());
+    std::printf("%s: %zu pieces in %.2f s: excess volume %.2f%%, missing %.2f%%, mesh surface uncovered up to %.3f%% of "
+                "the diagonal, piece surface outside up to %.3f%% -> %s\n",
+                a->method.c_str(), pieces.size(), secs, 100 * m.excess_volume, 100 * m.missing_volume, m.uncovered_pct,
+                m.outside_pct, a->out.c_str());
   });
 }
 

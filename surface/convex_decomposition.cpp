@@ -42,12 +42,16 @@ struct Planes {
   }
 };
 
+// Sliver faces (area below 1e-10 of the squared box diagonal, which exact-predicate hulls of nearly
+// collinear points do produce) are skipped: their normal is rounding noise and would mark inside
+// points as outside; dropping one enlarges the polytope by at most the sliver's width.
 Planes planes_of(const TriangleMesh& m) {
   Planes p;
+  const double scale2 = (m.bbox_max() - m.bbox_min()).squaredNorm();
   for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
     const Eigen::Vector3d a = m.vertices.row(m.faces(f, 0)), b = m.vertices.row(m.faces(f, 1)), c = m.vertices.row(m.faces(f, 2));
     const Eigen::Vector3d nn = (b - a).cross(c - a);
-    if (!(nn.norm() > 0)) continue;
+    if (!(nn.norm() > 1e-10 * scale2)) continue;
     p.n.push_back(nn.normalized());
     p.d.push_back(p.n.back().dot(a));
   }

@@ -8,3 +8,11 @@ pong_add_test(surface_test
 if(TARGET pong)
   add_dependencies(surface_test pong)
 endif()
+
+# The convex decompositions (ours and the HACD baseline); runs `pong surface decompose` (PONG_BINARY).
+pong_add_test(decomposition_test
+  SOURCES decomposition_test.cpp
+  LIBS pong_surface)
+if(TARGET pong)
+  add_dependencies(decomposition_test pong)
+endif()

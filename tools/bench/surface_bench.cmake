@@ -1,5 +1,5 @@
 # pong_bench_surface: marching cubes + cleaning at 128^3 and 256^3, implicit-surface queries, and the
-# convex decomposition (HACD baseline) with its metrics as counters (Google Benchmark, JSON output):
+# convex decomposition (HACD baseline and ours, per builtin object) with its metrics as counters (Google Benchmark, JSON output):
 #   pong_bench_surface --benchmark_format=json --benchmark_out=surface.json
 if(TARGET pong_surface)
   add_executable(pong_bench_surface ${CMAKE_CURRENT_LIST_DIR}/surface_bench.cpp)

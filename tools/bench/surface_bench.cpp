@@ -11,6 +11,7 @@
 #include "datasets/mesher.h"
 #include "datasets/object.h"
 #include "reconstruct/grid.h"
+#include "surface/concavity_decomposition.h"
 #include "surface/convex_decomposition.h"
 #include "surface/density_surface.h"
 #include "surface/marching_cubes.h"
@@ -91,21 +92,20 @@ void BM_DensityQuery(benchmark::State& state) {
 }
 BENCHMARK(BM_DensityQuery)->Arg(0)->Arg(1);
 
-TriangleMesh decimated(const std::string& name, int faces) {
-  datasets::BuiltinOptions bo;
-  bo.resolution = 64;
-  bo.target_faces = faces;
-  return datasets::make_builtin_object(name, bo).mesh;
+// Builtin objects decimated to about `faces` triangles (cached: setup, not timed).
+const TriangleMesh& decimated(const std::string& name, int faces) {
+  static std::map<std::pair<std::string, int>, TriangleMesh> cache;
+  auto it = cache.find({name, faces});
+  if (it == cache.end()) {
+    datasets::BuiltinOptions bo;
+    bo.resolution = faces >= 50000 ? 0 : 64;
+    bo.target_faces = faces;
+    it = cache.emplace(std::make_pair(name, faces), datasets::make_builtin_object(name, bo).mesh).first;
+  }
+  return it->second;
 }
 
-// HACD with 16 pieces on builtin objects decimated to `faces` triangles; metrics as counters.
-void BM_DecomposeHacd(benchmark::State& state, const std::string& name) {
-  const TriangleMesh mesh = decimated(name, int(state.range(0)));
-  DecompositionOptions o;
-  o.max_pieces = 16;
-  std::vector<ConvexPiece> pieces;
-  double secs = 0;
-  for (auto _ : state) pieces = decompose_hacd(mesh, o, &secs);
+void set_counters(benchmark::State& state, const TriangleMesh& mesh, const std::vector<ConvexPiece>& pieces, double secs) {
   const DecompositionMetrics m = decomposition_metrics(mesh, pieces);
   state.counters["triangles"] = double(mesh.num_faces());
   state.counters["pieces"] = m.pieces;
@@ -113,8 +113,38 @@ void BM_DecomposeHacd(benchmark::State& state, const std::string& name) {
   state.counters["missing_volume_pct"] = 100 * m.missing_volume;
   state.counters["uncovered_pct_diag"] = m.uncovered_pct;
   state.counters["outside_pct_diag"] = m.outside_pct;
+  state.counters["decompose_s"] = secs;
 }
-BENCHMARK_CAPTURE(BM_DecomposeHacd, teddy_bear, std::string("teddy_bear"))->Arg(1000)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+
+// Convex decomposition with 16 pieces on builtin objects decimated to `faces` triangles (arg 0),
+// HACD baseline (arg 1 = 0) or ours (arg 1 = 1); metrics as counters. Both methods run in one
+// process on the same meshes, so their times compare under the same load.
+void BM_Decompose(benchmark::State& state, const std::string& name) {
+  const TriangleMesh& mesh = decimated(name, int(state.range(0)));
+  std::vector<ConvexPiece> pieces;
+  double secs = 0;
+  for (auto _ : state) {
+    if (state.range(1) == 0) {
+      DecompositionOptions o;
+      o.max_pieces = 16;
+      pieces = decompose_hacd(mesh, o, &secs);
+    } else {
+      ConcavityOptions o;
+      o.max_pieces = 16;
+      pieces = decompose_concavity(mesh, o, &secs);
+    }
+  }
+  set_counters(state, mesh, pieces, secs);
+}
+#define DECOMPOSE_CASE(obj)                                                                                    \
+  BENCHMARK_CAPTURE(BM_Decompose, obj, std::string(#obj))                                                      \
+      ->ArgNames({"faces", "ours"})->Args({2000, 0})->Args({2000, 1})->Args({100000, 1})                       \
+      ->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime()
+DECOMPOSE_CASE(camera);
+DECOMPOSE_CASE(teacup);
+DECOMPOSE_CASE(rubiks_cube);
+DECOMPOSE_CASE(tape_dispenser);
+DECOMPOSE_CASE(teddy_bear);
 
 }  // namespace
 

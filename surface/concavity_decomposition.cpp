@@ -1,0 +1,637 @@
+// Concavity-driven convex decomposition: see concavity_decomposition.h for the method and the papers
+// it follows (V-HACD, CoACD).
+#include "surface/concavity_decomposition.h"
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Surface_mesh.h>
+#include <CGAL/convex_hull_3.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <numeric>
+
+#include "datasets/core/error.h"
+#include "datasets/mesh_check.h"
+#include "datasets/object.h"
+
+namespace pong::surface {
+
+namespace {
+
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Point = K::Point_3;
+using Eigen::Vector3d;
+using Clock = std::chrono::steady_clock;
+
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// ---- Hulls ------------------------------------------------------------------------------------------
+
+// A convex hull reduced to what the search needs: its vertices, outward planes n.x = d, volume.
+// Fewer than 4 points or coplanar points give an empty hull (volume 0, no planes).
+struct Hull {
+  std::vector<Vector3d> vertices;
+  std::vector<Vector3d> n;
+  std::vector<double> d;
+  double volume = 0;
+  bool solid() const { return !n.empty(); }
+  // Distance from an inside point to the hull's boundary (0 outside or for an empty hull).
+  double depth(const Vector3d& x) const {
+    double m = 1e300;
+    for (size_t f = 0; f < n.size(); ++f) m = std::min(m, d[f] - n[f].dot(x));
+    return n.empty() ? 0.0 : std::max(0.0, m);
+  }
+};
+
+Hull hull_of(const std::vector<Vector3d>& points) {
+  Hull h;
+  if (points.size() < 4) {
+    h.vertices = points;
+    return h;
+  }
+  std::vector<Point> pts;
+  pts.reserve(points.size());
+  for (const auto& p : points) pts.emplace_back(p.x(), p.y(), p.z());
+  CGAL::Surface_mesh<Point> sm;
+  CGAL::convex_hull_3(pts.begin(), pts.end(), sm);
+  for (auto v : sm.vertices()) {
+    const Point& p = sm.point(v);
+    h.vertices.emplace_back(p.x(), p.y(), p.z());
+  }
+  if (sm.number_of_faces() < 4) return h;  // coplanar input: CGAL returns a polygon
+  Eigen::AlignedBox3d box;
+  for (const auto& v : h.vertices) box.extend(v);
+  const double scale2 = box.sizes().squaredNorm();
+  const Vector3d c = std::accumulate(h.vertices.begin(), h.vertices.end(), Vector3d(Vector3d::Zero())) / double(h.vertices.size());
+  double vol = 0;
+  for (auto f : sm.faces()) {
+    Vector3d q[3];
+    int k = 0;
+    for (auto v : CGAL::vertices_around_face(sm.halfedge(f), sm)) {
+      if (k < 3) q[k] = Vector3d(sm.point(v).x(), sm.point(v).y(), sm.point(v).z());
+      ++k;
+    }
+    const Vector3d nn = (q[1] - q[0]).cross(q[2] - q[0]);
+    vol += (q[0] - c).dot((q[1] - c).cross(q[2] - c)) / 6;
+    if (!(nn.norm() > 1e-10 * scale2)) continue;  // a sliver: its normal is rounding noise
+    h.n.push_back(nn.normalized());
+    h.d.push_back(h.n.back().dot(q[0]));
+  }
+  h.volume = std::abs(vol);
+  if (vol < 0)  // CGAL's faces are outward; keep the planes outward whatever happens
+    for (size_t f = 0; f < h.n.size(); ++f) h.n[f] = -h.n[f], h.d[f] = -h.d[f];
+  return h;
+}
+
+// ---- Voxels -----------------------------------------------------------------------------------------
+
+struct Voxels {
+  Vector3d origin;  // centre of voxel (0, 0, 0)
+  double h = 0;
+  int nx = 0, ny = 0, nz = 0;
+  std::vector<int> solid;            // ids of solid voxels (ascending)
+  std::vector<float> sd;             // signed distance at every voxel centre
+  std::vector<int> sample_of;        // per voxel: its surface sample or -1
+  std::vector<Vector3d> samples;     // closest mesh points of the solid voxels near the surface
+  std::vector<int> offsets26;        // neighbour id offsets
+  std::vector<int> offsets6;
+
+  int id(int i, int j, int k) const { return (i * ny + j) * nz + k; }
+  Vector3d centre(int v) const {
+    const int k = v % nz, j = (v / nz) % ny, i = v / (nz * ny);
+    return origin + h * Vector3d(i, j, k);
+  }
+  int voxel_at(const Vector3d& x) const {
+    const Vector3d g = (x - origin) / h;
+    const int i = std::clamp(int(std::lround(g.x())), 0, nx - 1), j = std::clamp(int(std::lround(g.y())), 0, ny - 1),
+              k = std::clamp(int(std::lround(g.z())), 0, nz - 1);
+    return id(i, j, k);
+  }
+  bool inside(int v) const { return sd[size_t(v)] < 0; }
+  double volume_share(int v) const { return std::clamp(0.5 - double(sd[size_t(v)]) / h, 0.0, 1.0) * h * h * h; }
+};
+
+Voxels voxelise(const TriangleMesh& mesh, const datasets::GroundTruthSurface& gt, int resolution) {
+  Voxels g;
+  const Vector3d lo = mesh.bbox_min(), hi = mesh.bbox_max();
+  g.h = (hi - lo).maxCoeff() / resolution;
+  const int pad = 2;  // border voxels are >= 1.5 h from the mesh, never solid: neighbours stay in the grid
+  g.origin = lo - pad * g.h * Vector3d::Ones();
+  const Eigen::Vector3i n = (((hi - lo) / g.h).array().ceil().cast<int>() + 2 * pad + 1).matrix();
+  g.nx = n.x(), g.ny = n.y(), g.nz = n.z();
+  const size_t total = size_t(g.nx) * g.ny * g.nz;
+  g.sd.assign(total, 1e30f);
+  std::vector<Vector3d> closest(total);
+  const double band = 0.5 * std::sqrt(3.0) * g.h;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, total), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t v = r.begin(); v != r.end(); ++v) {
+      const auto q = gt.query(g.centre(int(v)));
+      g.sd[v] = float(q.signed_distance);
+      closest[v] = q.closest_point;
+    }
+  });
+  g.sample_of.assign(total, -1);
+  for (size_t v = 0; v < total; ++v) {
+    if (!(g.sd[v] < band)) continue;
+    g.solid.push_back(int(v));
+    if (g.sd[v] > -band) {
+      g.sample_of[v] = int(g.samples.size());
+      g.samples.push_back(closest[v]);
+    }
+  }
+  for (int a = -1; a <= 1; ++a)
+    for (int b = -1; b <= 1; ++b)
+      for (int c = -1; c <= 1; ++c) {
+        if (a == 0 && b == 0 && c == 0) continue;
+        g.offsets26.push_back((a * g.ny + b) * g.nz + c);
+        if (std::abs(a) + std::abs(b) + std::abs(c) == 1) g.offsets6.push_back((a * g.ny + b) * g.nz + c);
+      }
+  return g;
+}
+
+// ---- Parts ------------------------------------------------------------------------------------------
+
+struct Plane {
+  Vector3d n = Vector3d::UnitX();
+  double d = 0;
+  double side(const Vector3d& x) const { return n.dot(x) - d; }
+};
+
+// A connected set of solid voxels, its hull and its concavity.
+struct Part {
+  std::vector<int> voxels;       // ascending ids
+  std::vector<Vector3d> points;  // hull input: surface samples + cap voxel centres
+  std::vector<int> samples;      // its surface samples
+  Hull hull;
+  double volume = 0;  // voxel estimate of the mesh volume in the part (m^3)
+  double depth = 0, concavity = 0;
+  int node = -1;  // its node in the cut tree
+};
+
+// Per-thread scratch: a stamp per voxel marks membership without clearing.
+struct Scratch {
+  std::vector<int> stamp;
+  int tag = 0;
+};
+
+class Decomposer {
+ public:
+  Decomposer(const Voxels& g, const ConcavityOptions& o) : g_(g), o_(o) {}
+
+  double concavity_of(const Part& p) const {
+    const double excess = std::max(0.0, p.hull.volume - p.volume);
+    return std::max(p.depth, o_.volume_weight * std::cbrt(excess));
+  }
+
+  // Completes a part from its voxels (ascending): points, samples, volume, hull, depth, concavity.
+  // `member` must return true exactly for the voxels of the part's parent cell side (the cap test).
+  template <class Member>
+  void finish(Part& p, const Member& member) const {
+    p.points.clear(), p.samples.clear();
+    p.volume = 0;
+    for (int v : p.voxels) {
+      p.volume += g_.volume_share(v);
+      if (g_.sample_of[size_t(v)] >= 0) {
+        p.samples.push_back(g_.sample_of[size_t(v)]);
+        p.points.push_back(g_.samples[size_t(g_.sample_of[size_t(v)])]);
+      } else if (g_.inside(v)) {
+        for (int off : g_.offsets6)
+          if (g_.sd[size_t(v + off)] < 0 && !member(v + off)) {  // an inside voxel on a cut: part of a cap
+            p.points.push_back(g_.centre(v));
+            break;
+          }
+      }
+    }
+    p.hull = hull_of(p.points);
+    p.depth = 0;
+    for (int s : p.samples) p.depth = std::max(p.depth, p.hull.depth(g_.samples[size_t(s)]));
+    p.concavity = concavity_of(p);
+  }
+
+  // 26-connected components of `side` (ascending voxel ids), as finished parts.
+  std::vector<Part> components(const std::vector<int>& side, Scratch& s) const {
+    if (s.stamp.empty()) s.stamp.assign(g_.sd.size(), 0);
+    const int in = ++s.tag, seen = ++s.tag;
+    for (int v : side) s.stamp[size_t(v)] = in;
+    std::vector<Part> parts;
+    std::vector<int> stack;
+    for (int v0 : side) {
+      if (s.stamp[size_t(v0)] != in) continue;
+      Part p;
+      stack.assign(1, v0);
+      s.stamp[size_t(v0)] = seen;
+      while (!stack.empty()) {
+        const int v = stack.back();
+        stack.pop_back();
+        p.voxels.push_back(v);
+        for (int off : g_.offsets26)
+          if (s.stamp[size_t(v + off)] == in) s.stamp[size_t(v + off)] = seen, stack.push_back(v + off);
+      }
+      std::sort(p.voxels.begin(), p.voxels.end());
+      parts.push_back(std::move(p));
+    }
+    // Member test for caps: a voxel of this side (stamp == seen after the search).
+    for (auto& p : parts) finish(p, [&](int v) { return s.stamp[size_t(v)] == seen; });
+    return parts;
+  }
+
+  struct Split {
+    std::vector<Part> pos, neg;
+    double cost = 1e300;
+  };
+
+  Split split(const Part& p, const Plane& pl, Scratch& s) const {
+    std::vector<int> a, b;
+    for (int v : p.voxels) (pl.side(g_.centre(v)) >= 0 ? a : b).push_back(v);
+    Split r;
+    if (a.empty() || b.empty()) return r;
+    r.pos = components(a, s);
+    r.neg = components(b, s);
+    double worst = 0, sum = 0;
+    for (const auto* side : {&r.pos, &r.neg})
+      for (const auto& c : *side) worst = std::max(worst, c.concavity), sum += c.concavity;
+    r.cost = worst + 0.1 * sum;  // CoACD judges a cut by its worst part; the sum breaks ties
+    return r;
+  }
+
+  // Candidate planes for a part: axes and principal axes, evenly spaced positions across its extent.
+  std::vector<Plane> candidates(const Part& p) const {
+    std::vector<Vector3d> dirs = {Vector3d::UnitX(), Vector3d::UnitY(), Vector3d::UnitZ()};
+    if (p.samples.size() >= 4) {
+      Vector3d mean = Vector3d::Zero();
+      for (int s : p.samples) mean += g_.samples[size_t(s)];
+      mean /= double(p.samples.size());
+      Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+      for (int s : p.samples) {
+        const Vector3d e = g_.samples[size_t(s)] - mean;
+        cov += e * e.transpose();
+      }
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+      for (int a = 0; a < 3; ++a) {
+        Vector3d e = es.eigenvectors().col(a);
+        const int big = int(std::distance(e.data(), std::max_element(e.data(), e.data() + 3, [](double x, double y) {
+                                             return std::abs(x) < std::abs(y);
+                                           })));
+        if (e[big] < 0) e = -e;  // a fixed sign: deterministic planes
+        if (std::abs(e[big]) < 0.99) dirs.push_back(e);  // skip near-axis duplicates
+      }
+    }
+    std::vector<Plane> out;
+    for (const auto& n : dirs) {
+      double lo = 1e300, hi = -1e300;
+      for (int v : p.voxels) {
+        const double t = n.dot(g_.centre(v));
+        lo = std::min(lo, t), hi = std::max(hi, t);
+      }
+      if (hi - lo < 1.5 * g_.h) continue;
+      const int m = o_.candidates_per_axis;
+      for (int i = 1; i <= m; ++i) out.push_back({n, lo + (hi - lo) * i / (m + 1)});
+    }
+    return out;
+  }
+
+  // Evaluates the planes in parallel; the lowest cost wins, the first in candidate order on ties.
+  std::pair<int, double> best_of(const Part& p, const std::vector<Plane>& planes) const {
+    std::vector<double> cost(planes.size(), 1e300);
+    tbb::parallel_for(size_t(0), planes.size(), [&](size_t i) { cost[i] = split(p, planes[i], scratch_.local()).cost; });
+    int best = -1;
+    for (size_t i = 0; i < planes.size(); ++i)
+      if (best < 0 || cost[i] < cost[size_t(best)]) best = int(i);
+    return {best, best < 0 ? 1e300 : cost[size_t(best)]};
+  }
+
+  // The best plane: the coarse candidates, then a finer search around the winner (positions between
+  // its neighbours, and its direction tilted by about 10 degrees).
+  bool best_plane(const Part& p, Plane* out) const {
+    const auto coarse = candidates(p);
+    if (coarse.empty()) return false;
+    auto [bi, bc] = best_of(p, coarse);
+    if (bi < 0 || bc >= 1e299) return false;
+    Plane best = coarse[size_t(bi)];
+    const double step = coarse.size() >= 2 ? std::abs(coarse[1].d - coarse[0].d) : g_.h;
+    std::vector<Plane> fine;
+    for (double f : {-0.5, -0.25, 0.25, 0.5}) fine.push_back({best.n, best.d + f * step});
+    Vector3d mid = Vector3d::Zero();  // tilt about the part's centroid projected on the plane
+    for (int v : p.voxels) mid += g_.centre(v);
+    mid /= double(p.voxels.size());
+    const Vector3d c = mid - best.side(mid) * best.n;
+    Vector3d u = best.n.unitOrthogonal(), w = best.n.cross(u);
+    for (const Vector3d& t : {u, Vector3d(-u), w, Vector3d(-w)}) {
+      const Vector3d n = (best.n + 0.18 * t).normalized();
+      fine.push_back({n, n.dot(c)});
+    }
+    auto [fi, fc] = best_of(p, fine);
+    if (fi >= 0 && fc < bc) best = fine[size_t(fi)];
+    *out = best;
+    return true;
+  }
+
+ private:
+  const Voxels& g_;
+  const ConcavityOptions& o_;
+  mutable tbb::enumerable_thread_specific<Scratch> scratch_;
+
+ public:
+  Scratch& scratch() const { return scratch_.local(); }
+};
+
+// ---- The tree of cuts, replayed on the full mesh -----------------------------------------------------
+
+// Node: either a leaf (a part at the end of cutting) or cut by `plane` into children; each child keeps
+// which side it lies on and its voxels, so a clipped polygon finds its child.
+struct Node {
+  Plane plane;
+  bool cut = false;
+  int side = 0;                // +1 / -1 for a child of a cut (0 for the root's components)
+  std::vector<int> voxels;     // ascending
+  std::vector<int> children;
+  int leaf = -1;               // part id when a leaf
+};
+
+using Polygon = std::vector<Vector3d>;
+
+// Sutherland-Hodgman: the parts of a convex polygon with side >= 0 and <= 0.
+void clip(const Polygon& poly, const Plane& pl, Polygon& pos, Polygon& neg) {
+  pos.clear(), neg.clear();
+  const size_t n = poly.size();
+  for (size_t i = 0; i < n; ++i) {
+    const Vector3d &a = poly[i], &b = poly[(i + 1) % n];
+    const double sa = pl.side(a), sb = pl.side(b);
+    if (sa >= 0) pos.push_back(a);
+    if (sa <= 0) neg.push_back(a);
+    if ((sa > 0 && sb < 0) || (sa < 0 && sb > 0)) {
+      // Computed from the lexicographically smaller end, so the two polygons sharing this edge get the
+      // same bits (near-duplicate points would make sliver hull faces).
+      const bool ab = std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+      const Vector3d& p = ab ? a : b;
+      const Vector3d& q = ab ? b : a;
+      const double sp = ab ? sa : sb, sq = ab ? sb : sa;
+      const Vector3d x = p + (sp / (sp - sq)) * (q - p);
+      pos.push_back(x), neg.push_back(x);
+    }
+  }
+  if (pos.size() < 3) pos.clear();
+  if (neg.size() < 3) neg.clear();
+}
+
+// The child of `children` (all on one side) that owns the polygon: the one holding the voxel of its
+// centroid, else of one of its vertices, else the nearest voxel centre.
+int owner(const std::vector<Node>& nodes, const std::vector<int>& children, const Polygon& poly, const Voxels& g) {
+  if (children.size() == 1) return children[0];
+  auto holds = [&](int c, int v) { return std::binary_search(nodes[size_t(c)].voxels.begin(), nodes[size_t(c)].voxels.end(), v); };
+  Vector3d centroid = Vector3d::Zero();
+  for (const auto& x : poly) centroid += x;
+  centroid /= double(poly.size());
+  std::vector<Vector3d> probes = {centroid};
+  probes.insert(probes.end(), poly.begin(), poly.end());
+  for (const auto& x : probes) {
+    const int v = g.voxel_at(x);
+    for (int c : children)
+      if (holds(c, v)) return c;
+  }
+  int best = children[0];
+  double bd = 1e300;
+  for (int c : children)
+    for (int v : nodes[size_t(c)].voxels) {
+      const double dd = (g.centre(v) - centroid).squaredNorm();
+      if (dd < bd) bd = dd, best = c;
+    }
+  return best;
+}
+
+// Clips every mesh triangle down the tree and appends the pieces' vertices to the points of their leaf.
+void replay(const TriangleMesh& mesh, const std::vector<Node>& nodes, const Voxels& g,
+            std::vector<std::vector<Vector3d>>& leaf_points) {
+  struct Item {
+    int node;
+    Polygon poly;
+  };
+  const Eigen::Index nf = mesh.num_faces();
+  // Per-triangle work is independent; per-chunk results are concatenated in triangle order.
+  const size_t chunks = 64;
+  std::vector<std::vector<std::pair<int, Vector3d>>> out(chunks);
+  tbb::parallel_for(size_t(0), chunks, [&](size_t ch) {
+    Polygon pos, neg;
+    std::vector<Item> stack;
+    for (Eigen::Index f = Eigen::Index(ch) * nf / Eigen::Index(chunks); f < Eigen::Index(ch + 1) * nf / Eigen::Index(chunks); ++f) {
+      Polygon tri = {mesh.vertices.row(mesh.faces(f, 0)), mesh.vertices.row(mesh.faces(f, 1)), mesh.vertices.row(mesh.faces(f, 2))};
+      stack.clear();
+      stack.push_back({owner(nodes, nodes[0].children, tri, g), tri});
+      while (!stack.empty()) {
+        Item it = std::move(stack.back());
+        stack.pop_back();
+        const Node& nd = nodes[size_t(it.node)];
+        if (!nd.cut) {
+          for (const auto& x : it.poly) out[ch].emplace_back(nd.leaf, x);
+          continue;
+        }
+        clip(it.poly, nd.plane, pos, neg);
+        for (int s : {+1, -1}) {
+          const Polygon& piece = s > 0 ? pos : neg;
+          if (piece.empty()) continue;
+          std::vector<int> kids;
+          for (int c : nd.children)
+            if (nodes[size_t(c)].side == s) kids.push_back(c);
+          if (kids.empty()) {  // no voxel on that side: the sliver goes to the other side's owner
+            for (int c : nd.children) kids.push_back(c);
+          }
+          stack.push_back({owner(nodes, kids, piece, g), piece});
+        }
+      }
+    }
+  });
+  for (const auto& o : out)
+    for (const auto& [leaf, x] : o) leaf_points[size_t(leaf)].push_back(x);
+}
+
+}  // namespace
+
+Json ConcavityStats::to_json() const {
+  return {{"voxels_solid", voxels_solid},         {"surface_samples", surface_samples},   {"cuts", cuts},
+          {"parts_after_cutting", parts_after_cutting}, {"merges", merges},            {"seconds_voxels", seconds_voxels},
+          {"seconds_cutting", seconds_cutting},   {"seconds_merging", seconds_merging}, {"seconds_pieces", seconds_pieces}};
+}
+
+std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const ConcavityOptions& o, double* seconds,
+                                             ConcavityStats* stats_out) {
+  if (o.max_pieces < 1)
+    throw InputError("convex decomposition: the number of pieces must be at least 1 (got " + std::to_string(o.max_pieces) + ")");
+  if (o.voxels < 8) throw InputError("convex decomposition: voxels must be at least 8 (got " + std::to_string(o.voxels) + ")");
+  if (mesh.num_faces() == 0 || mesh.num_vertices() == 0) throw InputError("convex decomposition: input mesh: empty mesh");
+  datasets::require_watertight(mesh, "convex decomposition: input mesh");
+  const auto t0 = Clock::now();
+  ConcavityStats st;
+  const double diag = (mesh.bbox_max() - mesh.bbox_min()).norm();
+  const datasets::GroundTruthSurface gt(mesh);
+  const Voxels g = voxelise(mesh, gt, o.voxels);
+  st.voxels_solid = int(g.solid.size());
+  st.surface_samples = int(g.samples.size());
+  st.seconds_voxels = since(t0);
+
+  // Cutting.
+  const auto t1 = Clock::now();
+  Decomposer dec(g, o);
+  std::vector<Node> nodes(1);
+  nodes[0].voxels = g.solid;
+  std::vector<Part> parts = dec.components(g.solid, dec.scratch());
+  for (auto& p : parts) {
+    p.node = int(nodes.size());
+    nodes[0].children.push_back(p.node);
+    Node nd;
+    nd.voxels = p.voxels;
+    nodes.push_back(std::move(nd));
+  }
+  std::vector<char> done(parts.size(), 0);  // no plane improves it
+  const int max_parts = o.max_cut_parts > 0 ? o.max_cut_parts : 3 * o.max_pieces;
+  while (int(parts.size()) < max_parts) {
+    int worst = -1;
+    for (size_t i = 0; i < parts.size(); ++i)
+      if (!done[i] && parts[i].concavity > o.concavity * diag && (worst < 0 || parts[i].concavity > parts[size_t(worst)].concavity))
+        worst = int(i);
+    if (worst < 0) break;
+    Plane pl;
+    if (!dec.best_plane(parts[size_t(worst)], &pl)) {
+      done[size_t(worst)] = 1;
+      continue;
+    }
+    Decomposer::Split s = dec.split(parts[size_t(worst)], pl, dec.scratch());
+    if (s.pos.empty() || s.neg.empty()) {
+      done[size_t(worst)] = 1;
+      continue;
+    }
+    ++st.cuts;
+    const int parent = parts[size_t(worst)].node;
+    nodes[size_t(parent)].cut = true;
+    nodes[size_t(parent)].plane = pl;
+    std::vector<Part> born;
+    for (int side : {+1, -1})
+      for (auto& c : side > 0 ? s.pos : s.neg) {
+        c.node = int(nodes.size());
+        Node nd;
+        nd.side = side;
+        nd.voxels = c.voxels;
+        nodes[size_t(parent)].children.push_back(c.node);
+        nodes.push_back(std::move(nd));
+        born.push_back(std::move(c));
+      }
+    parts[size_t(worst)] = std::move(born[0]);
+    done[size_t(worst)] = 0;
+    for (size_t i = 1; i < born.size(); ++i) parts.push_back(std::move(born[i])), done.push_back(0);
+  }
+  st.parts_after_cutting = int(parts.size());
+  for (size_t i = 0; i < parts.size(); ++i) nodes[size_t(parts[i].node)].leaf = int(i);
+  st.seconds_cutting = since(t1);
+
+  // Merging: groups of leaves; cost of a pair = concavity of the merged part.
+  const auto t2 = Clock::now();
+  std::vector<int> owner_of(g.sd.size(), -1);
+  for (size_t i = 0; i < parts.size(); ++i)
+    for (int v : parts[i].voxels) owner_of[size_t(v)] = int(i);
+  std::vector<Part> group = parts;  // group i starts as leaf i; merged groups are emptied
+  std::vector<int> group_of(parts.size());
+  std::iota(group_of.begin(), group_of.end(), 0);
+  std::vector<char> alive(parts.size(), 1);
+  std::map<std::pair<int, int>, double> pair_cost;
+  auto merged = [&](int a, int b) {
+    Part m;
+    m.points = group[size_t(a)].hull.vertices;
+    m.points.insert(m.points.end(), group[size_t(b)].hull.vertices.begin(), group[size_t(b)].hull.vertices.end());
+    m.samples = group[size_t(a)].samples;
+    m.samples.insert(m.samples.end(), group[size_t(b)].samples.begin(), group[size_t(b)].samples.end());
+    m.volume = group[size_t(a)].volume + group[size_t(b)].volume;
+    m.hull = hull_of(m.points);
+    for (int s : m.samples) m.depth = std::max(m.depth, m.hull.depth(g.samples[size_t(s)]));
+    m.concavity = dec.concavity_of(m);
+    return m;
+  };
+  std::vector<std::pair<int, int>> todo;
+  for (int v : g.solid)
+    for (int off : g.offsets26) {
+      const int a = owner_of[size_t(v)], b = owner_of[size_t(v + off)];
+      if (a >= 0 && b >= 0 && a < b) todo.emplace_back(a, b);
+    }
+  std::sort(todo.begin(), todo.end());
+  todo.erase(std::unique(todo.begin(), todo.end()), todo.end());
+  auto evaluate = [&](const std::vector<std::pair<int, int>>& pairs) {
+    std::vector<double> c(pairs.size());
+    tbb::parallel_for(size_t(0), pairs.size(), [&](size_t i) { c[i] = merged(pairs[i].first, pairs[i].second).concavity; });
+    for (size_t i = 0; i < pairs.size(); ++i) pair_cost[pairs[i]] = c[i];
+  };
+  evaluate(todo);
+  int n_alive = int(parts.size());
+  while (n_alive > 1) {
+    if (pair_cost.empty()) {  // separate mesh components: allow any pair
+      if (n_alive <= o.max_pieces) break;
+      std::vector<std::pair<int, int>> all;
+      for (int a = 0; a < int(group.size()); ++a)
+        for (int b = a + 1; b < int(group.size()); ++b)
+          if (alive[size_t(a)] && alive[size_t(b)]) all.emplace_back(a, b);
+      evaluate(all);
+    }
+    auto best = pair_cost.begin();
+    for (auto it = pair_cost.begin(); it != pair_cost.end(); ++it)
+      if (it->second < best->second) best = it;
+    if (n_alive <= o.max_pieces && best->second > o.merge_concavity * diag) break;
+    const auto [a, b] = best->first;
+    group[size_t(a)] = merged(a, b);
+    group[size_t(b)] = Part{};
+    alive[size_t(b)] = 0;
+    --n_alive;
+    ++st.merges;
+    for (auto& go : group_of)
+      if (go == b) go = a;
+    std::vector<std::pair<int, int>> again;
+    for (auto it = pair_cost.begin(); it != pair_cost.end();) {
+      auto [x, y] = it->first;
+      if (x == a || y == a || x == b || y == b) {
+        const int u = (x == b ? a : x), w = (y == b ? a : y);
+        if (u != w) again.emplace_back(std::min(u, w), std::max(u, w));
+        it = pair_cost.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    std::sort(again.begin(), again.end());
+    again.erase(std::unique(again.begin(), again.end()), again.end());
+    evaluate(again);
+  }
+  st.seconds_merging = since(t2);
+
+  // Pieces on the full mesh.
+  const auto t3 = Clock::now();
+  std::vector<std::vector<Vector3d>> leaf_points(parts.size());
+  replay(mesh, nodes, g, leaf_points);
+  std::vector<std::vector<Vector3d>> group_points(parts.size());
+  for (size_t i = 0; i < parts.size(); ++i) {
+    auto& gp = group_points[size_t(group_of[i])];
+    gp.insert(gp.end(), leaf_points[i].begin(), leaf_points[i].end());
+    for (const auto& x : parts[i].points)  // cap voxel centres (inside the mesh) keep the pieces solid
+      if (g.sd[size_t(g.voxel_at(x))] < 0 && g.sample_of[size_t(g.voxel_at(x))] < 0) gp.push_back(x);
+  }
+  std::vector<ConvexPiece> pieces;
+  for (size_t i = 0; i < group_points.size(); ++i) {
+    if (group_points[i].empty()) continue;
+    try {
+      pieces.push_back(convex_hull(group_points[i]));
+    } catch (const NumericalError&) {
+      // Flat: thicken by a micrometre-scale offset along every axis so the piece still covers them.
+      auto pts = group_points[i];
+      const double e = 1e-6 * diag;
+      for (const auto& x : group_points[i])
+        for (int a = 0; a < 3; ++a) pts.push_back(x + e * Vector3d::Unit(a));
+      pieces.push_back(convex_hull(pts));
+    }
+  }
+  st.seconds_pieces = since(t3);
+  if (pieces.empty()) throw NumericalError("convex decomposition: no piece has volume");
+  if (seconds) *seconds = since(t0);
+  if (stats_out) *stats_out = st;
+  return pieces;
+}
+
+}  // namespace pong::surface

@@ -1,0 +1,65 @@
+// Our own concavity-driven approximate convex decomposition of a closed mesh into at most N convex
+// pieces (the default of `pong surface decompose` where the benchmark shows it beats HACD).
+//
+// Written here in the spirit of two published methods (no code taken from them):
+//  - V-HACD (K. Mamou, "Volumetric hierarchical approximate convex decomposition", Game Engine Gems 3,
+//    2016): a voxelised solid is cut recursively by planes; a cut is judged by the volume its two
+//    hulls add; the hulls are merged afterwards.
+//  - CoACD (X. Wei et al., "Approximate convex decomposition for 3D meshes with collision-aware
+//    concavity and tree search", SIGGRAPH 2022): the concavity of a part is Hausdorff-type,
+//    max(h, k * R_v), h = the largest distance from the part's surface to the boundary of its
+//    convex hull, R_v a volume term; connected components are separated after each cut.
+//
+// Pipeline (D = bounding-box diagonal of the mesh, h = voxel size = longest side / voxels):
+//  1. Voxels: the exact signed distance of the mesh (datasets::GroundTruthSurface, AABB tree) at the
+//     voxel centres; a voxel is solid when sd < (sqrt(3)/2) h, so thin walls stay connected. Each
+//     solid voxel near the surface carries one surface sample: the closest point on the mesh. Its
+//     volume share is clamp(1/2 - sd/h, 0, 1) h^3.
+//  2. Cutting: a part is a 26-connected set of solid voxels. The part with the largest concavity
+//     c = max(depth, k * cbrt(vol(hull) - vol(part))) is cut by the best of the candidate planes
+//     (3 axes + 3 principal axes of its samples, `candidates_per_axis` positions each, then a finer
+//     search around the best); a plane's cost is max(c) over the resulting connected components plus
+//     a tenth of their sum. depth = max over the part's samples of the distance to the boundary of the
+//     hull (the hull is CGAL convex_hull_3 of the samples plus the centres of the part's inside voxels
+//     next to a cut, so cut caps are in it). Candidates are evaluated in parallel (TBB), the choice is
+//     made in candidate order, so results do not depend on the thread count. Cutting stops when every
+//     part has c <= concavity * D or there are `max_cut_parts` parts.
+//  3. Merging: adjacent parts (26-neighbouring voxels) are merged, cheapest merged concavity first,
+//     while there are more than N parts or the merged concavity stays <= merge_concavity * D.
+//  4. Pieces on the full mesh: every triangle of the input is clipped down the tree of cuts
+//     (Sutherland-Hodgman) and each clipped polygon is given to one part; a piece is the convex hull of
+//     its polygons' vertices (plus the cap voxel centres). So the union of the pieces contains every
+//     mesh triangle: coverage holds by construction, whatever the voxel size.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "datasets/core/json_io.h"
+#include "surface/convex_decomposition.h"
+
+namespace pong::surface {
+
+struct ConcavityOptions {
+  int max_pieces = 16;             // N; >= 1
+  int voxels = 40;                 // voxels along the longest side of the bounding box; >= 8
+  int max_cut_parts = 0;           // stop cutting at this many parts; 0 = 3 N
+  double concavity = 0.005;        // stop cutting a part below this concavity (fraction of D)
+  double merge_concavity = 0.002;  // keep merging below N while the merged concavity stays below this
+  double volume_weight = 0.3;      // k in c = max(depth, k cbrt(excess volume)) (CoACD's R_v weight)
+  int candidates_per_axis = 10;    // plane positions per direction (6 directions)
+};
+
+struct ConcavityStats {
+  int voxels_solid = 0, surface_samples = 0, cuts = 0, parts_after_cutting = 0, merges = 0;
+  double seconds_voxels = 0, seconds_cutting = 0, seconds_merging = 0, seconds_pieces = 0;
+  Json to_json() const;
+};
+
+// Throws InputError for N < 1, voxels < 8, an empty mesh or a mesh that is not closed / manifold /
+// outward (check_mesh's problem is named); NumericalError when no piece has volume.
+// Deterministic: the same mesh and options give the same pieces, whatever the thread count.
+std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const ConcavityOptions& options = {},
+                                             double* seconds = nullptr, ConcavityStats* stats = nullptr);
+
+}  // namespace pong::surface

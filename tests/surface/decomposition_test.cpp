@@ -1,0 +1,181 @@
+// Convex decomposition: ours (concavity_decomposition.h) on shapes whose answer is known (an L of two
+// boxes, a convex solid), coverage and excess on a builtin object, bad inputs, determinism, and the
+// `pong surface decompose --method` switch.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+
+#include "datasets/core/error.h"
+#include "datasets/core/json_io.h"
+#include "datasets/mesh_check.h"
+#include "datasets/mesh_io.h"
+#include "datasets/object.h"
+#include "surface/concavity_decomposition.h"
+#include "surface/convex_decomposition.h"
+#include "surface_fixtures.h"
+
+using namespace pong;
+using namespace pong::surface;
+namespace fs = std::filesystem;
+
+namespace {
+
+// A prism over a counter-clockwise simple polygon (x, y) from z = 0 to z = height, outward faces;
+// `fan` is the vertex every cap triangle shares (it must see the whole polygon).
+TriangleMesh prism(const std::vector<Eigen::Vector2d>& poly, double height, int fan) {
+  const int n = int(poly.size());
+  TriangleMesh m;
+  m.vertices.resize(2 * n, 3);
+  for (int i = 0; i < n; ++i) {
+    m.vertices.row(i) << poly[size_t(i)].x(), poly[size_t(i)].y(), 0;
+    m.vertices.row(n + i) << poly[size_t(i)].x(), poly[size_t(i)].y(), height;
+  }
+  std::vector<Eigen::Vector3i> f;
+  for (int k = 1; k + 1 < n; ++k) {
+    const int a = fan, b = (fan + k) % n, c = (fan + k + 1) % n;
+    f.emplace_back(n + a, n + b, n + c);  // top, normal +z
+    f.emplace_back(a, c, b);              // bottom, normal -z
+  }
+  for (int i = 0; i < n; ++i) {
+    const int j = (i + 1) % n;
+    f.emplace_back(i, j, n + j);
+    f.emplace_back(i, n + j, n + i);
+  }
+  m.faces.resize(Eigen::Index(f.size()), 3);
+  for (size_t i = 0; i < f.size(); ++i) m.faces.row(Eigen::Index(i)) = f[i].transpose();
+  return m;
+}
+
+// The union of two boxes: an L, 10 x 10 cm with 5 cm arms, 4 cm thick.
+TriangleMesh l_shape() {
+  const double a = 0.05;
+  return prism({{0, 0}, {2 * a, 0}, {2 * a, a}, {a, a}, {a, 2 * a}, {0, 2 * a}}, 0.04, 3);
+}
+
+TriangleMesh builtin(const std::string& name, int faces) {
+  datasets::BuiltinOptions bo;
+  bo.resolution = 48;
+  bo.target_faces = faces;
+  return datasets::make_builtin_object(name, bo).mesh;
+}
+
+struct CmdResult {
+  int code;
+  std::string out;
+};
+CmdResult run_pong(const std::string& args) {
+  FILE* p = popen((std::string(PONG_BINARY) + " " + args + " 2>&1").c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+  const int st = pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+}  // namespace
+
+TEST(ConcavityDecomposition, LShapeGivesTwoOrThreeTightPieces) {
+  const TriangleMesh m = l_shape();
+  ASSERT_TRUE(datasets::check_mesh(m).ok()) << datasets::check_mesh(m).problem();
+  const auto pieces = decompose_concavity(m);
+  const DecompositionMetrics q = decomposition_metrics(m, pieces);
+  EXPECT_GE(q.pieces, 2);
+  EXPECT_LE(q.pieces, 3);
+  // A single hull of the L would add a third of its volume (the missing corner square, 1/3 of 3).
+  EXPECT_LT(q.excess_volume, 0.01);
+  EXPECT_LE(q.uncovered_pct, 1e-6);
+  EXPECT_LT(q.outside_pct, 0.1);
+}
+
+TEST(ConcavityDecomposition, ConvexInputGivesOnePiece) {
+  const TriangleMesh box = prism({{0, 0}, {0.06, 0}, {0.06, 0.03}, {0, 0.03}}, 0.02, 0);
+  auto pieces = decompose_concavity(box);
+  ASSERT_EQ(pieces.size(), 1u);
+  EXPECT_NEAR(pieces[0].volume_m3, 0.06 * 0.03 * 0.02, 1e-12);
+  const TriangleMesh sphere = builtin("sphere", 1500);
+  pieces = decompose_concavity(sphere);
+  ASSERT_EQ(pieces.size(), 1u);
+  EXPECT_NEAR(pieces[0].volume_m3, datasets::mesh_volume(sphere), 1e-9 * datasets::mesh_volume(sphere));
+}
+
+TEST(ConcavityDecomposition, BuiltinObjectIsCoveredWithLittleExcess) {
+  const TriangleMesh m = builtin("teddy_bear", 3000);
+  ConcavityOptions o;
+  o.max_pieces = 16;
+  const auto pieces = decompose_concavity(m, o);
+  const DecompositionMetrics q = decomposition_metrics(m, pieces);
+  EXPECT_LE(q.pieces, 16);
+  EXPECT_GE(q.pieces, 4);  // a bear is not convex: head, arms, legs
+  EXPECT_LE(q.uncovered_pct, 0.1);  // the coverage target (by construction: ~0)
+  EXPECT_LE(q.excess_volume, 0.10);
+  EXPECT_LE(q.outside_pct, 2.0);
+  EXPECT_LT(q.missing_volume, 0.02);
+  for (const auto& p : pieces) EXPECT_TRUE(datasets::check_mesh(p.mesh).ok());
+  // Fewer pieces allowed: never more than N.
+  o.max_pieces = 3;
+  EXPECT_LE(decompose_concavity(m, o).size(), 3u);
+}
+
+TEST(ConcavityDecomposition, IsDeterministic) {
+  const TriangleMesh m = builtin("camera", 2000);
+  const auto a = decompose_concavity(m), b = decompose_concavity(m);
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i].mesh.vertices.rows(), b[i].mesh.vertices.rows());
+    EXPECT_EQ(a[i].mesh.vertices, b[i].mesh.vertices);
+    EXPECT_EQ(a[i].mesh.faces, b[i].mesh.faces);
+  }
+}
+
+TEST(ConcavityDecomposition, BadInputsGiveClearErrors) {
+  const TriangleMesh m = l_shape();
+  ConcavityOptions o;
+  o.max_pieces = 0;
+  try {
+    decompose_concavity(m, o);
+    FAIL() << "N = 0 accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("number of pieces must be at least 1"), std::string::npos) << e.what();
+  }
+  o = {};
+  o.voxels = 2;
+  EXPECT_THROW(decompose_concavity(m, o), InputError);
+  try {
+    decompose_concavity(TriangleMesh{});
+    FAIL() << "empty mesh accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("empty mesh"), std::string::npos) << e.what();
+  }
+  TriangleMesh open = m;  // drop one triangle: boundary edges
+  open.faces.conservativeResize(open.faces.rows() - 1, 3);
+  try {
+    decompose_concavity(open);
+    FAIL() << "open mesh accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("input mesh"), std::string::npos) << e.what();
+  }
+  TriangleMesh twice = m;  // every face doubled: non-manifold edges
+  twice.faces.conservativeResize(2 * m.faces.rows(), 3);
+  twice.faces.bottomRows(m.faces.rows()) = m.faces;
+  EXPECT_THROW(decompose_concavity(twice), InputError);
+}
+
+TEST(ConcavityDecomposition, CommandChoosesTheMethod) {
+  const fs::path dir = testing::temp_dir("decompose_method");
+  datasets::write_mesh(l_shape(), dir / "l.ply");
+  for (const std::string method : {"ours", "hacd"}) {
+    const CmdResult r = run_pong("surface decompose " + (dir / "l.ply").string() + " --method " + method + " --pieces 4 --out " +
+                                 (dir / method).string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    const JsonReader j = JsonReader::from_file(dir / method / "decomposition.json");
+    EXPECT_EQ(j.at("method").string(), method);
+    EXPECT_GE(j.at("pieces").integer(), 1);
+    EXPECT_TRUE(fs::exists(dir / method / "hull_00.obj"));
+    EXPECT_TRUE(fs::exists(dir / method / "hull_00.stl"));
+  }
+  const CmdResult bad = run_pong("surface decompose " + (dir / "l.ply").string() + " --method vhacd --out " + (dir / "x").string());
+  EXPECT_NE(bad.code, 0);
+  EXPECT_FALSE(fs::exists(dir / "x"));
+  fs::remove_all(dir);
+}
