@@ -47,3 +47,15 @@ target_compile_definitions(pong_robot PRIVATE PONG_ROBOT_DIR="${PONG_SOURCE_ROOT
 target_link_libraries(pong_robot
   PUBLIC pong_core Eigen3::Eigen
   PRIVATE ${PONG_URDFDOM_MODEL_LIBRARY} fcl pong_warnings)
+
+# Grasp synthesis (problem 13): fingertip contacts on the implicit surface, the problem's objective and
+# constraints with gradients in q, initial guesses, NLopt SLSQP, the grasp stage (grasps.json).
+find_package(NLopt CONFIG REQUIRED)  # Debian libnlopt-dev: NLopt::nlopt (C API)
+add_library(pong_synthesis
+  fingertip_contact.cpp # fingertip sphere vs implicit surface: contact, normal, frame, sigmas, d/dcentre
+  synthesis_problem.cpp # objective (L_fc / lbar* / Ferrari-Canny) and constraints (13c-e) in q
+  initial_guess.cpp     # FRoGGeR's bounding-box heuristic + fingertip IK
+  synthesis.cpp         # SLSQP solves with a wall-clock limit, resampling, the independent check
+)
+target_include_directories(pong_synthesis PUBLIC ${PONG_SOURCE_ROOT})
+target_link_libraries(pong_synthesis PUBLIC pong_grasp pong_robot pong_surface PRIVATE NLopt::nlopt pong_warnings)

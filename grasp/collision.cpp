@@ -1,4 +1,5 @@
-// CollisionWorld: bounding-sphere broad phase, FCL (libccd GJK / EPA) signed distances, gradients via the
+// CollisionWorld: bounding-sphere broad phase, FCL (libccd GJK) distances, own separating-axis penetration
+// depths (FCL's EPA aborts, see make_request), gradients via the
 // Kinematics point Jacobians.
 #include "grasp/collision.h"
 
@@ -46,7 +47,11 @@ double bounding_radius(const CollisionShape& s) {
 fcl::DistanceRequestd make_request(fcl::GJKSolverType solver) {
   fcl::DistanceRequestd r;
   r.enable_nearest_points = true;
-  r.enable_signed_distance = true;
+  // Unsigned queries only: Debian's libfcl is built with assertions, and both EPA implementations abort
+  // the process on configurations met during grasp synthesis (libccd: ComputeVisiblePatch
+  // "isOutsidePolytopeFace"; FCL's GST_INDEP has no convex-box distance entry at all). Penetration
+  // depths come from sat_penetration below.
+  r.enable_signed_distance = false;
   r.gjk_solver_type = solver;
   r.distance_tolerance = 1e-9;
   return r;
@@ -57,25 +62,173 @@ struct Raw {
   Eigen::Vector3d pa, pb;  // witnesses on a and b (world)
 };
 
+// A convex body for the penetration fallback: a robot primitive or a convex polytope, with its pose.
+struct Body {
+  const CollisionShape* shape = nullptr;                // robot primitive, or
+  const std::vector<Eigen::Vector3d>* vertices = nullptr;  // polytope vertices (local)
+  const std::vector<Eigen::Vector3d>* normals = nullptr;   // polytope outward face normals (local)
+  const std::vector<double>* offsets = nullptr;            // polytope: max of n_k . v over vertices
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+
+  // Support point (world): argmax over the body of u . x, u a world direction.
+  Eigen::Vector3d support(const Eigen::Vector3d& u) const {
+    const Eigen::Vector3d ul = pose.linear().transpose() * u;
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    if (vertices) {
+      double best = -std::numeric_limits<double>::infinity();
+      for (const auto& v : *vertices)
+        if (const double d = v.dot(ul); d > best) {
+          best = d;
+          p = v;
+        }
+      return pose * p;
+    }
+    const double n = ul.norm();
+    const Eigen::Vector3d dir = n > 1e-15 ? Eigen::Vector3d(ul / n) : Eigen::Vector3d::UnitZ();
+    switch (shape->type) {
+      case ShapeType::Box:
+        for (int k = 0; k < 3; ++k) p[k] = (ul[k] >= 0 ? 0.5 : -0.5) * shape->size[k];
+        break;
+      case ShapeType::Sphere: p = shape->size[0] * dir; break;
+      case ShapeType::Capsule:
+        p = (ul.z() >= 0 ? 0.5 : -0.5) * shape->size[1] * Eigen::Vector3d::UnitZ() + shape->size[0] * dir;
+        break;
+      case ShapeType::Cylinder: {
+        const Eigen::Vector3d radial(ul.x(), ul.y(), 0);
+        p = (ul.z() >= 0 ? 0.5 : -0.5) * shape->size[1] * Eigen::Vector3d::UnitZ();
+        if (radial.norm() > 1e-15) p += shape->size[0] * radial.normalized();
+        break;
+      }
+    }
+    return pose * p;
+  }
+
+  // Candidate separating axes contributed by this body (world, unit; both signs are tried by the caller
+  // for robot boxes, polytope normals are outward and used as given).
+  void axes(std::vector<Eigen::Vector3d>& out, bool both_signs) const {
+    if (normals) {
+      for (const auto& n : *normals) out.push_back(pose.linear() * n);
+      return;
+    }
+    if (shape->type == ShapeType::Box || shape->type == ShapeType::Cylinder || shape->type == ShapeType::Capsule)
+      for (int k = 0; k < 3; ++k) {
+        if (shape->type != ShapeType::Box && k < 2) continue;  // round bodies: only their axis
+        out.push_back(pose.linear().col(k));
+        if (both_signs) out.push_back(-pose.linear().col(k));
+      }
+  }
+};
+
+// Penetration of robot body a into body b by the separating-axis test over candidate axes (b's face
+// normals, a's box axes, the centre-to-centre direction): the smallest overlap over those axes is an
+// upper bound on the true penetration depth, so the signed distance returned is a lower bound
+// (conservative for a collision constraint), exact when a face of b is the deepest contact.
+// Moving a by `depth` along the minimising axis u separates them: u is the normal from b to a.
+Raw sat_penetration(const Body& a, const Body& b, bool a_axes) {
+  double best = std::numeric_limits<double>::infinity();
+  Eigen::Vector3d best_u = Eigen::Vector3d::UnitZ();
+  auto consider = [&](const Eigen::Vector3d& u, double h_b) {
+    // a must move along +u by h_b(u) - min_a(u . x) to leave b's slab.
+    const double overlap = h_b - u.dot(a.support(-u));
+    if (overlap < best) {
+      best = overlap;
+      best_u = u;
+    }
+  };
+  if (b.normals) {
+    // b's own face normals: its support value is the face plane's offset (no vertex loop).
+    for (size_t k = 0; k < b.normals->size(); ++k) {
+      const Eigen::Vector3d u = b.pose.linear() * (*b.normals)[k];
+      consider(u, (*b.offsets)[k] + u.dot(b.pose.translation()));
+    }
+  }
+  // Axes that move with a (its box axes, the centre line) tighten the bound but make the distance's
+  // q-derivative depend on the axis too; they are used for robot-robot pairs only, so against fixed
+  // obstacles the gradient u^T J(p_a) is exact.
+  if (!b.normals || a_axes) {
+    std::vector<Eigen::Vector3d> axes;
+    if (!b.normals) b.axes(axes, true);
+    a.axes(axes, true);
+    const Eigen::Vector3d dc = a.pose.translation() - b.pose.translation();
+    if (dc.norm() > 1e-12) axes.push_back(dc.normalized());
+    for (const auto& u : axes) consider(u, u.dot(b.support(u)));
+  }
+  const Eigen::Vector3d pa = a.support(-best_u);
+  return {-best, pa, pa + best * best_u};
+}
+
+// Signed distance of bodies in contact. A sphere (or capsule) is its core point (segment) inflated by
+// the radius, so while the core stays outside b the exact distance is core distance - radius (FCL's
+// GJK on the core, no EPA); a sphere centre inside a polytope is at depth max_f (n_f . c - h_f)
+// (exact for convex polytopes). Everything else: the separating-axis bound.
+Raw contact_distance(const Body& a, const Body& b, const fcl::CollisionGeometryd* gb, const Eigen::Isometry3d& tb) {
+  static const fcl::DistanceRequestd ccd = make_request(fcl::GST_LIBCCD);
+  const bool obstacle = b.normals != nullptr;
+  if (a.shape && (a.shape->type == ShapeType::Sphere || a.shape->type == ShapeType::Capsule)) {
+    const double r = a.shape->size[0];
+    std::shared_ptr<fcl::CollisionGeometryd> core;
+    if (a.shape->type == ShapeType::Sphere) core = std::make_shared<fcl::Sphered>(1e-9);
+    else core = std::make_shared<fcl::Capsuled>(1e-9, a.shape->size[1]);
+    fcl::DistanceResultd res;
+    fcl::distance(core.get(), fcl::Transform3d(a.pose.matrix()), gb, fcl::Transform3d(tb.matrix()), ccd, res);
+    if (res.min_distance > 1e-9) {
+      const Eigen::Vector3d pc = res.nearest_points[0], pb = res.nearest_points[1];
+      const Eigen::Vector3d u = (pc - pb) / (pc - pb).norm();  // from b to the core
+      return {res.min_distance - r, pc - r * u, pb};  // pa on a's surface, toward b
+    }
+    if (obstacle && a.shape->type == ShapeType::Sphere) {
+      const Eigen::Vector3d c = a.pose.translation();
+      double best = -std::numeric_limits<double>::infinity();
+      Eigen::Vector3d best_u = Eigen::Vector3d::UnitZ();
+      for (size_t k = 0; k < b.normals->size(); ++k) {
+        const Eigen::Vector3d u = b.pose.linear() * (*b.normals)[k];
+        const double d = u.dot(c) - ((*b.offsets)[k] + u.dot(b.pose.translation()));
+        if (d > best) {
+          best = d;
+          best_u = u;
+        }
+      }
+      // Centre at depth -best below face best_u: the sphere must move best_u by r - best to separate.
+      const Eigen::Vector3d pa = c - r * best_u;
+      return {best - r, pa, c - best * best_u};
+    }
+  }
+  return sat_penetration(a, b, !obstacle);
+}
+
 Raw fcl_distance(const fcl::CollisionGeometryd* a, const Eigen::Isometry3d& ta, const fcl::CollisionGeometryd* b,
-                 const Eigen::Isometry3d& tb) {
+                 const Eigen::Isometry3d& tb, const Body& body_a, const Body& body_b) {
   static const fcl::DistanceRequestd ccd = make_request(fcl::GST_LIBCCD), indep = make_request(fcl::GST_INDEP);
   const fcl::Transform3d fa(ta.matrix()), fb(tb.matrix());
   fcl::DistanceResultd r1;
   fcl::distance(a, fa, b, fb, ccd, r1);
+  if (!(r1.min_distance > 0)) return contact_distance(body_a, body_b, b, tb);  // in contact or penetrating
   Raw out{r1.min_distance, r1.nearest_points[0], r1.nearest_points[1]};
-  // libccd's GJK can stop early on exactly parallel faces (e.g. two box links side by side at zero spread:
+  // libccd's GJK can stop early on exactly parallel faces (two box links side by side at zero spread:
   // 6.6 cm reported for 6.0 cm). Both solvers return distances between points on the two surfaces, i.e.
-  // upper bounds when separated, so for separated pairs of non-spheres the smaller of libccd and FCL's own
-  // GJK is kept. Penetration depths come from libccd's EPA.
+  // upper bounds when separated, so for separated primitive pairs (FCL's own GJK has no convex entries)
+  // the smaller is kept.
+  const bool convex = a->getNodeType() == fcl::GEOM_CONVEX || b->getNodeType() == fcl::GEOM_CONVEX;
   const bool spheres = a->getNodeType() == fcl::GEOM_SPHERE || b->getNodeType() == fcl::GEOM_SPHERE;
-  if (out.distance > 0 && !spheres) {
+  if (!convex && !spheres) {
     fcl::DistanceResultd r2;
     fcl::distance(a, fa, b, fb, indep, r2);
     if (r2.min_distance > 0 && r2.min_distance < out.distance)
       out = {r2.min_distance, r2.nearest_points[0], r2.nearest_points[1]};
   }
   return out;
+}
+
+// Box as a polytope (for the table): 8 vertices, 6 outward normals.
+void box_polytope(const Eigen::Vector3d& size, std::vector<Eigen::Vector3d>& v, std::vector<Eigen::Vector3d>& n) {
+  v.clear();
+  n.clear();
+  for (int k = 0; k < 8; ++k)
+    v.emplace_back((k & 1 ? 0.5 : -0.5) * size[0], (k & 2 ? 0.5 : -0.5) * size[1], (k & 4 ? 0.5 : -0.5) * size[2]);
+  for (int k = 0; k < 3; ++k) {
+    n.push_back(Eigen::Vector3d::Unit(k));
+    n.push_back(-Eigen::Vector3d::Unit(k));
+  }
 }
 
 }  // namespace
@@ -86,12 +239,16 @@ struct CollisionWorld::Impl {
   std::vector<double> robot_radius;   // bounding sphere about the shape origin
   struct Piece {
     Geometry geometry;
+    std::vector<Eigen::Vector3d> vertices, normals;  // local, for the penetration fallback
+    std::vector<double> offsets;                     // per normal: max over vertices of n . v
     Eigen::Vector3d centre_local;  // bounding sphere, object frame
     double radius;
   };
   std::vector<Piece> pieces;
   Eigen::Isometry3d object_pose = Eigen::Isometry3d::Identity();
   Geometry table;
+  std::vector<Eigen::Vector3d> table_vertices, table_normals;
+  std::vector<double> table_offsets;
   Eigen::Isometry3d table_pose = Eigen::Isometry3d::Identity();
   double table_radius = 0;
 
@@ -161,7 +318,9 @@ struct CollisionWorld::Impl {
     for (int k = 0; k < count; ++k) {
       const auto [lower, p] = order[k];
       if (lower > best) break;
-      const Raw raw = fcl_distance(robot[s].get(), ts, pieces[p].geometry.get(), object_pose);
+      const Raw raw = fcl_distance(robot[s].get(), ts, pieces[p].geometry.get(), object_pose,
+                                   Body{&model.shapes()[s], nullptr, nullptr, nullptr, ts},
+                                   Body{nullptr, &pieces[p].vertices, &pieces[p].normals, &pieces[p].offsets, object_pose});
       if (raw.distance - margin < best) {
         best = raw.distance - margin;
         best_raw = raw;
@@ -179,7 +338,8 @@ struct CollisionWorld::Impl {
     const double margin = model.shapes()[s].margin;
     const double lower = (ts.translation() - table_pose.translation()).norm() - robot_radius[s] - table_radius - margin;
     if (lower > o.cutoff) return;
-    const Raw raw = fcl_distance(robot[s].get(), ts, table.get(), table_pose);
+    const Raw raw = fcl_distance(robot[s].get(), ts, table.get(), table_pose, Body{&model.shapes()[s], nullptr, nullptr, nullptr, ts},
+                                 Body{nullptr, &table_vertices, &table_normals, &table_offsets, table_pose});
     if (raw.distance - margin > o.cutoff) return;
     finish(kin, raw, margin, table_pose.linear().col(2), o, d);
   }
@@ -189,7 +349,8 @@ struct CollisionWorld::Impl {
     const Eigen::Isometry3d ta = kin.shape_pose(a), tb = kin.shape_pose(b);
     const double lower = (ta.translation() - tb.translation()).norm() - robot_radius[a] - robot_radius[b] - o.self_margin;
     if (lower > o.cutoff) return;
-    const Raw raw = fcl_distance(robot[a].get(), ta, robot[b].get(), tb);
+    const Raw raw = fcl_distance(robot[a].get(), ta, robot[b].get(), tb, Body{&model.shapes()[a], nullptr, nullptr, nullptr, ta},
+                                 Body{&model.shapes()[b], nullptr, nullptr, nullptr, tb});
     if (raw.distance - o.self_margin > o.cutoff) return;
     finish(kin, raw, o.self_margin, ta.translation() - tb.translation(), o, d);
     // The other body moves too: subtract its point velocity along n.
@@ -221,6 +382,22 @@ void CollisionWorld::set_object(const std::vector<TriangleMesh>& pieces, const E
     piece.radius = 0;
     for (const auto& v : *verts) piece.radius = std::max(piece.radius, (v - piece.centre_local).norm());
     piece.geometry = std::make_shared<fcl::Convexd>(verts, static_cast<int>(m.num_faces()), faces);
+    piece.vertices = *verts;
+    for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
+      const Eigen::Vector3d a = m.vertices.row(m.faces(f, 0)).transpose(), b = m.vertices.row(m.faces(f, 1)).transpose(),
+                            c = m.vertices.row(m.faces(f, 2)).transpose();
+      const Eigen::Vector3d n = (b - a).cross(c - a);
+      if (n.norm() < 1e-14) continue;  // degenerate sliver
+      const Eigen::Vector3d u = n.normalized();
+      bool duplicate = false;
+      for (const auto& e : piece.normals) duplicate = duplicate || e.dot(u) > 1 - 1e-9;
+      if (!duplicate) piece.normals.push_back(u);
+    }
+    for (const auto& u : piece.normals) {
+      double h = -std::numeric_limits<double>::infinity();
+      for (const auto& v : piece.vertices) h = std::max(h, u.dot(v));
+      piece.offsets.push_back(h);
+    }
     out.push_back(std::move(piece));
   }
   impl_->pieces = std::move(out);
@@ -238,6 +415,9 @@ void CollisionWorld::set_table(const Eigen::Vector3d& size, const Eigen::Isometr
   if (!size.allFinite() || (size.array() <= 0).any()) throw InputError("collision world: table size must be positive");
   if (!pose.matrix().allFinite()) throw InputError("collision world: table pose: non-finite");
   impl_->table = std::make_shared<fcl::Boxd>(size[0], size[1], size[2]);
+  box_polytope(size, impl_->table_vertices, impl_->table_normals);
+  impl_->table_offsets.clear();
+  for (int k = 0; k < 6; ++k) impl_->table_offsets.push_back(0.5 * size[k / 2]);
   impl_->table_pose = pose;
   impl_->table_radius = 0.5 * size.norm();
 }
@@ -296,7 +476,7 @@ double DistanceReport::min_self() const { return min_of(self); }
 PrimitiveDistance primitive_distance(const CollisionShape& a, const Eigen::Isometry3d& pa, const CollisionShape& b,
                                      const Eigen::Isometry3d& pb) {
   const Geometry ga = make_geometry(a), gb = make_geometry(b);
-  const Raw r = fcl_distance(ga.get(), pa, gb.get(), pb);
+  const Raw r = fcl_distance(ga.get(), pa, gb.get(), pb, Body{&a, nullptr, nullptr, nullptr, pa}, Body{&b, nullptr, nullptr, nullptr, pb});
   return {r.distance, r.pa, r.pb};
 }
 

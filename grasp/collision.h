@@ -1,6 +1,8 @@
 // Signed collision distances between the robot's bodies and the obstacles (object convex pieces, table)
 // and between robot bodies (hand self-collision, hand vs arm), with gradients d distance / d q.
-// Narrow phase: FCL 0.7 with the libccd GJK/EPA solver (signed distance, nearest points); broad phase:
+// Narrow phase: FCL 0.7 with the libccd GJK solver (distance, nearest points) for separated pairs; in
+// contact, a separating-axis penetration depth over the bodies' face normals (an upper bound on the depth,
+// so a conservative signed distance; FCL's EPA aborts on Debian's assert-enabled build); broad phase:
 // bounding spheres, pairs farther than the cutoff are not evaluated.
 //
 // Conventions:

@@ -9,6 +9,8 @@ pong_add_test(grasp_soundness_test SOURCES soundness_test.cpp LIBS pong_grasp)
 if(TARGET pong)
   add_dependencies(grasp_test pong)
 endif()
+# Synthesis building blocks: the fingertip contact on implicit surfaces and its derivatives.
+pong_add_test(grasp_fingertip_contact_test SOURCES fingertip_contact_test.cpp LIBS pong_synthesis)
 # Robot model, kinematics (KDL is the reference), collision distances and IK.
 if(TARGET pong_robot)
   find_library(PONG_KDL_PARSER_LIBRARY NAMES kdl_parser REQUIRED)
@@ -18,3 +20,6 @@ if(TARGET pong_robot)
   pong_add_test(robot_collision_test SOURCES robot_collision_test.cpp LIBS pong_robot)
   pong_add_test(robot_ik_test SOURCES robot_ik_test.cpp LIBS pong_robot)
 endif()
+# Grasp synthesis on analytic objects (SLSQP, independent constraint check, determinism).
+pong_add_test(grasp_synthesis_test SOURCES synthesis_test.cpp ${PROJECT_SOURCE_DIR}/tests/capture/test_meshes.cpp
+  LIBS pong_synthesis)

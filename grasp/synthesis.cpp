@@ -1,0 +1,259 @@
+#include "grasp/synthesis.h"
+
+#include <nlopt.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "datasets/core/error.h"
+#include "datasets/core/progress.h"
+
+namespace pong::grasp {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+const char* nlopt_status(nlopt_result r) {
+  switch (r) {
+    case NLOPT_SUCCESS: return "success";
+    case NLOPT_STOPVAL_REACHED: return "stopval reached";
+    case NLOPT_FTOL_REACHED: return "ftol reached";
+    case NLOPT_XTOL_REACHED: return "xtol reached";
+    case NLOPT_MAXEVAL_REACHED: return "max evaluations";
+    case NLOPT_MAXTIME_REACHED: return "max time";
+    case NLOPT_FAILURE: return "failure";
+    case NLOPT_INVALID_ARGS: return "invalid arguments";
+    case NLOPT_OUT_OF_MEMORY: return "out of memory";
+    case NLOPT_ROUNDOFF_LIMITED: return "roundoff limited";
+    case NLOPT_FORCED_STOP: return "forced stop";
+    default: return "unknown";
+  }
+}
+
+// Shared state of the NLopt callbacks of one solve.
+struct SolveContext {
+  GraspProblem* problem = nullptr;
+  const SolverOptions* options = nullptr;
+  nlopt_opt opt = nullptr;
+  Clock::time_point start;
+  bool timed_out = false;
+  std::string error;  // a pong::Error raised inside a callback (NLopt's C API cannot carry it)
+  // The best iterate that satisfies every constraint within the solver tolerances.
+  bool have_best = false;
+  double best_objective = -std::numeric_limits<double>::infinity();
+  Eigen::VectorXd best_q;
+
+  const Evaluation* eval(unsigned n, const double* x, bool gradients) {
+    if (seconds_since(start) > options->time_limit_s) {
+      timed_out = true;
+      nlopt_force_stop(opt);
+    }
+    try {
+      const Eigen::VectorXd q = Eigen::Map<const Eigen::VectorXd>(x, n);
+      const Evaluation& e = problem->evaluate(q, gradients);
+      track(e);
+      return &e;
+    } catch (const Error& ex) {
+      error = ex.what();
+      nlopt_force_stop(opt);
+      return nullptr;
+    }
+  }
+
+  void track(const Evaluation& e) {
+    if (e.max_surface_violation() > options->surface_tol_m) return;
+    if (e.inequality[0] > options->lbar_tol) return;
+    if (e.inequality.size() > 1 && e.inequality.tail(e.inequality.size() - 1).maxCoeff() > options->collision_tol_m) return;
+    if (!have_best || e.objective > best_objective) {
+      have_best = true;
+      best_objective = e.objective;
+      best_q = e.q;
+    }
+  }
+};
+
+double objective_cb(unsigned n, const double* x, double* grad, void* data) {
+  auto* ctx = static_cast<SolveContext*>(data);
+  const Evaluation* e = ctx->eval(n, x, grad != nullptr);
+  if (!e) {
+    if (grad) std::fill(grad, grad + n, 0.0);
+    return 0.0;
+  }
+  if (grad)
+    for (unsigned j = 0; j < n; ++j) grad[j] = -e->objective_gradient[j];
+  return -e->objective;
+}
+
+void inequality_cb(unsigned m, double* result, unsigned n, const double* x, double* grad, void* data) {
+  auto* ctx = static_cast<SolveContext*>(data);
+  const Evaluation* e = ctx->eval(n, x, grad != nullptr);
+  for (unsigned i = 0; i < m; ++i) {
+    result[i] = e ? e->inequality[i] : 0.0;
+    if (grad)
+      for (unsigned j = 0; j < n; ++j) grad[i * n + j] = e ? e->inequality_jacobian(i, j) : 0.0;
+  }
+}
+
+void equality_cb(unsigned m, double* result, unsigned n, const double* x, double* grad, void* data) {
+  auto* ctx = static_cast<SolveContext*>(data);
+  const Evaluation* e = ctx->eval(n, x, grad != nullptr);
+  for (unsigned i = 0; i < m; ++i) {
+    result[i] = e ? e->equality[i] : 0.0;
+    if (grad)
+      for (unsigned j = 0; j < n; ++j) grad[i * n + j] = e ? e->equality_jacobian(i, j) : 0.0;
+  }
+}
+
+}  // namespace
+
+void SolverOptions::check() const {
+  if (!(time_limit_s > 0)) throw InputError("solver.time_limit_s: must be > 0");
+  if (max_evaluations < 1) throw InputError("solver.max_evaluations: must be >= 1");
+  if (!(xtol > 0)) throw InputError("solver.xtol: must be > 0");
+  if (!(surface_tol_m > 0 && collision_tol_m > 0 && lbar_tol > 0 && accept_surface_m > 0))
+    throw InputError("solver tolerances: must be > 0");
+}
+
+void SynthesisOptions::check() const {
+  if (grasps < 1) throw InputError("grasps: must be >= 1");
+  if (resamples < 1) throw InputError("resamples: must be >= 1");
+  solver.check();
+  guess.check();
+}
+
+Json ConstraintCheck::to_json() const {
+  return Json{{"feasible", feasible},       {"max_surface_violation_m", surface_m}, {"lbar_star", lbar_star},
+              {"min_distance_m", min_distance_m}, {"worst_constraint", worst_constraint},
+              {"joint_limit_violation", joint_limit}, {"violations", violations}};
+}
+
+ConstraintCheck check_constraints(GraspProblem& problem, const Eigen::VectorXd& q, const SolverOptions& o) {
+  ConstraintCheck c;
+  const Evaluation& e = problem.evaluate(q, false);
+  const RobotModel& robot = problem.robot();
+  c.joint_limit = std::max(0.0, std::max((robot.lower() - q).maxCoeff(), (q - robot.upper()).maxCoeff()));
+  if (c.joint_limit > 1e-9) c.violations.push_back("joint limits violated by " + std::to_string(c.joint_limit));
+  c.surface_m = e.max_surface_violation();
+  for (int i = 0; i < e.equality.size(); ++i)
+    if (std::abs(e.equality[i]) > o.accept_surface_m)
+      c.violations.push_back("fingertip " + std::to_string(i) + " off the surface: s = " + std::to_string(e.equality[i]) + " m");
+  c.lbar_star = e.lbar_star;
+  if (e.inequality[0] > o.lbar_tol)
+    c.violations.push_back("lbar* = " + std::to_string(e.lbar_star) + " < " + std::to_string(problem.options().lbar_min));
+  c.min_distance_m = std::numeric_limits<double>::infinity();
+  for (int i = 1; i < e.inequality.size(); ++i) {
+    const double d = -e.inequality[i];
+    if (d < c.min_distance_m) {
+      c.min_distance_m = d;
+      c.worst_constraint = e.inequality_names[i];
+    }
+    if (e.inequality[i] > o.collision_tol_m)
+      c.violations.push_back(e.inequality_names[i] + " penetrates by " + std::to_string(e.inequality[i]) + " m");
+  }
+  c.feasible = c.violations.empty();
+  return c;
+}
+
+SolveResult solve_slsqp(GraspProblem& problem, const Eigen::VectorXd& q0, const SolverOptions& o) {
+  const unsigned n = static_cast<unsigned>(problem.dof());
+  SolveContext ctx;
+  ctx.problem = &problem;
+  ctx.options = &o;
+  ctx.opt = nlopt_create(NLOPT_LD_SLSQP, n);
+  if (!ctx.opt) throw ResourceError("NLopt: cannot create the SLSQP optimiser");
+  struct Guard {
+    nlopt_opt o;
+    ~Guard() { nlopt_destroy(o); }
+  } guard{ctx.opt};
+
+  const RobotModel& robot = problem.robot();
+  nlopt_set_lower_bounds(ctx.opt, robot.lower().data());
+  nlopt_set_upper_bounds(ctx.opt, robot.upper().data());
+  nlopt_set_min_objective(ctx.opt, objective_cb, &ctx);
+  const int mi = problem.num_inequalities(), me = problem.num_equalities();
+  std::vector<double> tol_i(mi, o.collision_tol_m), tol_e(me, o.surface_tol_m);
+  tol_i[0] = o.lbar_tol;
+  nlopt_add_inequality_mconstraint(ctx.opt, mi, inequality_cb, &ctx, tol_i.data());
+  nlopt_add_equality_mconstraint(ctx.opt, me, equality_cb, &ctx, tol_e.data());
+  nlopt_set_xtol_rel(ctx.opt, o.xtol);
+  nlopt_set_xtol_abs1(ctx.opt, o.xtol);
+  nlopt_set_maxeval(ctx.opt, o.max_evaluations);
+
+  std::vector<double> x(q0.data(), q0.data() + n);
+  for (unsigned j = 0; j < n; ++j) x[j] = std::clamp(x[j], robot.lower()[j], robot.upper()[j]);
+  double f = 0;
+  const long evals0 = problem.evaluations();
+  ctx.start = Clock::now();
+  const nlopt_result r = nlopt_optimize(ctx.opt, x.data(), &f);
+
+  SolveResult out;
+  out.seconds = seconds_since(ctx.start);
+  out.evaluations = static_cast<int>(problem.evaluations() - evals0);
+  out.status = ctx.timed_out ? "time limit" : (!ctx.error.empty() ? "error: " + ctx.error : nlopt_status(r));
+  out.q = Eigen::Map<Eigen::VectorXd>(x.data(), n);
+  // Prefer the final point when it is feasible; otherwise the best feasible iterate seen.
+  ctx.track(problem.evaluate(out.q, false));
+  if (ctx.have_best) {
+    const Evaluation& fin = problem.evaluate(out.q, false);
+    const bool final_ok = ctx.best_q == out.q || fin.objective >= ctx.best_objective;
+    if (!final_ok) out.q = ctx.best_q;
+  }
+  return out;
+}
+
+double SynthesisResult::seconds_per_feasible() const {
+  return feasible > 0 ? seconds / feasible : std::numeric_limits<double>::infinity();
+}
+
+SynthesisResult synthesize(GraspProblem& problem, const surface::ImplicitSurface& surface, const ObjectBox& box,
+                           const SynthesisOptions& o) {
+  o.check();
+  SynthesisResult result;
+  const auto t0 = Clock::now();
+  Kinematics kin(problem.robot());
+  Progress progress("grasp", "grasps", o.grasps, o.quiet);
+  for (int g = 0; g < o.grasps; ++g) {
+    GraspCandidate cand;
+    cand.index = g;
+    const auto tg = Clock::now();
+    for (int attempt = 0; attempt < o.resamples; ++attempt) {
+      cand.attempts = attempt + 1;
+      cand.seed = mix64(o.seed ^ mix64(static_cast<uint64_t>(g) * 1000003ULL + static_cast<uint64_t>(attempt)));
+      Rng rng(cand.seed);
+      const InitialGuess guess = sample_initial_guess(problem.robot(), kin, surface, box, problem.T_world_object(), o.guess, rng);
+      if (!guess.ok) {
+        cand.solver_status = guess.reason;
+        continue;
+      }
+      cand.q_initial = guess.q;
+      const SolveResult s = solve_slsqp(problem, guess.q, o.solver);
+      cand.q = s.q;
+      cand.solver_status = s.status;
+      cand.solver_evaluations += s.evaluations;
+      cand.check = check_constraints(problem, s.q, o.solver);
+      cand.evaluation = problem.evaluate(s.q, false);
+      cand.feasible = cand.check.feasible;
+      if (cand.feasible) break;
+    }
+    cand.solve_seconds = seconds_since(tg);
+    if (cand.feasible) ++result.feasible;
+    char extra[160];
+    std::snprintf(extra, sizeof extra, "feasible %d, last: %s, %s %.3g", result.feasible, cand.solver_status.c_str(),
+                  objective_name(problem.options().objective), cand.feasible ? cand.evaluation.objective : 0.0);
+    result.grasps.push_back(std::move(cand));
+    progress.update(g + 1, extra);
+  }
+  result.seconds = seconds_since(t0);
+  std::stable_sort(result.grasps.begin(), result.grasps.end(), [](const GraspCandidate& a, const GraspCandidate& b) {
+    if (a.feasible != b.feasible) return a.feasible;
+    return a.feasible && a.evaluation.objective > b.evaluation.objective;
+  });
+  return result;
+}
+
+}  // namespace pong::grasp

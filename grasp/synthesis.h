@@ -1,0 +1,91 @@
+// Grasp synthesis: problem (13) (grasp/synthesis_problem.h) solved with NLopt's SLSQP from sampled
+// initial guesses (grasp/initial_guess.h), each solve under a wall-clock limit enforced here (NLopt's
+// own maxtime was reported flaky, pong-math.md), resampled on failure, every result re-checked
+// against the constraints after the solver returns (the solver's own verdict is not trusted).
+//
+// Settings (pong-math.md, FRoGGeR): minimise -M(q); xtol_rel = xtol_abs = 1e-6, maxeval 1000;
+// constraint tolerances: surface 5e-4 m, collisions 1e-3 m, lbar* 1e-5. The independent check accepts
+// a grasp when |s(x_i)| <= accept_surface_m (1e-3), lbar* >= lbar_min - 1e-5, every distance >= -1e-3
+// (fingertips: >= -d_pen - 1e-3) and q within the joint limits.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "datasets/core/json_io.h"
+#include "grasp/initial_guess.h"
+#include "grasp/synthesis_problem.h"
+
+namespace pong::grasp {
+
+struct SolverOptions {
+  double time_limit_s = 1.0;     // per solve (wall clock)
+  int max_evaluations = 1000;
+  double xtol = 1e-6;
+  double surface_tol_m = 5e-4;
+  double collision_tol_m = 1e-3;
+  double lbar_tol = 1e-5;
+  double accept_surface_m = 1e-3;  // independent check
+  void check() const;
+};
+
+struct SynthesisOptions {
+  int grasps = 4;        // grasps to synthesise (independent starts)
+  int resamples = 3;     // solves per grasp before giving up ("within 3 resamples")
+  uint64_t seed = 0;
+  SolverOptions solver;
+  InitialGuessOptions guess;
+  bool quiet = false;    // progress on stderr
+  void check() const;
+};
+
+// The independent post-solve check of one configuration.
+struct ConstraintCheck {
+  bool feasible = false;
+  double surface_m = 0;      // max |s(x_i)|
+  double lbar_star = 0;
+  double min_distance_m = 0; // worst collision constraint value (>= -tolerance when satisfied)
+  std::string worst_constraint;
+  double joint_limit = 0;    // max violation of q's bounds (rad or m)
+  std::vector<std::string> violations;  // one line per violated constraint
+  Json to_json() const;
+};
+ConstraintCheck check_constraints(GraspProblem& problem, const Eigen::VectorXd& q, const SolverOptions& options);
+
+struct GraspCandidate {
+  int index = 0;           // which start (0..grasps-1)
+  int attempts = 0;        // solves used (1..resamples)
+  uint64_t seed = 0;       // the seed of the successful (or last) attempt's sampler
+  bool feasible = false;
+  Eigen::VectorXd q, q_initial;
+  Evaluation evaluation;   // at q (no gradients)
+  ConstraintCheck check;
+  std::string solver_status;  // NLopt's result, "time limit", or why no start was found
+  int solver_evaluations = 0;
+  double solve_seconds = 0;   // all attempts of this grasp, incl. sampling
+};
+
+struct SynthesisResult {
+  std::vector<GraspCandidate> grasps;  // ranked: feasible first, then by objective (descending)
+  double seconds = 0;
+  int feasible = 0;
+  // total seconds / feasible grasps (infinite when none).
+  double seconds_per_feasible() const;
+};
+
+// Runs the synthesis. `box` is the object's upright bounding box (object frame). Deterministic for
+// given options.
+SynthesisResult synthesize(GraspProblem& problem, const surface::ImplicitSurface& surface, const ObjectBox& box,
+                           const SynthesisOptions& options);
+
+// One SLSQP solve from q0 (exposed for tests and benchmarks).
+struct SolveResult {
+  Eigen::VectorXd q;
+  std::string status;
+  int evaluations = 0;
+  double seconds = 0;
+};
+SolveResult solve_slsqp(GraspProblem& problem, const Eigen::VectorXd& q0, const SolverOptions& options);
+
+}  // namespace pong::grasp
