@@ -36,6 +36,7 @@ double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock:
 // Fewer than 4 points or coplanar points give an empty hull (volume 0, no planes).
 struct Hull {
   std::vector<Vector3d> vertices;
+  std::vector<Eigen::Vector3i> faces;  // into vertices
   std::vector<Vector3d> n;
   std::vector<double> d;
   double volume = 0;
@@ -59,8 +60,10 @@ Hull hull_of(const std::vector<Vector3d>& points) {
   for (const auto& p : points) pts.emplace_back(p.x(), p.y(), p.z());
   CGAL::Surface_mesh<Point> sm;
   CGAL::convex_hull_3(pts.begin(), pts.end(), sm);
+  std::vector<int> index(sm.number_of_vertices() + sm.number_of_removed_vertices(), -1);
   for (auto v : sm.vertices()) {
     const Point& p = sm.point(v);
+    index[v.idx()] = int(h.vertices.size());
     h.vertices.emplace_back(p.x(), p.y(), p.z());
   }
   if (sm.number_of_faces() < 4) return h;  // coplanar input: CGAL returns a polygon
@@ -71,11 +74,13 @@ Hull hull_of(const std::vector<Vector3d>& points) {
   double vol = 0;
   for (auto f : sm.faces()) {
     Vector3d q[3];
+    Eigen::Vector3i t;
     int k = 0;
     for (auto v : CGAL::vertices_around_face(sm.halfedge(f), sm)) {
-      if (k < 3) q[k] = Vector3d(sm.point(v).x(), sm.point(v).y(), sm.point(v).z());
+      if (k < 3) q[k] = Vector3d(sm.point(v).x(), sm.point(v).y(), sm.point(v).z()), t[k] = index[v.idx()];
       ++k;
     }
+    h.faces.push_back(t);
     const Vector3d nn = (q[1] - q[0]).cross(q[2] - q[0]);
     vol += (q[0] - c).dot((q[1] - c).cross(q[2] - c)) / 6;
     if (!(nn.norm() > 1e-10 * scale2)) continue;  // a sliver: its normal is rounding noise
@@ -113,6 +118,18 @@ struct Voxels {
     return id(i, j, k);
   }
   bool inside(int v) const { return sd[size_t(v)] < 0; }
+  // Trilinear interpolation of the signed distance (accurate to about h near the surface; far
+  // outside the grid it is clamped, which only underestimates distances there).
+  double sd_at(const Vector3d& x) const {
+    const Vector3d g = (x - origin) / h;
+    const int i = std::clamp(int(std::floor(g.x())), 0, nx - 2), j = std::clamp(int(std::floor(g.y())), 0, ny - 2),
+              k = std::clamp(int(std::floor(g.z())), 0, nz - 2);
+    const double u = std::clamp(g.x() - i, 0.0, 1.0), v = std::clamp(g.y() - j, 0.0, 1.0), w = std::clamp(g.z() - k, 0.0, 1.0);
+    auto at = [&](int a, int b, int c) { return double(sd[size_t(id(i + a, j + b, k + c))]); };
+    const double c00 = at(0, 0, 0) * (1 - u) + at(1, 0, 0) * u, c10 = at(0, 1, 0) * (1 - u) + at(1, 1, 0) * u;
+    const double c01 = at(0, 0, 1) * (1 - u) + at(1, 0, 1) * u, c11 = at(0, 1, 1) * (1 - u) + at(1, 1, 1) * u;
+    return (c00 * (1 - v) + c10 * v) * (1 - w) + (c01 * (1 - v) + c11 * v) * w;
+  }
   double volume_share(int v) const { return std::clamp(0.5 - double(sd[size_t(v)]) / h, 0.0, 1.0) * h * h * h; }
 };
 
@@ -169,7 +186,7 @@ struct Part {
   std::vector<int> samples;      // its surface samples
   Hull hull;
   double volume = 0;  // voxel estimate of the mesh volume in the part (m^3)
-  double depth = 0, concavity = 0;
+  double depth = 0, outside = 0, concavity = 0;
   int node = -1;  // its node in the cut tree
 };
 
@@ -183,23 +200,41 @@ class Decomposer {
  public:
   Decomposer(const Voxels& g, const ConcavityOptions& o) : g_(g), o_(o) {}
 
+  // c = max(depth, outside, k cbrt(excess volume)): CoACD's max(h, k R_v) with h taken both ways
+  // (part surface inside the hull: depth; hull surface outside the mesh: outside).
   double concavity_of(const Part& p) const {
     const double excess = std::max(0.0, p.hull.volume - p.volume);
-    return std::max(p.depth, o_.volume_weight * std::cbrt(excess));
+    return std::max({p.depth, p.outside, o_.volume_weight * std::cbrt(excess)});
+  }
+
+  // The largest signed distance to the mesh over 7 points per hull face (centroid, edge midpoints,
+  // points halfway from the centroid to the vertices); hull vertices are on the mesh.
+  double outside_of(const Hull& hull) const {
+    double w = 0;
+    for (const auto& f : hull.faces) {
+      const Vector3d &a = hull.vertices[size_t(f[0])], &b = hull.vertices[size_t(f[1])], &c = hull.vertices[size_t(f[2])];
+      const Vector3d m = (a + b + c) / 3;
+      for (const Vector3d& x : {m, Vector3d(0.5 * (a + b)), Vector3d(0.5 * (b + c)), Vector3d(0.5 * (c + a)), Vector3d(0.5 * (m + a)),
+                                Vector3d(0.5 * (m + b)), Vector3d(0.5 * (m + c))})
+        w = std::max(w, g_.sd_at(x));
+    }
+    return w;
   }
 
   // Completes a part from its voxels (ascending): points, samples, volume, hull, depth, concavity.
   // `member` must return true exactly for the voxels of the part's parent cell side (the cap test).
+  // `light` (judging candidate planes only): every second surface sample and no cap points for the
+  // hull, every third sample for the depth; about 3x cheaper and it ranks planes the same way.
   template <class Member>
-  void finish(Part& p, const Member& member) const {
+  void finish(Part& p, const Member& member, bool light = false) const {
     p.points.clear(), p.samples.clear();
     p.volume = 0;
     for (int v : p.voxels) {
       p.volume += g_.volume_share(v);
       if (g_.sample_of[size_t(v)] >= 0) {
         p.samples.push_back(g_.sample_of[size_t(v)]);
-        p.points.push_back(g_.samples[size_t(g_.sample_of[size_t(v)])]);
-      } else if (g_.inside(v)) {
+        if (!light || p.samples.size() % 2 == 0) p.points.push_back(g_.samples[size_t(g_.sample_of[size_t(v)])]);
+      } else if (g_.inside(v) && !light) {
         for (int off : g_.offsets6)
           if (g_.sd[size_t(v + off)] < 0 && !member(v + off)) {  // an inside voxel on a cut: part of a cap
             p.points.push_back(g_.centre(v));
@@ -209,12 +244,13 @@ class Decomposer {
     }
     p.hull = hull_of(p.points);
     p.depth = 0;
-    for (int s : p.samples) p.depth = std::max(p.depth, p.hull.depth(g_.samples[size_t(s)]));
+    for (size_t i = 0; i < p.samples.size(); i += light ? 3 : 1) p.depth = std::max(p.depth, p.hull.depth(g_.samples[size_t(p.samples[i])]));
+    p.outside = outside_of(p.hull);
     p.concavity = concavity_of(p);
   }
 
   // 26-connected components of `side` (ascending voxel ids), as finished parts.
-  std::vector<Part> components(const std::vector<int>& side, Scratch& s) const {
+  std::vector<Part> components(const std::vector<int>& side, Scratch& s, bool light = false) const {
     if (s.stamp.empty()) s.stamp.assign(g_.sd.size(), 0);
     const int in = ++s.tag, seen = ++s.tag;
     for (int v : side) s.stamp[size_t(v)] = in;
@@ -236,7 +272,7 @@ class Decomposer {
       parts.push_back(std::move(p));
     }
     // Member test for caps: a voxel of this side (stamp == seen after the search).
-    for (auto& p : parts) finish(p, [&](int v) { return s.stamp[size_t(v)] == seen; });
+    for (auto& p : parts) finish(p, [&](int v) { return s.stamp[size_t(v)] == seen; }, light);
     return parts;
   }
 
@@ -245,13 +281,13 @@ class Decomposer {
     double cost = 1e300;
   };
 
-  Split split(const Part& p, const Plane& pl, Scratch& s) const {
+  Split split(const Part& p, const Plane& pl, Scratch& s, bool light = false) const {
     std::vector<int> a, b;
     for (int v : p.voxels) (pl.side(g_.centre(v)) >= 0 ? a : b).push_back(v);
     Split r;
     if (a.empty() || b.empty()) return r;
-    r.pos = components(a, s);
-    r.neg = components(b, s);
+    r.pos = components(a, s, light);
+    r.neg = components(b, s, light);
     double worst = 0, sum = 0;
     for (const auto* side : {&r.pos, &r.neg})
       for (const auto& c : *side) worst = std::max(worst, c.concavity), sum += c.concavity;
@@ -298,7 +334,7 @@ class Decomposer {
   // Evaluates the planes in parallel; the lowest cost wins, the first in candidate order on ties.
   std::pair<int, double> best_of(const Part& p, const std::vector<Plane>& planes) const {
     std::vector<double> cost(planes.size(), 1e300);
-    tbb::parallel_for(size_t(0), planes.size(), [&](size_t i) { cost[i] = split(p, planes[i], scratch_.local()).cost; });
+    tbb::parallel_for(size_t(0), planes.size(), [&](size_t i) { cost[i] = split(p, planes[i], scratch_.local(), true).cost; });
     int best = -1;
     for (size_t i = 0; i < planes.size(); ++i)
       if (best < 0 || cost[i] < cost[size_t(best)]) best = int(i);
@@ -545,7 +581,8 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
     m.samples.insert(m.samples.end(), group[size_t(b)].samples.begin(), group[size_t(b)].samples.end());
     m.volume = group[size_t(a)].volume + group[size_t(b)].volume;
     m.hull = hull_of(m.points);
-    for (int s : m.samples) m.depth = std::max(m.depth, m.hull.depth(g.samples[size_t(s)]));
+    for (size_t i = 0; i < m.samples.size(); i += 2) m.depth = std::max(m.depth, m.hull.depth(g.samples[size_t(m.samples[i])]));
+    m.outside = dec.outside_of(m.hull);
     m.concavity = dec.concavity_of(m);
     return m;
   };

@@ -16,16 +16,19 @@
 //     solid voxel near the surface carries one surface sample: the closest point on the mesh. Its
 //     volume share is clamp(1/2 - sd/h, 0, 1) h^3.
 //  2. Cutting: a part is a 26-connected set of solid voxels. The part with the largest concavity
-//     c = max(depth, k * cbrt(vol(hull) - vol(part))) is cut by the best of the candidate planes
+//     c = max(depth, outside, k * cbrt(vol(hull) - vol(part))) is cut by the best of the candidate planes
 //     (3 axes + 3 principal axes of its samples, `candidates_per_axis` positions each, then a finer
 //     search around the best); a plane's cost is max(c) over the resulting connected components plus
-//     a tenth of their sum. depth = max over the part's samples of the distance to the boundary of the
+//     a tenth of their sum (judged on a lighter hull: every second sample, no caps). outside = the
+//     largest trilinearly interpolated voxel signed distance over 7 points per hull face (how far the
+//     hull bulges out of the mesh, the "piece surface outside" target); depth = max over the part's samples of the distance to the boundary of the
 //     hull (the hull is CGAL convex_hull_3 of the samples plus the centres of the part's inside voxels
 //     next to a cut, so cut caps are in it). Candidates are evaluated in parallel (TBB), the choice is
 //     made in candidate order, so results do not depend on the thread count. Cutting stops when every
 //     part has c <= concavity * D or there are `max_cut_parts` parts.
 //  3. Merging: adjacent parts (26-neighbouring voxels) are merged, cheapest merged concavity first,
-//     while there are more than N parts or the merged concavity stays <= merge_concavity * D.
+//     while there are more than N parts or the merged concavity stays <= merge_concavity * D (the
+//     merged depth is judged on every second sample).
 //  4. Pieces on the full mesh: every triangle of the input is clipped down the tree of cuts
 //     (Sutherland-Hodgman) and each clipped polygon is given to one part; a piece is the convex hull of
 //     its polygons' vertices (plus the cap voxel centres). So the union of the pieces contains every
@@ -42,12 +45,12 @@ namespace pong::surface {
 
 struct ConcavityOptions {
   int max_pieces = 16;             // N; >= 1
-  int voxels = 40;                 // voxels along the longest side of the bounding box; >= 8
+  int voxels = 48;                 // voxels along the longest side of the bounding box; >= 8
   int max_cut_parts = 0;           // stop cutting at this many parts; 0 = 3 N
   double concavity = 0.005;        // stop cutting a part below this concavity (fraction of D)
   double merge_concavity = 0.002;  // keep merging below N while the merged concavity stays below this
-  double volume_weight = 0.3;      // k in c = max(depth, k cbrt(excess volume)) (CoACD's R_v weight)
-  int candidates_per_axis = 10;    // plane positions per direction (6 directions)
+  double volume_weight = 0.15;     // k in c = max(depth, outside, k cbrt(excess volume)) (CoACD's R_v weight)
+  int candidates_per_axis = 7;     // plane positions per direction (6 directions)
 };
 
 struct ConcavityStats {
