@@ -8,6 +8,8 @@ target_link_libraries(pong_driver PUBLIC pong_capture pong_datasets PRIVATE ${Op
 foreach(stage reconstruct surface grasp execute)
   if(TARGET pong_${stage})
     target_link_libraries(pong_driver PUBLIC pong_${stage})
+    string(TOUPPER ${stage} STAGE)
+    target_compile_definitions(pong_driver PRIVATE PONG_DRIVER_LINKS_${STAGE}=1)
   endif()
 endforeach()
 

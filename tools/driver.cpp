@@ -163,21 +163,28 @@ void apply_override(Json& config, const std::string& assignment) {
   } catch (const Json::parse_error&) {
     value = text;  // a bare word: a string (e.g. surface.level=auto)
   }
-  Json* node = &config;
-  size_t start = 0;
-  while (true) {
+  std::vector<std::string> keys;
+  for (size_t start = 0;;) {
     const size_t dot = path.find('.', start);
-    const std::string key = path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
-    if (key.empty()) throw InputError("--set " + assignment + ": empty field name in '" + path + "'");
-    if (!node->is_object()) throw InputError("--set " + assignment + ": '" + path.substr(0, start - 1) + "' is not an object");
-    if (dot == std::string::npos) {
-      (*node)[key] = value;
-      return;
-    }
-    node = &(*node)[key];
-    if (node->is_null()) *node = Json::object();
+    keys.push_back(path.substr(start, dot == std::string::npos ? std::string::npos : dot - start));
+    if (keys.back().empty()) throw InputError("--set " + assignment + ": empty field name in '" + path + "'");
+    if (dot == std::string::npos) break;
     start = dot + 1;
   }
+  // Check the whole path before changing anything, so a refused override leaves `config` as it was.
+  const Json* probe = &config;
+  std::string prefix;
+  for (size_t i = 0; i + 1 < keys.size() && probe; ++i) {
+    prefix += (i ? "." : "") + keys[i];
+    probe = probe->contains(keys[i]) ? &(*probe)[keys[i]] : nullptr;
+    if (probe && !probe->is_object()) throw InputError("--set " + assignment + ": '" + prefix + "' is not an object");
+  }
+  Json* node = &config;
+  for (size_t i = 0; i + 1 < keys.size(); ++i) {
+    node = &(*node)[keys[i]];
+    if (node->is_null()) *node = Json::object();
+  }
+  (*node)[keys.back()] = value;
 }
 
 Json resolve_config(const RunOptions& opt) {

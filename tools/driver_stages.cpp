@@ -22,12 +22,13 @@
 #include "surface/extract.h"
 
 // The grasp and execute stages join the table when their entry points are in the tree (the lead's
-// grasp/synthesis_stage.h and execute/execute_stage.h; tools/CMakeLists.txt links their libraries).
-#if __has_include("grasp/synthesis_stage.h")
+// grasp/synthesis_stage.h and execute/execute_stage.h) and their libraries are in the build
+// (tools/CMakeLists.txt links them and defines PONG_DRIVER_LINKS_<STAGE>).
+#if defined(PONG_DRIVER_LINKS_GRASP) && __has_include("grasp/synthesis_stage.h")
 #include "grasp/synthesis_stage.h"
 #define PONG_DRIVER_HAS_GRASP 1
 #endif
-#if __has_include("execute/execute_stage.h")
+#if defined(PONG_DRIVER_LINKS_EXECUTE) && __has_include("execute/execute_stage.h")
 #include "execute/execute_stage.h"
 #define PONG_DRIVER_HAS_EXECUTE 1
 #endif
@@ -283,6 +284,7 @@ struct SurfaceSettings {
   bool decompose = true;
   surface::DecompositionOptions pieces;
   int64_t decompose_faces = 0;
+  surface::MetricsOptions metrics;
 };
 
 Json surface_defaults_json() {
@@ -300,13 +302,14 @@ Json surface_defaults_json() {
           {"concavity", d.hacd_concavity},
           // HACD runs on a decimated copy of the mesh (its cost grows quickly with the face count;
           // the surface benchmark times it at 1000 faces); mesh.ply keeps full resolution.
-          {"decompose_faces", 3000}};
+          {"decompose_faces", 3000},
+          {"metrics_samples", surface::MetricsOptions{}.volume_samples}};
 }
 
 SurfaceSettings surface_settings(const StageContext& c) {
   const JsonReader s = c.section("surface");
   refuse_unknown(s, {"level", "smoothing_m", "faces", "sigma_model", "k_curv_m", "sigma0", "decompose", "pieces",
-                     "hull_vertices", "concavity", "decompose_faces"});
+                     "hull_vertices", "concavity", "decompose_faces", "metrics_samples"});
   SurfaceSettings r;
   const JsonReader level = s.at("level");
   if (level.raw().is_string()) {
@@ -333,6 +336,8 @@ SurfaceSettings surface_settings(const StageContext& c) {
   r.pieces.hacd_concavity = s.at("concavity").number();
   r.decompose_faces = s.at("decompose_faces").integer();
   if (r.decompose_faces < 0) s.at("decompose_faces").fail("must be >= 0 (0: the full mesh)");
+  r.metrics.volume_samples = int(s.at("metrics_samples").integer());
+  if (r.metrics.volume_samples < 8) s.at("metrics_samples").fail("must be at least 8");
   return r;
 }
 
@@ -358,7 +363,7 @@ Json decompose_into(const TriangleMesh& mesh, const SurfaceSettings& s, const fs
   double hacd_seconds = 0;
   const auto pieces = surface::decompose_hacd(input, s.pieces, &hacd_seconds);
   // Metrics against the full-resolution mesh: that is the surface the pieces stand for.
-  surface::DecompositionMetrics m = surface::decomposition_metrics(mesh, pieces);
+  surface::DecompositionMetrics m = surface::decomposition_metrics(mesh, pieces, s.metrics);
   m.seconds = hacd_seconds;
   Json j = m.to_json();
   j["method"] = "hacd";
@@ -466,8 +471,9 @@ const std::vector<StageDef>& stage_table() {
                  check_capture, run_capture});
     t.push_back({"reconstruct", true,
                  [](const StageContext& c) {
-                   return std::vector<fs::path>{fs::is_directory(c.capture_dir) ? c.capture_dir / "transforms.json"
-                                                                                : c.capture_dir};
+                   // An external capture may name its transforms.json directly.
+                   const bool file = c.external_capture && fs::is_regular_file(c.capture_dir);
+                   return std::vector<fs::path>{file ? c.capture_dir : c.capture_dir / "transforms.json"};
                  },
                  [](const StageContext& c) { (void)reconstruct_settings(c); }, run_reconstruct});
     t.push_back({"surface", true,

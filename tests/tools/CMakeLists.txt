@@ -4,3 +4,6 @@ pong_add_test(tools_test SOURCES driver_test.cpp dataset_test.cpp LIBS pong_driv
 add_dependencies(tools_test pong)
 pong_add_test(report_test SOURCES report_test.cpp LIBS pong_driver)
 add_dependencies(report_test pong)
+pong_add_test(eval_test SOURCES eval_test.cpp LIBS pong_core)
+target_compile_definitions(eval_test PRIVATE PONG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(eval_test pong)

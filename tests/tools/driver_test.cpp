@@ -139,7 +139,6 @@ TEST(Driver, RefusesBadInputInOneLine) {
       {"--from reconstruct" + out, "stage reconstruct: missing input " + (d / "run" / "capture" / "transforms.json").string(), 2},
       {"--capture " + (d / "nocapture").string() + out, "missing input " + (d / "nocapture").string(), 2},
       {"--out " + (d / "afile").string(), "afile: the run directory is a file", 2},
-      {"--object no_such_object --to capture" + out, "no_such_object", 2},
   };
   for (const auto& c : cases) {
     const auto r = run_pong("run -q " + c.args);
@@ -149,6 +148,12 @@ TEST(Driver, RefusesBadInputInOneLine) {
   }
   // None of the refusals before the first stage wrote a run directory.
   EXPECT_FALSE(fs::exists(d / "run" / "run.json"));
+  // A capture stage that fails on its input is recorded (run.json) and still a one-line error.
+  const auto r = run_pong("run -q --object no_such_object --to capture" + out);
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("no_such_object"), std::string::npos) << r.output;
+  EXPECT_EQ(line_count(r.output), 1) << r.output;
+  EXPECT_EQ(JsonReader::from_file(d / "run" / "run.json").at("stages").at("capture").at("status").string(), "failed");
   fs::remove_all(d);
 }
 

@@ -32,23 +32,32 @@ int distinct_colours(const capture::ImageU8& img) {
   return int(colours.size());
 }
 
-class Report : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    dir_ = new fs::path(temp_dir("report"));
-    const auto r = pong::testing::tiny_run(*dir_ / "run");
-    ASSERT_EQ(r.exit_code, 0) << r.output;
-  }
-  static void TearDownTestSuite() {
-    fs::remove_all(*dir_);
-    delete dir_;
-  }
-  static fs::path* dir_;
-};
-fs::path* Report::dir_ = nullptr;
+// ctest runs every test in its own process, so the checks that need a run share one test (one tiny
+// pipeline run, a few seconds) and are split into functions.
+void check_self_contained(const fs::path& run);
+void check_fill_ins(const fs::path& dir);
+void check_chromium(const fs::path& dir);
 
-TEST_F(Report, IsSelfContainedAndShowsEveryStage) {
-  const fs::path run = *dir_ / "run";
+TEST(Report, OfATinyRunIsSelfContainedFillsInLaterStagesAndRendersInChromium) {
+  const fs::path dir = temp_dir("report");
+  const auto r = pong::testing::tiny_run(dir / "run");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  {
+    SCOPED_TRACE("self-contained");
+    check_self_contained(dir / "run");
+  }
+  {
+    SCOPED_TRACE("grasp and execute outputs");
+    check_fill_ins(dir);
+  }
+  {
+    SCOPED_TRACE("chromium");
+    check_chromium(dir);
+  }
+  fs::remove_all(dir);
+}
+
+void check_self_contained(const fs::path& run) {
   const auto r = run_pong("report " + run.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string html = read_file(run / "report.html");
@@ -63,10 +72,10 @@ TEST_F(Report, IsSelfContainedAndShowsEveryStage) {
     EXPECT_NE(html.find(s), std::string::npos) << s;
 }
 
-TEST_F(Report, FillsInGraspAndExecuteOutputsWhenTheyExist) {
-  const fs::path run = *dir_ / "run_later";
+void check_fill_ins(const fs::path& dir) {
+  const fs::path run = dir / "run_later";
   fs::remove_all(run);
-  fs::copy(*dir_ / "run", run, fs::copy_options::recursive);
+  fs::copy(dir / "run", run, fs::copy_options::recursive);
   write_json_atomic(run / "grasp" / "grasps.json",
                     Json{{"objective", "pong"},
                          {"grasps", {{{"rank", 0}, {"L_fc", 0.41}, {"solver_status", "converged"}},
@@ -82,22 +91,23 @@ TEST_F(Report, FillsInGraspAndExecuteOutputsWhenTheyExist) {
   for (const char* s : {"L_fc", "0.41", "converged", "Trajectory", "lift_height_m"}) EXPECT_NE(html.find(s), std::string::npos) << s;
 }
 
-TEST_F(Report, RefusesAFolderWithoutRunJson) {
-  const fs::path d = *dir_ / "empty";
+TEST(ReportInput, RefusesAFolderWithoutRunJson) {
+  const fs::path d = temp_dir("report_empty");
   fs::create_directories(d);
   EXPECT_THROW(write_report(d), InputError);
   const auto r = run_pong("report " + d.string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("run.json: missing"), std::string::npos) << r.output;
+  fs::remove_all(d);
 }
 
-TEST_F(Report, HeadlessChromiumScreenshotIsNotBlank) {
-  const fs::path run = *dir_ / "run";
-  const fs::path shot = *dir_ / "shot.png";
+void check_chromium(const fs::path& dir) {
+  const fs::path run = dir / "run";
+  const fs::path shot = dir / "shot.png";
   const std::string chromium = fs::exists("/usr/bin/chromium") ? "/usr/bin/chromium" : "chromium";
   // A private profile folder, so concurrent runs and a user's own profile do not interfere.
   const std::string cmd = chromium + " --headless --no-sandbox --disable-gpu --hide-scrollbars --user-data-dir=" +
-                          (*dir_ / "profile").string() + " --screenshot=" + shot.string() +
+                          (dir / "profile").string() + " --screenshot=" + shot.string() +
                           " --window-size=1280,2000 file://" + fs::absolute(run / "report.html").string() + " >/dev/null 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd << "\n(chromium is installed by tools/setup.sh)";
   ASSERT_TRUE(fs::exists(shot));

@@ -23,7 +23,7 @@ inline CommandResult tiny_run(const std::filesystem::path& run, const std::strin
   return run_pong("run -q --object sphere --seed 1 --set capture.views=12 --set 'capture.size=[40,40]'"
                   " --set reconstruct.resolution=24 --set reconstruct.levels=2 --set 'reconstruct.rays=[4000,8000]'"
                   " --set 'reconstruct.solves=[2,1]' --set 'reconstruct.iterations=[15,10]' --set reconstruct.orbit_views=2"
-                  " --set 'reconstruct.orbit_size=[64,64]' --set surface.pieces=4 --set surface.decompose_faces=400 " +
+                  " --set 'reconstruct.orbit_size=[64,64]' --set surface.pieces=4 --set surface.decompose_faces=400 --set surface.metrics_samples=32 " +
                   extra + " --out " + run.string());
 }
 

@@ -1,0 +1,92 @@
+// The Snakemake evaluation workflow (tools/eval) on a tiny manifest: one builtin object at tiny
+// settings and one object that does not exist. Checks the table, the failure recorded with its
+// reason, and the resume (a second run does nothing).
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "datasets/core/files.h"
+#include "datasets/core/json_io.h"
+#include "tools_fixtures.h"
+
+namespace pong::tools {
+namespace {
+
+using pong::testing::CommandResult;
+using pong::testing::temp_dir;
+
+CommandResult run_shell(const std::string& cmd) {
+  CommandResult r;
+  FILE* pipe = ::popen((cmd + " 2>&1").c_str(), "r");
+  if (!pipe) return r;
+  char buf[4096];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
+  const int status = ::pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::vector<std::string> lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  for (std::string l; std::getline(ss, l);) out.push_back(l);
+  return out;
+}
+
+TEST(Evaluation, RecordsFailuresPerObjectAggregatesAndResumes) {
+  const fs::path d = temp_dir("eval");
+  write_file_atomic(d / "tiny.json", R"({"format": "pong-dataset", "version": 1, "name": "tiny", "seed": 2,
+    "objects": ["sphere", "no_such_object"],
+    "captures": [{"name": "ring", "views": 12, "size": [40, 40], "elevations_deg": [20, 50]}]})");
+  const std::string root = PONG_SOURCE_DIR;
+  const std::string cmd = root + "/tools/eval/run.sh " + (d / "tiny.json").string() + " " + (d / "out").string() +
+                          " --settings " + root + "/tools/eval/settings/tiny.json --pong " + PONG_BINARY;
+  auto r = run_shell(cmd);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+
+  const auto table = JsonReader::from_file(d / "out" / "table.json");
+  EXPECT_EQ(table.at("summary").at("objects").integer(), 2);
+  EXPECT_EQ(table.at("summary").at("done").integer(), 1);
+  EXPECT_EQ(table.at("summary").at("failed").integer(), 1);
+  const auto objects = table.at("objects").items();
+  ASSERT_EQ(objects.size(), 2u);
+  EXPECT_EQ(objects[0].at("object").string(), "sphere");
+  EXPECT_EQ(objects[0].at("status").string(), "done");
+  EXPECT_GT(objects[0].at("heldout_psnr_db").number(), 15.0);
+  EXPECT_GT(objects[0].at("triangles").integer(), 50);
+  EXPECT_EQ(objects[1].at("status").string(), "failed");
+  EXPECT_EQ(objects[1].at("failed_stage").string(), "capture");
+  EXPECT_NE(objects[1].at("reason").string().find("no_such_object"), std::string::npos);
+  const auto st = JsonReader::from_file(d / "out" / "objects" / "no_such_object" / "status" / "surface.json");
+  EXPECT_EQ(st.at("status").string(), "skipped");
+  EXPECT_NE(st.at("reason").string().find("upstream capture failed"), std::string::npos);
+
+  const auto csv = lines(read_file(d / "out" / "table.csv"));
+  ASSERT_EQ(csv.size(), 3u);  // header + 2 objects
+  EXPECT_EQ(csv[0].rfind("object,status,failed_stage,reason,heldout_psnr_db", 0), 0u) << csv[0];
+  EXPECT_EQ(csv[1].rfind("sphere,done", 0), 0u) << csv[1];
+  EXPECT_EQ(csv[2].rfind("no_such_object,failed,capture", 0), 0u) << csv[2];
+  EXPECT_TRUE(fs::exists(d / "out" / "plots" / "reconstruction_quality.png"));
+  EXPECT_GT(fs::file_size(d / "out" / "plots" / "reconstruction_quality.png"), 5000u);
+  const auto index = JsonReader::from_file(d / "out" / "plots" / "index.json");
+  EXPECT_TRUE(index.at("not_written").has("fig6_lfc_histograms.png"));  // no grasp/execute results yet
+
+  // Resume: nothing to do, nothing rewritten.
+  const auto fit_time = fs::last_write_time(d / "out" / "objects" / "sphere" / "status" / "reconstruct.json");
+  r = run_shell(cmd);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("Nothing to be done"), std::string::npos) << r.output;
+  EXPECT_EQ(fs::last_write_time(d / "out" / "objects" / "sphere" / "status" / "reconstruct.json"), fit_time);
+
+  // A bad manifest is refused before any work.
+  write_file_atomic(d / "bad.json", R"({"format": "pong-dataset", "objects": []})");
+  r = run_shell(root + "/tools/eval/run.sh " + (d / "bad.json").string() + " " + (d / "out2").string() + " --pong " + PONG_BINARY);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("objects: expected a non-empty list"), std::string::npos) << r.output;
+  fs::remove_all(d);
+}
+
+}  // namespace
+}  // namespace pong::tools

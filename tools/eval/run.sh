@@ -1,0 +1,41 @@
+#!/bin/sh
+# Dataset-level evaluation (tools/eval/Snakefile) over the pong stage commands.
+#
+#   tools/eval/run.sh MANIFEST OUT_DIR [--settings FILE] [--pong BINARY] [--cores N] [--retry-failed]
+#                     [-- extra snakemake arguments, e.g. --dry-run, --profile slurm]
+#
+# MANIFEST: a pong-dataset manifest (datasets/manifests/*.json). OUT_DIR: the evaluation folder
+# (objects/<object>/..., table.csv, table.json, plots/). Re-running resumes: finished stages are
+# skipped; --retry-failed first removes the status files of failed and skipped stages so they run again.
+# Defaults: --settings tools/eval/settings/default.json, --pong build/release/pong, --cores 2.
+set -eu
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../.." && pwd)
+[ $# -ge 2 ] || { echo "usage: $0 MANIFEST OUT_DIR [--settings FILE] [--pong BINARY] [--cores N] [--retry-failed] [-- snakemake args]" >&2; exit 2; }
+manifest=$(realpath "$1"); out=$2; shift 2
+settings="$here/settings/default.json"; pong="$root/build/release/pong"; cores=2; retry=0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --settings) settings=$(realpath "$2"); shift 2 ;;
+    --pong) pong=$(realpath "$2"); shift 2 ;;
+    --cores) cores=$2; shift 2 ;;
+    --retry-failed) retry=1; shift ;;
+    --) shift; break ;;
+    *) echo "$0: unknown option $1" >&2; exit 2 ;;
+  esac
+done
+[ -f "$manifest" ] || { echo "$0: $manifest: no such manifest" >&2; exit 2; }
+[ -x "$pong" ] || { echo "$0: $pong: no pong binary (build it: tools/setup.sh)" >&2; exit 2; }
+mkdir -p "$out"
+if [ "$retry" = 1 ] && [ -d "$out/objects" ]; then
+  # A stage that failed (or was skipped after a failure) is run again, and so is everything after it.
+  for f in "$out"/objects/*/status/*.json; do
+    [ -f "$f" ] || continue
+    if /usr/bin/python3 -c 'import json,sys; sys.exit(json.load(open(sys.argv[1])).get("status") == "done")' "$f"; then
+      rm -f "$f"
+    fi
+  done
+fi
+# Each pong stage uses 2 threads; with 2 cores, one job at a time keeps the machine responsive.
+exec snakemake --snakefile "$here/Snakefile" --directory "$out" --cores "$cores" --resources mem_gb=16 \
+  --config manifest="$manifest" pong="$pong" settings="$settings" --keep-going --quiet "$@"
