@@ -109,6 +109,53 @@ TEST(LpVersusGlpk, VlpThetasOnRandomGrasps) {
   EXPECT_GT(gradients, 150);
 }
 
+// KNOWN BUG (open, disabled until fixed): on this grasp (five contacts, n_s = 6, mu = 0.5, K = 16) the
+// warm-started RayShooter stops at non-optimal facets: 46 of 480 theta_ijk are up to 50% too small, L_fc
+// 0.00906 instead of GLPK's 0.01060. In a debug run, row r of B^-1 W from the Eigen product
+// (Binv_.row(r) * W_) differed from the same dot products written out, and reduced costs went negative.
+// Computing the row explicitly fixes this grasp but moves the failure to others of
+// VlpThetasOnRandomGrasps (rounding-sensitive), so the shooter needs a real fix. Run with
+// --gtest_also_run_disabled_tests.
+TEST(LpVersusGlpk, DISABLED_VlpThetasOnAGraspThatBrokeTheWarmStart) {
+  Eigen::Matrix3Xd x(3, 5), n(3, 5), t1(3, 5), t2(3, 5);
+  x << -0.029581821935760727, -0.021782041805383127, 0.025868839018294773, 0.010853666072828578, -0.044796716233204491,
+      -0.035921533461140451, 0.038609559737237342, 0.036943974468676394, 0.044679783252978417, 0.0098272832378054446,
+      0.0053512646908116862, 0.015130146751279688, -0.012650008194991506, -0.0089438073702655246, -0.0095265685278445433;
+  n << 0.6326309034946771, 0.87036326695496813, -0.50422714534614743, -0.11427210785996215, 0.95320644195037674,
+      0.76626615312969737, -0.48534869116565005, -0.82738694959306003, -0.98247789940497254, -0.26162988985691715,
+      -0.11231350101979647, -0.08309290895897993, 0.24735767936162065, 0.14723811512659948, 0.15148359567213979;
+  t1 << -0.041492161619378742, 0.35393022385933298, 0.091263044182100739, 0.25651775586788955, 0.04641068884492381,
+      0.17835018822188434, 0.49929955084256833, 0.23377733708010573, 0.11400281004789022, 0.62176685558000644,
+      0.98309186289246131, 0.79084344542222262, 0.96799752759723023, 0.95979268606594748, 0.78182608376997187;
+  t2 << 0.77334115399845371, -0.34234657903118787, -0.85873514115977057, -0.95976066094091539, -0.29873655113702213,
+      -0.61727416350357134, -0.71773017667658379, 0.51066524486284148, 0.147446724215824, -0.73821120151052222,
+      0.14462387978237343, 0.60635155917457884, -0.042367027586120778, 0.23899568453903039, 0.60481459554077277;
+  ContactSet c;
+  c.points = x;
+  c.normals = n;
+  c.t1 = t1;
+  c.t2 = t2;
+  PyramidOptions p;
+  p.n_s = 6;
+  p.mu = 0.5;
+  p.unit_tolerance = 1e-9;
+  PongOptions o;
+  o.K = 16;
+  const Eigen::Matrix2Xd s = Eigen::Matrix2Xd::Constant(2, 5, 0.2);
+  PongEvaluator ev(o, p);
+  const PongResult& ours = ev.evaluate(c, s, true);
+  ASSERT_EQ(ours.status, PongStatus::Ok) << ours.reason;
+  VlpBatch ref_batch;
+  const PongResult ref = pong_bound_glpk(c, s, p, o, false, &ref_batch);
+  ASSERT_EQ(ref.status, PongStatus::Ok) << ref.reason;
+  const Eigen::MatrixXd& a = ev.vlps().theta_all;
+  const Eigen::MatrixXd& b = ref_batch.theta_all;
+  ASSERT_EQ(a.rows(), b.rows());
+  for (int i = 0; i < 5; ++i)
+    for (int r = 0; r < a.rows(); ++r) EXPECT_LT(std::abs(a(r, i) - b(r, i)) / b(r, i), 1e-9) << i << " " << r;
+  EXPECT_NEAR(ours.L, ref.L, 1e-12 + 1e-9 * ref.L);
+}
+
 TEST(DenseSimplex, RandomLpsSatisfyOptimalityCertificates) {
   // maximise c.x s.t. A_ub x <= b_ub, A_eq x = b_eq, x >= 0 with random data: every optimum must carry
   // an optimality certificate (primal feasibility, dual feasibility, equal objectives).
