@@ -228,7 +228,7 @@ std::string capture_section(const Ctx& c, const std::optional<capture::Capture>&
     cv::Mat m = read_bgr(cap->frames[i].image_path);
     if (!m.empty()) imgs.push_back(m);
   }
-  h << "<p>" << n << " frames (" << escape(cap->layout) << ")" << (step > 1 ? ", every " + std::to_string(step) + "th shown" : "")
+  h << "<p>" << n << " frames (" << escape(cap->layout) << ")" << (step > 1 ? ", one in " + std::to_string(step) + " shown" : "")
     << ".</p>\n";
   if (imgs.empty()) return h.str() + note("The capture's images could not be read.");
   h << img_tag(contact_sheet(imgs, c.o.thumbnail_px, 8), "capture contact sheet") << "\n";
