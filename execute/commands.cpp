@@ -1,0 +1,91 @@
+#include "execute/commands.h"
+
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "datasets/core/error.h"
+#include "datasets/core/json_io.h"
+#include "datasets/core/text.h"
+#include "execute/execute_stage.h"
+
+namespace pong::execute {
+namespace {
+
+struct SimArgs {
+  std::string grasps, pieces, object, out, options_file, frequency;
+  int rank = 0;
+  bool ground_truth = false, perturb = false, frames = false;
+  std::optional<double> mass_kg, density, amplitude, lift, kp;
+  uint64_t seed = 0;
+  int width = 640, height = 480;
+};
+
+void add_simulate(CLI::App& group) {
+  auto a = std::make_shared<SimArgs>();
+  auto* c = group.add_subcommand(
+      "simulate",
+      "Simulate the pick of one grasp in MuJoCo (squeeze 1 cm in by eq. 14 + IK, P control eq. 15, lift, optional "
+      "shaky pickup) and score it with FRoGGeR's test; writes <out>/sim.json, model.xml, frames/");
+  c->add_option("--grasps", a->grasps, "grasps.json (format pong.grasps v1)")->required();
+  c->add_option("--rank", a->rank, "rank of the grasp to simulate")->capture_default_str();
+  c->add_option("--pieces", a->pieces, "convex pieces folder (default: the grasp file's object.hulls)");
+  c->add_flag("--ground-truth", a->ground_truth,
+              "record the pieces as the ground-truth object's (a grasp planned on the reconstruction, evaluated on the truth)");
+  c->add_option("--object", a->object, "builtin object name or object folder (its mass)");
+  c->add_option("--mass-kg", a->mass_kg, "object mass (overrides --object)");
+  c->add_option("--density", a->density, "kg/m^3 x the pieces' volume when no mass or object is given (default 500)");
+  c->add_option("--out", a->out, "output folder")->required();
+  c->add_flag("--perturb", a->perturb, "shaky pickup: 3 cm sinusoidal perturbations of the wrist path");
+  c->add_option("--frequency", a->frequency, "perturbation frequencies fx,fy,fz in Hz (default 2.5,2.0,1.5)");
+  c->add_option("--amplitude", a->amplitude, "perturbation amplitude in m (default 0.03)");
+  c->add_option("--lift", a->lift, "lift height in m (default 0.2)");
+  c->add_option("--kp", a->kp, "hand joint P gain in N m/rad (eq. 15 K_p, default 3)");
+  c->add_option("--seed", a->seed, "seed of the perturbation phases (0 = the grasp's seed)")->capture_default_str();
+  c->add_flag("--frames", a->frames, "render PNG frames of the pick (headless OSMesa)");
+  c->add_option("--width", a->width, "frame width")->capture_default_str();
+  c->add_option("--height", a->height, "frame height")->capture_default_str();
+  c->add_option("--options", a->options_file, "JSON file of pickup options (keys of sim.json's settings)");
+  c->callback([a] {
+    SimulateRequest rq;
+    rq.grasps = a->grasps;
+    rq.rank = a->rank;
+    rq.pieces = a->pieces;
+    rq.pieces_source = a->ground_truth ? "ground_truth" : "given";
+    rq.object = a->object;
+    rq.mass_kg = a->mass_kg;
+    if (a->density) rq.density_kg_m3 = *a->density;
+    if (!a->options_file.empty()) rq.options = PickupOptions::from_json(JsonReader::from_file(a->options_file).raw());
+    rq.options.perturb = a->perturb || rq.options.perturb;
+    if (!a->frequency.empty()) {
+      const std::vector<double> f = parse_number_list(a->frequency, "--frequency");
+      if (f.size() != 3) throw InputError("--frequency: expected fx,fy,fz (3 numbers)");
+      rq.options.perturb_frequency_hz = {f[0], f[1], f[2]};
+    }
+    if (a->amplitude) rq.options.perturb_amplitude_m = *a->amplitude;
+    if (a->lift) rq.options.lift_height_m = *a->lift;
+    if (a->kp) rq.options.model.kp_hand = *a->kp;
+    rq.options.seed = a->seed;
+    rq.options.check();
+    rq.frames = a->frames;
+    rq.frame_width = a->width;
+    rq.frame_height = a->height;
+    PickupResult r;
+    simulate_grasp_file(rq, a->out, &r);
+    std::printf("rank %d %s: %s%s%s in %.2f simulated s (%.1fx real time) -> %s/sim.json\n", a->rank,
+                rq.options.perturb ? "perturbed" : "unperturbed", r.success ? "held, " : "FAILED: ",
+                r.success ? "" : (r.reason + " at t = " + std::to_string(r.failure_time_s) + " s, ").c_str(), r.detail.c_str(),
+                r.simulated_s, r.wall_s > 0 ? r.simulated_s / r.wall_s : 0.0, a->out.c_str());
+  });
+}
+
+}  // namespace
+
+void add_commands(CLI::App& app) {
+  auto* group = app.add_subcommand("execute", "Execute a grasp: MuJoCo pickup simulation, pick trajectory and export");
+  group->require_subcommand(1);
+  add_simulate(*group);
+}
+
+}  // namespace pong::execute

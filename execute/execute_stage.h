@@ -1,0 +1,52 @@
+// The execute stage's entry points: one simulated pick of a grasp from a grasp file (what
+// `pong execute simulate` runs) and the driver's stage function.
+//
+// Outputs of simulate_grasp_file (into out_dir, atomically per file):
+//   sim.json     {"format":"pong.sim","version":1, "grasps": <file>, "rank", "pieces": <dir>,
+//                 "pieces_source": "ground_truth"|"reconstructed"|"given", "object_mass_kg", "mass_source",
+//                 "seed", "settings": PickupOptions::to_json(),
+//                 "squeeze": {"depth_m", "tip_centres_world_m", "tip_targets_world_m", "q_star_hand", "q_new_hand",
+//                             "ik_residual_m", "ik_converged"},
+//                 "result": PickupResult::to_json() (success, reason, failure_time_s, object trajectory, ...),
+//                 "timing": {"wall_s", "realtime_factor"}}   (timing is the only non-deterministic field)
+//   model.xml    the generated MJCF (open it in MuJoCo's `simulate` viewer)
+//   frames/      frame_XXXXX_ms.png when frames are requested
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "datasets/core/json_io.h"
+#include "execute/simulation.h"
+
+namespace pong::execute {
+
+namespace fs = std::filesystem;
+
+struct SimulateRequest {
+  fs::path grasps;                 // grasps.json
+  int rank = 0;
+  fs::path pieces;                 // convex pieces folder; empty = the grasp file's object.hulls
+  std::string pieces_source = "given";  // recorded: "ground_truth" when the pieces are the true object's
+  std::string object;              // builtin name or object folder: its mass (optional)
+  std::optional<double> mass_kg;   // overrides the object's mass
+  double density_kg_m3 = 500;      // when neither: density x the pieces' summed volume
+  PickupOptions options;
+  bool frames = false;
+  int frame_width = 640, frame_height = 480;
+};
+
+// Runs one simulated pick and writes sim.json (+ model.xml, frames/) into out_dir; returns sim.json's content.
+// Errors: IoError for missing files, InputError for bad grasp files / options (one line naming the field).
+Json simulate_grasp_file(const SimulateRequest& request, const fs::path& out_dir, PickupResult* result = nullptr);
+
+// The driver's stage: reads run_dir/grasp/grasps.json and run_dir/surface/hulls (or config "pieces": a
+// ground-truth decomposition, then pieces_source "ground_truth"), simulates the top `grasps` feasible grasps
+// (default 1) unperturbed and perturbed, writes run_dir/execute/ (sim.json with every run + success rates,
+// per-run folders, frames of rank 0 unperturbed, and trajectory.csv/.json when the grasp is ArmHand), and
+// returns the figures for run.json. Config keys (all optional): grasps, pieces, pieces_source, object,
+// mass_kg, density_kg_m3, frames (true), trajectory (true), pickup {PickupOptions keys}.
+Json run_execute_stage(const fs::path& run_dir, const Json& config);
+
+}  // namespace pong::execute

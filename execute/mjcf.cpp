@@ -1,0 +1,215 @@
+#include "execute/mjcf.h"
+
+#include <cmath>
+#include <functional>
+#include <sstream>
+#include <urdf_parser/urdf_parser.h>
+
+#include "datasets/core/error.h"
+
+namespace pong::execute {
+namespace {
+
+std::string v3(const Eigen::Vector3d& v) {
+  std::ostringstream s;
+  s.precision(12);
+  s << v.x() << ' ' << v.y() << ' ' << v.z();
+  return s.str();
+}
+
+std::string quat(const Eigen::Matrix3d& R) {  // MuJoCo order: w x y z
+  const Eigen::Quaterniond q(R);
+  std::ostringstream s;
+  s.precision(12);
+  s << q.w() << ' ' << q.x() << ' ' << q.y() << ' ' << q.z();
+  return s.str();
+}
+
+std::string pose_attrs(const Eigen::Isometry3d& T) {
+  return "pos=\"" + v3(T.translation()) + "\" quat=\"" + quat(T.linear()) + "\"";
+}
+
+double closed_mesh_volume(const TriangleMesh& m) {
+  double v = 0;
+  for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
+    const Eigen::Vector3d a = m.vertices.row(m.faces(f, 0)).transpose(), b = m.vertices.row(m.faces(f, 1)).transpose(),
+                          c = m.vertices.row(m.faces(f, 2)).transpose();
+    v += a.dot(b.cross(c)) / 6.0;
+  }
+  return std::abs(v);
+}
+
+std::string geom_for_shape(const grasp::CollisionShape& s, const std::string& name) {
+  std::ostringstream g;
+  g.precision(12);
+  g << "<geom name=\"" << name << "\" class=\"robot\" " << pose_attrs(s.local) << ' ';
+  switch (s.type) {
+    case grasp::ShapeType::Box: g << "type=\"box\" size=\"" << v3(0.5 * s.size) << "\""; break;
+    case grasp::ShapeType::Sphere: g << "type=\"sphere\" size=\"" << s.size(0) << "\""; break;
+    case grasp::ShapeType::Cylinder: g << "type=\"cylinder\" size=\"" << s.size(0) << ' ' << 0.5 * s.size(1) << "\""; break;
+    case grasp::ShapeType::Capsule: g << "type=\"capsule\" size=\"" << s.size(0) << ' ' << 0.5 * s.size(1) << "\""; break;
+  }
+  g << "/>";
+  return g.str();
+}
+
+}  // namespace
+
+void SimModelOptions::check() const {
+  auto pos = [](double v, const char* f) {
+    if (!(v > 0) || !std::isfinite(v)) throw InputError(std::string("simulation option ") + f + ": must be finite and > 0");
+  };
+  pos(timestep_s, "timestep_s");
+  pos(friction, "friction");
+  pos(solref_timeconst_s, "solref_timeconst_s");
+  pos(impratio, "impratio");
+  pos(kp_hand, "kp_hand");
+  pos(weld_timeconst_s, "weld_timeconst_s");
+  if (!(armature >= 0) || !(extra_damping >= 0)) throw InputError("simulation option armature / extra_damping: must be >= 0");
+  if (condim != 1 && condim != 3 && condim != 4 && condim != 6) throw InputError("simulation option condim: must be 1, 3, 4 or 6");
+  for (double k : kp_per_joint) pos(k, "kp_per_joint");
+}
+
+Json SimModelOptions::to_json() const {
+  return {{"timestep_s", timestep_s},
+          {"friction", {friction, torsional_friction, rolling_friction}},
+          {"condim", condim},
+          {"solref", {solref_timeconst_s, solref_dampratio}},
+          {"impratio", impratio},
+          {"cone", elliptic_cone ? "elliptic" : "pyramidal"},
+          {"multiccd", multiccd},
+          {"kp_hand_Nm_per_rad", kp_hand},
+          {"kp_per_joint", kp_per_joint},
+          {"extra_damping_Nms_per_rad", extra_damping},
+          {"armature_kgm2", armature},
+          {"weld_timeconst_s", weld_timeconst_s},
+          {"table_size_m", {table_size_m.x(), table_size_m.y(), table_size_m.z()}},
+          {"wrist", "mocap weld (hand only, free palm joint), gravity compensated by m g at every hand body"}};
+}
+
+std::string make_mjcf(const SimScene& scene, const SimModelOptions& o) {
+  o.check();
+  if (!scene.hand || scene.hand->mode() != grasp::RobotMode::FreeHand)
+    throw InputError("MJCF: the simulation needs the robot model in FreeHand mode");
+  const grasp::RobotModel& model = *scene.hand;
+  if (scene.q_hand.size() != model.num_joints() || !scene.q_hand.allFinite())
+    throw InputError("MJCF: q_hand has " + std::to_string(scene.q_hand.size()) + " values, the hand has " +
+                     std::to_string(model.num_joints()) + " joints (or non-finite values)");
+  if (!(scene.object_mass_kg > 0)) throw InputError("MJCF: object mass must be > 0");
+  if (scene.pieces.empty()) throw InputError("MJCF: the object has no convex pieces");
+  if (!o.kp_per_joint.empty() && static_cast<int>(o.kp_per_joint.size()) != model.num_joints())
+    throw InputError("simulation option kp_per_joint: needs one value per hand joint (" + std::to_string(model.num_joints()) + ")");
+
+  const urdf::ModelInterfaceSharedPtr urdf = urdf::parseURDFFile(scene.urdf.string());
+  if (!urdf) throw IoError(scene.urdf.string() + ": could not be read or parsed as URDF");
+
+  std::ostringstream x;
+  x.precision(12);
+  x << "<mujoco model=\"pong_pickup\">\n"
+    << "  <compiler angle=\"radian\" autolimits=\"true\" inertiafromgeom=\"auto\" boundmass=\"1e-6\" boundinertia=\"1e-10\"/>\n"
+    << "  <option timestep=\"" << o.timestep_s << "\" cone=\"" << (o.elliptic_cone ? "elliptic" : "pyramidal")
+    << "\" impratio=\"" << o.impratio << "\" gravity=\"0 0 -9.81\">\n"
+    << "    <flag multiccd=\"" << (o.multiccd ? "enable" : "disable") << "\"/>\n  </option>\n"
+    << "  <visual><global offwidth=\"1280\" offheight=\"960\"/></visual>\n"
+    << "  <size nconmax=\"" << o.nconmax << "\" njmax=\"" << o.njmax << "\"/>\n"
+    << "  <default>\n"
+    << "    <geom condim=\"" << o.condim << "\" friction=\"" << o.friction << ' ' << o.torsional_friction << ' '
+    << o.rolling_friction << "\" solref=\"" << o.solref_timeconst_s << ' ' << o.solref_dampratio << "\"/>\n"
+    // Collision filter: robot {1, 0}, object {2, 1|4}, table {4, 1|2}: robot-object, robot-table and
+    // object-table collide; robot-robot does not.
+    << "    <default class=\"robot\"><geom contype=\"1\" conaffinity=\"0\" density=\"0\" rgba=\"0.2 0.2 0.22 1\"/></default>\n"
+    << "    <default class=\"object\"><geom contype=\"2\" conaffinity=\"5\" rgba=\"0.85 0.55 0.2 1\"/></default>\n"
+    << "  </default>\n";
+
+  // Object pieces as inline-vertex meshes (MuJoCo takes their convex hull).
+  x << "  <asset>\n";
+  for (size_t i = 0; i < scene.pieces.size(); ++i) {
+    const TriangleMesh& p = scene.pieces[i];
+    x << "    <mesh name=\"piece_" << i << "\" vertex=\"";
+    for (Eigen::Index v = 0; v < p.num_vertices(); ++v) x << (v ? " " : "") << v3(p.vertices.row(v).transpose());
+    x << "\"/>\n";
+  }
+  x << "    <texture name=\"grid\" type=\"2d\" builtin=\"checker\" rgb1=\"0.75 0.75 0.75\" rgb2=\"0.6 0.6 0.6\" width=\"256\" height=\"256\"/>\n"
+    << "    <material name=\"table\" texture=\"grid\" texrepeat=\"8 8\"/>\n  </asset>\n";
+
+  x << "  <worldbody>\n"
+    << "    <light pos=\"0 0 2\" dir=\"0 0 -1\" directional=\"true\"/>\n"
+    << "    <geom name=\"table\" type=\"box\" contype=\"4\" conaffinity=\"3\" material=\"table\" size=\""
+    << v3(0.5 * o.table_size_m) << "\" pos=\""
+    << v3(Eigen::Vector3d(scene.table_centre_xy.x(), scene.table_centre_xy.y(), scene.table_top_z - 0.5 * o.table_size_m.z()))
+    << "\"/>\n";
+
+  // Object: mass split over the pieces by volume.
+  std::vector<double> vol(scene.pieces.size());
+  double total = 0;
+  for (size_t i = 0; i < vol.size(); ++i) total += vol[i] = closed_mesh_volume(scene.pieces[i]);
+  if (!(total > 0)) throw InputError("MJCF: the convex pieces enclose no volume");
+  x << "    <body name=\"object\" " << pose_attrs(scene.T_world_object) << ">\n      <freejoint name=\"object_free\"/>\n";
+  for (size_t i = 0; i < vol.size(); ++i)
+    x << "      <geom name=\"piece_" << i << "\" class=\"object\" type=\"mesh\" mesh=\"piece_" << i << "\" mass=\""
+      << std::max(scene.object_mass_kg * vol[i] / total, 1e-6) << "\"/>\n";
+  x << "    </body>\n";
+
+  // The wrist target the palm is welded to.
+  x << "    <body name=\"wrist_target\" mocap=\"true\" " << pose_attrs(scene.palm_world) << "/>\n";
+
+  // The hand: links in the RobotModel's tree; link 0 is the hand root (palm) with a free joint.
+  const auto& links = model.links();
+  std::vector<std::vector<int>> children(links.size());
+  for (size_t l = 1; l < links.size(); ++l) children[links[l].parent].push_back(static_cast<int>(l));
+  std::function<void(int, int)> emit = [&](int l, int depth) {
+    const grasp::RobotLink& link = links[l];
+    const std::string ind(2 * depth, ' ');
+    const Eigen::Isometry3d pose = l == 0 ? scene.palm_world : link.origin;
+    x << ind << "<body name=\"" << link.name << "\" " << pose_attrs(pose) << ">\n";
+    if (l == 0) x << ind << "  <freejoint name=\"palm_free\"/>\n";
+    const urdf::LinkConstSharedPtr ul = urdf->getLink(link.name);
+    if (ul && ul->inertial && ul->inertial->mass > 0) {
+      const auto& in = *ul->inertial;
+      // MuJoCo refuses quat together with fullinertia: rotate the tensor into the link frame instead.
+      const auto& r = in.origin.rotation;
+      const Eigen::Matrix3d R = Eigen::Quaterniond(r.w, r.x, r.y, r.z).normalized().toRotationMatrix();
+      Eigen::Matrix3d I;
+      I << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
+      const Eigen::Matrix3d Il = R * I * R.transpose();
+      x << ind << "  <inertial pos=\"" << in.origin.position.x << ' ' << in.origin.position.y << ' ' << in.origin.position.z
+        << "\" mass=\"" << in.mass << "\" fullinertia=\"" << Il(0, 0) << ' ' << Il(1, 1) << ' ' << Il(2, 2) << ' ' << Il(0, 1)
+        << ' ' << Il(0, 2) << ' ' << Il(1, 2) << "\"/>\n";
+    } else if (link.joint >= 0 || l == 0) {
+      throw InputError(scene.urdf.string() + ": link '" + link.name + "': a moving link needs an <inertial> with mass > 0");
+    }
+    if (link.joint >= 0) {
+      const int j = link.joint;  // q index (FreeHand: >= 6)
+      const urdf::JointConstSharedPtr uj = urdf->getJoint(link.joint_name);
+      const double damping = (uj && uj->dynamics ? uj->dynamics->damping : 0.0) + o.extra_damping;
+      x << ind << "  <joint name=\"" << link.joint_name << "\" type=\""
+        << (link.joint_type == grasp::JointType::Prismatic ? "slide" : "hinge") << "\" axis=\"" << v3(link.axis)
+        << "\" range=\"" << model.lower()[j] << ' ' << model.upper()[j] << "\" damping=\"" << damping << "\" armature=\""
+        << o.armature << "\"/>\n";
+    }
+    for (size_t k = 0; k < link.shapes.size(); ++k)
+      x << ind << "  " << geom_for_shape(model.shapes()[link.shapes[k]], link.name + "_geom" + std::to_string(k)) << "\n";
+    for (int c : children[l]) emit(c, depth + 1);
+    x << ind << "</body>\n";
+  };
+  emit(0, 2);
+  x << "  </worldbody>\n";
+
+  x << "  <equality>\n    <weld name=\"wrist\" body1=\"" << links[0].name << "\" body2=\"wrist_target\" solref=\""
+    << o.weld_timeconst_s << " 1\"/>\n  </equality>\n";
+
+  x << "  <actuator>\n";
+  for (int k = 0; k < model.num_joints(); ++k) {
+    const int j = model.free_dof() + k;
+    const double kp = o.kp_per_joint.empty() ? o.kp_hand : o.kp_per_joint[k];
+    const double eff = model.effort()[j];
+    x << "    <position name=\"act_" << model.joint_names()[k] << "\" joint=\"" << model.joint_names()[k] << "\" kp=\"" << kp
+      << "\" ctrlrange=\"" << model.lower()[j] << ' ' << model.upper()[j] << "\"";
+    if (std::isfinite(eff) && eff > 0) x << " forcelimited=\"true\" forcerange=\"" << -eff << ' ' << eff << "\"";
+    x << "/>\n";
+  }
+  x << "  </actuator>\n</mujoco>\n";
+  return x.str();
+}
+
+}  // namespace pong::execute

@@ -1,0 +1,134 @@
+// The paper's execution protocol (Sec. IV-C) in MuJoCo 2.2.2: squeeze (eqs. 14-15) and a "shaky pickup",
+// scored by FRoGGeR's success test.
+//
+// Protocol (times from the start of the simulation; every number is an option, defaults below):
+//  1. t = 0: the hand at the grasp q*, the object resting on the table; the hand's P-control set-points
+//     jump to q_new (eq. 14 targets 1 cm into the surface reached by fingertip IK, squeeze.h); eq. 15.
+//  2. t in [0, t_lift): the squeeze settles (t_lift = squeeze_duration_s = 0.5 s).
+//  3. Lift: the commanded wrist (palm) path rises lift_height_m (0.2 m) along world +z in lift_duration_s
+//     (1.0 s) with a smooth (cosine) speed profile, then holds for hold_duration_s (1.5 s).
+//  4. Shaky pickup (perturb = true): from t_lift + perturb_delay_s (0.25 s, FRoGGeR's timing) the wrist path
+//     gets A sin(2 pi f_k (t - t_p) + phi_k) on each world axis k, A = 0.03 m (the paper's 3 cm amplitude),
+//     f = (2.5, 2.0, 1.5) Hz (FRoGGeR's 5:4:3 ratio; peak acceleration A (2 pi f)^2 = 7.4 m/s^2 on x), phases
+//     phi from the seed (random_phase) or 0, faded in by a smoothstep envelope over perturb_ramp_s (0.25 s)
+//     so that the wrist path stays C1. The design note (simulation.md) found >= 5 Hz drops even a good toy
+//     grasp: the frequency is the knob; it is recorded in sim.json.
+//  5. Success test (FRoGGeR): from t_lift on, at every step, the object pose is compared with where it would
+//     be if rigidly attached to the COMMANDED wrist path since t_lift: T_pred(t) = W(t) W(t_lift)^-1 T_obj(t_lift).
+//     Failure when the position differs by >= fail_position_m (7.5 cm) or the orientation by >= fail_angle_deg
+//     (30 deg). Also failures: a non-finite state or MuJoCo's bad-acceleration reset ("nan_state"), and any
+//     contact penetrating deeper than penetration_bound_m ("penetration").
+// Determinism: MuJoCo is single-threaded and deterministic; the seed only sets the perturbation phases, so the
+// same grasp + options + seed give bit-identical results.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <filesystem>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "datasets/core/json_io.h"
+#include "execute/grasp_input.h"
+#include "execute/mjcf.h"
+#include "execute/squeeze.h"
+
+namespace pong::execute {
+
+struct PickupOptions {
+  double squeeze_depth_m = 0.01;      // eq. 14
+  double squeeze_duration_s = 0.5;    // t_lift
+  double lift_height_m = 0.2;
+  double lift_duration_s = 1.0;
+  double hold_duration_s = 1.5;
+  bool perturb = false;
+  double perturb_amplitude_m = 0.03;
+  Eigen::Vector3d perturb_frequency_hz{2.5, 2.0, 1.5};
+  double perturb_delay_s = 0.25;
+  double perturb_ramp_s = 0.25;
+  bool random_phase = true;
+  double fail_position_m = 0.075;
+  double fail_angle_deg = 30.0;
+  double penetration_bound_m = 0.015;
+  double record_rate_hz = 100.0;      // object trajectory samples in sim.json
+  bool stop_on_failure = true;
+  uint64_t seed = 0;
+  SimModelOptions model;
+  void check() const;   // InputError naming the option
+  Json to_json() const;
+  // Reads the fields present in `j` (keys as in to_json()), keeping the others; InputError naming the key.
+  static PickupOptions from_json(const Json& j, PickupOptions base);
+  static PickupOptions from_json(const Json& j) { return from_json(j, PickupOptions()); }
+  double total_duration_s() const { return squeeze_duration_s + lift_duration_s + hold_duration_s; }
+};
+
+// Offscreen frames of the simulation (render.cpp): PNGs at the given times (s), named frame_<ms>.png.
+struct FrameRequest {
+  std::vector<double> times_s;
+  std::filesystem::path dir;
+  int width = 640, height = 480;
+};
+
+struct PickupResult {
+  bool success = false;
+  std::string reason;          // "" on success; "object_position", "object_orientation", "nan_state", "penetration"
+  std::string detail;          // one line for people
+  double failure_time_s = std::numeric_limits<double>::quiet_NaN();
+  int hand_object_contacts_at_lift = 0;
+  double max_position_error_m = 0, max_angle_error_deg = 0, max_penetration_m = 0;
+  double simulated_s = 0, wall_s = 0;
+  // Object trajectory (world frame), subsampled at record_rate_hz: time, position, rotation vector (rad),
+  // rigid-carry errors (from t_lift on; 0 before), hand-object contact count.
+  std::vector<double> t_s;
+  std::vector<Eigen::Vector3d> position_m, rotvec_rad;
+  std::vector<double> position_error_m, angle_error_deg;
+  std::vector<int> hand_contacts;
+  std::vector<std::filesystem::path> frames;
+  Json to_json() const;        // everything above except wall time
+};
+
+// Everything the simulation needs, in the simulation's own terms (a hand on a free palm).
+struct PickupScene {
+  const grasp::RobotModel* hand = nullptr;  // FreeHand mode, nominal palm pose = identity
+  std::filesystem::path urdf;
+  Eigen::Isometry3d palm_world = Eigen::Isometry3d::Identity();
+  Eigen::VectorXd q_hand_star, q_hand_new;  // hand joint values (joint_names() order)
+  std::vector<TriangleMesh> pieces;
+  Eigen::Isometry3d T_world_object = Eigen::Isometry3d::Identity();
+  double object_mass_kg = 0.1;
+};
+
+// Runs the protocol above. Throws InputError for bad options / scene (via make_mjcf), NumericalError when
+// MuJoCo rejects the generated model (its message). A simulation that goes wrong is a failed result, not an
+// exception.
+PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& options, const FrameRequest* frames = nullptr);
+
+// The generated MJCF for a scene (what simulate_pickup loads), e.g. to save beside sim.json.
+std::string pickup_mjcf(const PickupScene& scene, const PickupOptions& options);
+
+// From a grasp file record to a PickupScene: loads the FreeHand model of the same robot, converts the
+// grasp's palm pose (ArmHand: FK of the arm joints) and hand joints, checks fingertip_centres_world_m against
+// FK (1 mm; InputError naming the grasp), and computes q_new (eq. 14 + IK). `hand_model` receives the model
+// and must outlive the scene.
+struct PreparedGrasp {
+  PickupScene scene;
+  SqueezeTargets squeeze;
+};
+PreparedGrasp prepare_grasp(const GraspsFile& file, const GraspRecord& grasp, std::vector<TriangleMesh> pieces,
+                            double object_mass_kg, double squeeze_depth_m,
+                            std::unique_ptr<grasp::RobotModel>& hand_model);
+
+}  // namespace pong::execute
+
+namespace pong::execute {
+// What MuJoCo compiled from an MJCF text (for tests and `pong execute mjcf`): joint names in model order
+// (free joints included), body/geom/actuator counts, the object body's mass. NumericalError if it fails.
+struct CompiledModelInfo {
+  std::vector<std::string> joints, actuators;
+  int nbody = 0, ngeom = 0, nq = 0, nv = 0;
+  double object_mass_kg = 0;
+};
+CompiledModelInfo inspect_mjcf(const std::string& xml);
+}  // namespace pong::execute
