@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <ctime>
 
+#include "capture/synthetic.h"
 #include "datasets/core/error.h"
 #include "datasets/core/files.h"
 #include "tools/driver_stages.h"
@@ -122,6 +123,18 @@ void write_report_safely(const RunOptions& opt) {
   }
 }
 
+Json capture_defaults() {
+  const capture::SyntheticOptions so;
+  // 200x200 images (the capture command's default is 256x256): fewer pixels per view for the fit.
+  return {{"views", so.plan.views},
+          {"size", {200, 200}},
+          {"elevations_deg", so.plan.elevations_deg},
+          {"fov_deg", so.plan.vertical_fov_deg},
+          {"image_noise", so.render.image_noise_sigma},
+          {"pose_noise_rot_deg", so.pose_noise_rot_deg},
+          {"pose_noise_trans_m", so.pose_noise_trans_m}};
+}
+
 }  // namespace
 
 const std::vector<std::string>& stage_names() {
@@ -143,8 +156,7 @@ Json driver_defaults() {
   return {{"object", "teacup"},
           {"seed", 0},
           {"threads", 2},
-          // 200x200 images (the capture command's default is 256x256): fewer rays per view for the fit.
-          {"capture", {{"size", {200, 200}}}},
+          {"capture", capture_defaults()},
           {"reconstruct", reconstruct_defaults()},
           {"surface", surface_defaults()},
           {"grasp", Json::object()},
