@@ -41,6 +41,29 @@ struct Hull {
   std::vector<double> d;
   double volume = 0;
   bool solid() const { return !n.empty(); }
+  // max over points of depth(x). A point stops being scanned as soon as one plane shows it cannot
+  // beat the running maximum; the plane that stopped the previous point is tried first (the points
+  // come in voxel order, so neighbours are usually stopped by the same plane): about O(points)
+  // instead of O(points x faces), with the same result.
+  template <class Get>
+  double max_depth(size_t count, size_t stride, const Get& get) const {
+    if (n.empty()) return 0;
+    double best = 0;
+    size_t last = 0;
+    for (size_t i = 0; i < count; i += stride) {
+      const Vector3d x = get(i);
+      if (d[last] - n[last].dot(x) <= best) continue;
+      double m = 1e300;
+      size_t f = 0;
+      for (; f < n.size(); ++f) {
+        m = std::min(m, d[f] - n[f].dot(x));
+        if (m <= best) break;
+      }
+      if (f < n.size()) last = f;
+      else best = m;
+    }
+    return best;
+  }
   // Distance from an inside point to the hull's boundary (0 outside or for an empty hull).
   double depth(const Vector3d& x) const {
     double m = 1e300;
@@ -55,9 +78,26 @@ Hull hull_of(const std::vector<Vector3d>& points) {
     h.vertices = points;
     return h;
   }
+  // Samples on flat faces are exactly coplanar, which sends CGAL's filtered predicates to exact (GMP)
+  // arithmetic most of the time; a deterministic jitter of 1e-9 of the box size breaks the ties.
+  // (These hulls only judge parts; the pieces' hulls are built from the unjittered points.)
+  Eigen::AlignedBox3d in;
+  for (const auto& p : points) in.extend(p);
+  const double jitter = 1e-9 * in.sizes().maxCoeff();
   std::vector<Point> pts;
   pts.reserve(points.size());
-  for (const auto& p : points) pts.emplace_back(p.x(), p.y(), p.z());
+  uint64_t state = 0x9e3779b97f4a7c15ull;
+  auto next = [&] {  // splitmix64 -> [-1, 1)
+    state += 0x9e3779b97f4a7c15ull;
+    uint64_t z = state;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return double((z ^ (z >> 31)) >> 11) * 0x1.0p-52 - 1.0;
+  };
+  for (const auto& p : points) {
+    const double a = next(), b = next(), c = next();
+    pts.emplace_back(p.x() + jitter * a, p.y() + jitter * b, p.z() + jitter * c);
+  }
   CGAL::Surface_mesh<Point> sm;
   CGAL::convex_hull_3(pts.begin(), pts.end(), sm);
   std::vector<int> index(sm.number_of_vertices() + sm.number_of_removed_vertices(), -1);
@@ -244,7 +284,7 @@ class Decomposer {
     }
     p.hull = hull_of(p.points);
     p.depth = 0;
-    for (size_t i = 0; i < p.samples.size(); i += light ? 3 : 1) p.depth = std::max(p.depth, p.hull.depth(g_.samples[size_t(p.samples[i])]));
+    p.depth = p.hull.max_depth(p.samples.size(), light ? 3 : 1, [&](size_t i) { return g_.samples[size_t(p.samples[i])]; });
     p.outside = outside_of(p.hull);
     p.concavity = concavity_of(p);
   }
@@ -286,8 +326,14 @@ class Decomposer {
     for (int v : p.voxels) (pl.side(g_.centre(v)) >= 0 ? a : b).push_back(v);
     Split r;
     if (a.empty() || b.empty()) return r;
-    r.pos = components(a, s, light);
-    r.neg = components(b, s, light);
+    if (light) {  // candidates: each side judged whole (no component search: its cost grows with the solid)
+      r.pos.resize(1), r.neg.resize(1);
+      r.pos[0].voxels = std::move(a), r.neg[0].voxels = std::move(b);
+      for (auto* side : {&r.pos[0], &r.neg[0]}) finish(*side, [](int) { return true; }, true);
+    } else {
+      r.pos = components(a, s);
+      r.neg = components(b, s);
+    }
     double worst = 0, sum = 0;
     for (const auto* side : {&r.pos, &r.neg})
       for (const auto& c : *side) worst = std::max(worst, c.concavity), sum += c.concavity;
@@ -416,7 +462,8 @@ void clip(const Polygon& poly, const Plane& pl, Polygon& pos, Polygon& neg) {
 }
 
 // The child of `children` (all on one side) that owns the polygon: the one holding the voxel of its
-// centroid, else of one of its vertices, else the nearest voxel centre.
+// centroid, else of one of its vertices, else of the nearest neighbour of the centroid voxel, else the
+// nearest voxel centre (rare: a brute-force scan).
 int owner(const std::vector<Node>& nodes, const std::vector<int>& children, const Polygon& poly, const Voxels& g) {
   if (children.size() == 1) return children[0];
   auto holds = [&](int c, int v) { return std::binary_search(nodes[size_t(c)].voxels.begin(), nodes[size_t(c)].voxels.end(), v); };
@@ -430,8 +477,21 @@ int owner(const std::vector<Node>& nodes, const std::vector<int>& children, cons
     for (int c : children)
       if (holds(c, v)) return c;
   }
-  int best = children[0];
+  // Near a cut the voxel centre may lie across the plane: its neighbours, nearest first.
+  const int v0 = g.voxel_at(centroid);
+  int best = -1;
   double bd = 1e300;
+  for (int off : g.offsets26) {
+    const int v = v0 + off;
+    if (v < 0 || size_t(v) >= g.sd.size()) continue;
+    for (int c : children)
+      if (holds(c, v)) {
+        const double dd = (g.centre(v) - centroid).squaredNorm();
+        if (dd < bd) bd = dd, best = c;
+      }
+  }
+  if (best >= 0) return best;
+  best = children[0];
   for (int c : children)
     for (int v : nodes[size_t(c)].voxels) {
       const double dd = (g.centre(v) - centroid).squaredNorm();
@@ -581,7 +641,7 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
     m.samples.insert(m.samples.end(), group[size_t(b)].samples.begin(), group[size_t(b)].samples.end());
     m.volume = group[size_t(a)].volume + group[size_t(b)].volume;
     m.hull = hull_of(m.points);
-    for (size_t i = 0; i < m.samples.size(); i += 2) m.depth = std::max(m.depth, m.hull.depth(g.samples[size_t(m.samples[i])]));
+    m.depth = m.hull.max_depth(m.samples.size(), 2, [&](size_t i) { return g.samples[size_t(m.samples[i])]; });
     m.outside = dec.outside_of(m.hull);
     m.concavity = dec.concavity_of(m);
     return m;

@@ -19,7 +19,8 @@
 //     c = max(depth, outside, k * cbrt(vol(hull) - vol(part))) is cut by the best of the candidate planes
 //     (3 axes + 3 principal axes of its samples, `candidates_per_axis` positions each, then a finer
 //     search around the best); a plane's cost is max(c) over the resulting connected components plus
-//     a tenth of their sum (judged on a lighter hull: every second sample, no caps). outside = the
+//     a tenth of their sum (candidates are judged on a lighter hull: every second sample, no caps,
+//     each side whole; the chosen plane's sides are then split into components). outside = the
 //     largest trilinearly interpolated voxel signed distance over 7 points per hull face (how far the
 //     hull bulges out of the mesh, the "piece surface outside" target); depth = max over the part's samples of the distance to the boundary of the
 //     hull (the hull is CGAL convex_hull_3 of the samples plus the centres of the part's inside voxels
