@@ -230,18 +230,20 @@ std::vector<StageResult> run_pipeline(const RunOptions& opt) {
     throw InputError(opt.run_dir.string() + ": the run directory is a file, not a folder");
   const Json config = resolve_config(opt);
   const int from = stage_index(opt.from_stage, "--from");
-  int to = -1;
+  const auto runnable = [](int i) { return stage_table()[size_t(i)].available && stage_table()[size_t(i)].run; };
+  int to = from;
   if (opt.to_stage.empty()) {
-    for (size_t i = 0; i < stage_table().size(); ++i)
-      if (stage_table()[i].available) to = static_cast<int>(i);
-    if (from > to)
+    // Up to the last stage of the unbroken run of available stages from --from (a later stage
+    // cannot have its inputs when one before it is missing from the build).
+    if (!runnable(from))
       throw InputError("--from " + opt.from_stage + ": stage is not available in this build yet (available: " +
                        available_list() + ")");
+    while (to + 1 < int(stage_table().size()) && runnable(to + 1)) ++to;
   } else {
     to = stage_index(opt.to_stage, "--to");
     if (from > to) throw InputError("--from " + opt.from_stage + " comes after --to " + opt.to_stage);
     for (int i = from; i <= to; ++i)
-      if (!stage_table()[i].available)
+      if (!runnable(i))
         throw InputError("--to " + opt.to_stage + ": stage '" + stage_names()[i] +
                          "' is not available in this build yet (available: " + available_list() + ")");
   }

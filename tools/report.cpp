@@ -486,7 +486,17 @@ std::string execute_section(const Ctx& c) {
     }
   }
   std::vector<cv::Mat> frames;
-  for (const auto& p : pngs(dir / "frames", c.o.max_sim_frames)) {
+  // Frames: execute/frames/ or the per-run folders' frames/ (the first folder named frames that has PNGs).
+  std::vector<fs::path> frame_files = pngs(dir / "frames", c.o.max_sim_frames);
+  if (frame_files.empty()) {
+    std::vector<fs::path> dirs;
+    for (const auto& e : fs::recursive_directory_iterator(dir))
+      if (e.is_directory() && e.path().filename() == "frames") dirs.push_back(e.path());
+    std::sort(dirs.begin(), dirs.end());
+    for (const auto& d : dirs)
+      if (frame_files.empty()) frame_files = pngs(d, c.o.max_sim_frames);
+  }
+  for (const auto& p : frame_files) {
     cv::Mat m = read_bgr(p);
     if (!m.empty()) frames.push_back(m);
   }
