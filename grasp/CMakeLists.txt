@@ -27,7 +27,7 @@ target_link_libraries(pong_grasp
 
 # The `pong grasp ...` subcommands.
 add_library(pong_grasp_commands commands.cpp)
-target_link_libraries(pong_grasp_commands PUBLIC pong_grasp CLI11::CLI11 PRIVATE pong_warnings)
+target_link_libraries(pong_grasp_commands PUBLIC pong_grasp pong_synthesis CLI11::CLI11 PRIVATE pong_warnings)
 
 # pong_robot: the robot model for grasp synthesis (urdfdom), own forward kinematics / Jacobians (KDL is the
 # test reference), FCL signed distances, fingertip IK. Shipped robot files: datasets/robots/.
@@ -56,6 +56,8 @@ add_library(pong_synthesis
   synthesis_problem.cpp # objective (L_fc / lbar* / Ferrari-Canny) and constraints (13c-e) in q
   initial_guess.cpp     # FRoGGeR's bounding-box heuristic + fingertip IK
   synthesis.cpp         # SLSQP solves with a wall-clock limit, resampling, the independent check
+  robot_scene.cpp       # meshes of the robot's collision shapes (scene files, previews)
+  synthesis_stage.cpp   # the grasp stage: surface folder / object -> grasps.json, scene.ply, preview.png
 )
 target_include_directories(pong_synthesis PUBLIC ${PONG_SOURCE_ROOT})
-target_link_libraries(pong_synthesis PUBLIC pong_grasp pong_robot pong_surface PRIVATE NLopt::nlopt pong_warnings)
+target_link_libraries(pong_synthesis PUBLIC pong_grasp pong_robot pong_surface PRIVATE pong_capture NLopt::nlopt pong_warnings)

@@ -8,6 +8,7 @@
 #include "datasets/core/error.h"
 #include "datasets/core/json_io.h"
 #include "grasp/grasp_json.h"
+#include "grasp/synthesis_stage.h"
 
 namespace pong::grasp {
 namespace {
@@ -51,8 +52,48 @@ void run_eval(const EvalArgs& a) {
 
 }  // namespace
 
+// `pong grasp synthesize`: the grasp stage (synthesis_stage.h) on a surface folder or a dataset object.
+static void add_synthesize(CLI::App& group) {
+  struct Args {
+    std::string input, out, config, objective, mode;
+    std::optional<int> grasps;
+    std::optional<int64_t> seed;
+    std::optional<double> time_limit;
+    bool quiet = false;
+  };
+  auto a = std::make_shared<Args>();
+  auto* c = group.add_subcommand(
+      "synthesize",
+      "Synthesise grasps maximising the PONG bound (problem 13, NLopt SLSQP) for FR3 + Allegro (or a free hand) on a "
+      "surface folder or a dataset object; writes grasps.json, scene.ply, preview.png");
+  c->add_option("input", a->input, "surface folder (surface.json, mesh.ply, hulls/) or object (builtin name / folder)")
+      ->required();
+  c->add_option("--out,-o", a->out, "output folder (e.g. runs/x/grasp)")->required();
+  c->add_option("--config", a->config, "JSON config (fields: grasp/synthesis_stage.h); flags below override it");
+  c->add_option("--objective", a->objective, "pong (default), min_weight or ferrari_canny")
+      ->check(CLI::IsMember({"pong", "min_weight", "ferrari_canny"}));
+  c->add_option("--mode", a->mode, "arm_hand (default, 23 DoF) or free_hand (6 + 16 DoF)")
+      ->check(CLI::IsMember({"arm_hand", "free_hand"}));
+  c->add_option("--grasps", a->grasps, "independent starts (default 4)");
+  c->add_option("--seed", a->seed, "sampler seed (default 0)");
+  c->add_option("--time-limit", a->time_limit, "wall-clock limit per SLSQP solve, s (default 1)");
+  c->add_flag("--quiet", a->quiet, "no progress output");
+  c->callback([a] {
+    Json cfg = Json::object();
+    if (!a->config.empty()) cfg = JsonReader::from_file(a->config).raw();
+    if (!a->objective.empty()) cfg["objective"] = a->objective;
+    if (!a->mode.empty()) cfg["mode"] = a->mode;
+    if (a->grasps) cfg["grasps"] = *a->grasps;
+    if (a->seed) cfg["seed"] = *a->seed;
+    if (a->time_limit) cfg["time_limit_s"] = *a->time_limit;
+    if (a->quiet) cfg["quiet"] = true;
+    const Json s = run_grasp_stage(a->input, a->out, cfg);
+    std::printf("%s\n", s.dump(2).c_str());
+  });
+}
+
 void add_commands(CLI::App& app) {
-  auto* group = app.add_subcommand("grasp", "Grasp metrics: min-weight, Ferrari-Canny, the PONG bound");
+  auto* group = app.add_subcommand("grasp", "Grasp metrics (min-weight, Ferrari-Canny, the PONG bound) and grasp synthesis");
   group->require_subcommand(1);
   auto args = std::make_shared<EvalArgs>();
   auto* eval = group->add_subcommand("eval", "Evaluate grasps given as JSON (schema: grasp/grasp_json.h)");
@@ -68,6 +109,7 @@ void add_commands(CLI::App& app) {
   eval->add_option("--mc-samples", args->mc_samples, "Monte Carlo samples of P_fc per grasp (0: off)");
   eval->add_option("--seed", args->seed, "Monte Carlo seed (grasp g uses seed + g)");
   eval->callback([args] { run_eval(*args); });
+  add_synthesize(*group);
 }
 
 }  // namespace pong::grasp

@@ -115,6 +115,7 @@ void SolverOptions::check() const {
   if (!(time_limit_s > 0)) throw InputError("solver.time_limit_s: must be > 0");
   if (max_evaluations < 1) throw InputError("solver.max_evaluations: must be >= 1");
   if (!(xtol > 0)) throw InputError("solver.xtol: must be > 0");
+  if (!(ftol_rel >= 0)) throw InputError("solver.ftol_rel: must be >= 0");
   if (!(surface_tol_m > 0 && collision_tol_m > 0 && lbar_tol > 0 && accept_surface_m > 0))
     throw InputError("solver tolerances: must be > 0");
 }
@@ -183,6 +184,7 @@ SolveResult solve_slsqp(GraspProblem& problem, const Eigen::VectorXd& q0, const 
   nlopt_set_xtol_rel(ctx.opt, o.xtol);
   nlopt_set_xtol_abs1(ctx.opt, o.xtol);
   nlopt_set_maxeval(ctx.opt, o.max_evaluations);
+  if (o.ftol_rel > 0) nlopt_set_ftol_rel(ctx.opt, o.ftol_rel);
 
   std::vector<double> x(q0.data(), q0.data() + n);
   for (unsigned j = 0; j < n; ++j) x[j] = std::clamp(x[j], robot.lower()[j], robot.upper()[j]);

@@ -3,7 +3,8 @@
 // own maxtime was reported flaky, pong-math.md), resampled on failure, every result re-checked
 // against the constraints after the solver returns (the solver's own verdict is not trusted).
 //
-// Settings (pong-math.md, FRoGGeR): minimise -M(q); xtol_rel = xtol_abs = 1e-6, maxeval 1000;
+// Settings (pong-math.md, FRoGGeR): minimise -M(q); xtol_rel = xtol_abs = 1e-6, maxeval 1000, and
+// ftol_rel 1e-5 (ours: SLSQP otherwise spends most of its time on the last digits of L_fc);
 // constraint tolerances: surface 5e-4 m, collisions 1e-3 m, lbar* 1e-5. The independent check accepts
 // a grasp when |s(x_i)| <= accept_surface_m (1e-3), lbar* >= lbar_min - 1e-5, every distance >= -1e-3
 // (fingertips: >= -d_pen - 1e-3) and q within the joint limits.
@@ -23,6 +24,7 @@ struct SolverOptions {
   double time_limit_s = 1.0;     // per solve (wall clock)
   int max_evaluations = 1000;
   double xtol = 1e-6;
+  double ftol_rel = 1e-5;        // stop when the objective improves by less than this (relative)
   double surface_tol_m = 5e-4;
   double collision_tol_m = 1e-3;
   double lbar_tol = 1e-5;

@@ -1,0 +1,295 @@
+#include "grasp/synthesis_stage.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <set>
+
+#include "capture/plan.h"
+#include "capture/renderer.h"
+#include "datasets/core/error.h"
+#include "datasets/core/files.h"
+#include "datasets/mesh_io.h"
+#include "datasets/mesher.h"
+#include "datasets/object.h"
+#include "grasp/ferrari_canny.h"
+#include "grasp/robot_scene.h"
+#include "grasp/synthesis.h"
+#include "surface/concavity_decomposition.h"
+#include "surface/convex_decomposition.h"
+#include "surface/extract.h"
+
+namespace pong::grasp {
+
+namespace {
+
+const std::set<std::string> kKeys = {
+    "objective", "mode", "grasps", "resamples", "seed", "time_limit_s", "mu", "n_s", "K", "nodes", "lbar_min",
+    "fingertip_penetration_m", "sigma", "object_position_m", "object_yaw_rad", "table", "urdf", "robot_config",
+    "hand_urdf", "pieces", "decomposition", "preview", "quiet"};
+
+const char* kFingerNames[] = {"index", "middle", "ring", "thumb"};
+
+struct StageInput {
+  std::string source;                         // what was loaded
+  std::unique_ptr<surface::ImplicitSurface> surface;
+  TriangleMesh mesh;                          // object frame
+  std::vector<TriangleMesh> pieces;           // convex pieces, object frame
+  fs::path hulls_dir;                         // where the pieces came from (empty: computed here)
+  Json decomposition;                         // how they were computed (when computed here)
+};
+
+bool is_surface_folder(const fs::path& p) { return fs::is_directory(p) && fs::exists(p / "surface.json"); }
+
+std::vector<TriangleMesh> read_hulls(const fs::path& dir) {
+  const fs::path summary = dir / "decomposition.json";
+  const JsonReader j = JsonReader::from_file(summary);
+  std::vector<TriangleMesh> pieces;
+  for (const JsonReader& h : j.at("hulls").items()) {
+    const fs::path obj = dir / h.at("obj").string();
+    require_file(obj, "convex piece");
+    pieces.push_back(datasets::read_mesh(obj));
+  }
+  if (pieces.empty()) throw InputError(summary.string() + ": hulls: no convex pieces");
+  return pieces;
+}
+
+std::vector<TriangleMesh> decompose(const TriangleMesh& mesh, const JsonReader& cfg, Json& how) {
+  const int n = static_cast<int>(cfg.has("pieces") ? cfg.at("pieces").integer() : 16);
+  const std::string method = cfg.string_or("decomposition", "ours");
+  std::vector<surface::ConvexPiece> pieces;
+  double seconds = 0;
+  if (method == "ours") {
+    surface::ConcavityOptions o;
+    o.max_pieces = n;
+    pieces = surface::decompose_concavity(mesh, o, &seconds);
+  } else if (method == "hacd") {
+    surface::DecompositionOptions o;
+    o.max_pieces = n;
+    pieces = surface::decompose_hacd(datasets::decimate_mesh(mesh, 4000), o, &seconds);
+  } else {
+    cfg.at("decomposition").fail("expected ours or hacd, got '" + method + "'");
+  }
+  how = {{"method", method}, {"max_pieces", n}, {"pieces", pieces.size()}, {"seconds", seconds}};
+  std::vector<TriangleMesh> out;
+  for (auto& p : pieces) out.push_back(std::move(p.mesh));
+  return out;
+}
+
+StageInput load_input(const std::string& input, const JsonReader& cfg) {
+  StageInput in;
+  const fs::path p = input;
+  if (is_surface_folder(p)) {
+    in.source = fs::absolute(p).string();
+    in.surface = surface::load_surface(p.string());
+    const fs::path mesh = p / "mesh.ply";
+    require_file(mesh, "surface mesh");
+    in.mesh = datasets::read_mesh(mesh);
+    if (fs::exists(p / "hulls" / "decomposition.json")) {
+      in.hulls_dir = p / "hulls";
+      in.pieces = read_hulls(in.hulls_dir);
+      return in;
+    }
+  } else {
+    // A dataset object: its exact geometry (ground truth).
+    const datasets::Object object = datasets::resolve_object(input);
+    in.source = input;
+    in.surface = surface::load_surface(input);
+    in.mesh = object.mesh;
+  }
+  // Collision pieces computed here from a coarser copy (the pieces bound the mesh, not the reverse).
+  const TriangleMesh coarse = in.mesh.num_faces() > 20000 ? datasets::decimate_mesh(in.mesh, 20000) : in.mesh;
+  in.pieces = decompose(coarse, cfg, in.decomposition);
+  return in;
+}
+
+Json contact_json(const FingertipContact& c, int i) {
+  return Json{{"finger", i < 4 ? kFingerNames[i] : std::to_string(i)},
+              {"point_m", to_json_vector(c.point)},
+              {"normal", to_json_vector(c.normal)},
+              {"t1", to_json_vector(c.t1)},
+              {"t2", to_json_vector(c.t2)},
+              {"sigma", {c.sigma1, c.sigma2}},
+              {"kappa", {c.kappa1, c.kappa2}},
+              {"surface_value_m", c.surface_value}};
+}
+
+Json grasp_json(const GraspCandidate& g, int rank, const PyramidOptions& pyramid) {
+  const Evaluation& e = g.evaluation;
+  Json contacts = Json::array(), centres = Json::array();
+  for (size_t i = 0; i < e.contacts.size(); ++i) {
+    contacts.push_back(contact_json(e.contacts[i], static_cast<int>(i)));
+    centres.push_back(to_json_vector(e.fingertip_centres_world[i]));
+  }
+  double fc = e.ferrari_canny;
+  if (fc < 0 && !e.contacts.empty()) fc = ferrari_canny_l1(e.contact_set(), pyramid).epsilon;
+  return Json{{"rank", rank},
+              {"start", g.index},
+              {"feasible", g.feasible},
+              {"q", to_json_vector(g.q)},
+              {"q_initial", to_json_vector(g.q_initial)},
+              {"L_fc", e.L_fc},
+              {"lbar_star", e.lbar_star},
+              {"ferrari_canny", fc},
+              {"contacts", contacts},
+              {"fingertip_centres_world_m", centres},
+              {"solve_seconds", g.solve_seconds},
+              {"solver_status", g.solver_status},
+              {"solver_evaluations", g.solver_evaluations},
+              {"attempts", g.attempts},
+              {"violations", g.check.to_json()},
+              {"seed", std::to_string(g.seed)}};
+}
+
+// Renders the object and the hand from a camera looking at the grasp from the palm's side.
+void write_preview(const TriangleMesh& scene, const Eigen::Vector3d& target, const Eigen::Vector3d& eye_dir,
+                   const fs::path& path) {
+  capture::RenderOptions ro;
+  ro.table = true;
+  capture::Renderer renderer(scene, ro);
+  capture::Intrinsics K;
+  K.width = 480;
+  K.height = 360;
+  K.fx = K.fy = 480;
+  K.cx = 240;
+  K.cy = 180;
+  const Eigen::Vector3d eye = target + 0.45 * eye_dir.normalized();
+  const Eigen::Matrix4d c2w = capture::look_at(eye, target, Eigen::Vector3d::UnitZ());
+  capture::write_image_atomic(path, renderer.render(K, c2w).rgb);
+}
+
+}  // namespace
+
+Json run_grasp_stage(const std::string& input, const fs::path& out_dir, const Json& config_json) {
+  const JsonReader cfg(config_json, "grasp config", "grasp");
+  if (!config_json.is_object()) cfg.fail("must be a JSON object");
+  for (const auto& k : cfg.keys())
+    if (!kKeys.count(k)) cfg.at(k).fail("unknown field");
+
+  // Robot.
+  const std::string mode_name = cfg.string_or("mode", "arm_hand");
+  if (mode_name != "arm_hand" && mode_name != "free_hand") cfg.at("mode").fail("expected arm_hand or free_hand");
+  const RobotMode mode = mode_name == "arm_hand" ? RobotMode::ArmHand : RobotMode::FreeHand;
+  const fs::path urdf = mode == RobotMode::ArmHand ? fs::path(cfg.string_or("urdf", default_urdf().string()))
+                                                   : fs::path(cfg.string_or("hand_urdf", default_hand_urdf().string()));
+  const fs::path robot_config = cfg.string_or("robot_config", default_robot_config().string());
+  RobotModel robot = RobotModel::load(urdf, RobotConfig::from_file(robot_config), mode);
+
+  // Problem options.
+  ProblemOptions po;
+  po.objective = parse_objective(cfg.string_or("objective", "pong"));
+  po.pyramid.mu = cfg.number_or("mu", po.pyramid.mu);
+  po.pyramid.n_s = static_cast<int>(cfg.number_or("n_s", po.pyramid.n_s));
+  po.pong.K = static_cast<int>(cfg.number_or("K", po.pong.K));
+  po.pong.nodes = static_cast<int>(cfg.number_or("nodes", po.pong.nodes));
+  po.lbar_min = cfg.number_or("lbar_min", po.lbar_min);
+  po.fingertip_penetration_m = cfg.number_or("fingertip_penetration_m", po.fingertip_penetration_m);
+  if (auto s = cfg.find("sigma")) {
+    if (s->has("model")) po.contact.sigma.model = surface::parse_sigma_model(s->at("model").string());
+    po.contact.sigma.k_curv_m = s->number_or("k_curv_m", po.contact.sigma.k_curv_m);
+    po.contact.sigma.sigma0 = s->number_or("sigma0", po.contact.sigma.sigma0);
+    po.contact.sigma.epsilon = s->number_or("epsilon", po.contact.sigma.epsilon);
+  }
+  SynthesisOptions so;
+  so.grasps = static_cast<int>(cfg.number_or("grasps", so.grasps));
+  so.resamples = static_cast<int>(cfg.number_or("resamples", so.resamples));
+  so.seed = static_cast<uint64_t>(cfg.number_or("seed", 0));
+  so.solver.time_limit_s = cfg.number_or("time_limit_s", so.solver.time_limit_s);
+  so.quiet = cfg.has("quiet") && cfg.at("quiet").boolean();
+  so.check();
+
+  Eigen::Vector3d position(0.5, 0.0, 0.0);
+  if (cfg.has("object_position_m")) position = cfg.at("object_position_m").vector(3);
+  const double yaw = cfg.number_or("object_yaw_rad", 0.0);
+  Eigen::Isometry3d T_world_object = Eigen::Isometry3d::Identity();
+  T_world_object.translation() = position;
+  T_world_object.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  if (mode == RobotMode::FreeHand) robot.set_nominal_palm_pose(Eigen::Isometry3d(Eigen::Translation3d(position)));
+
+  // Surface, mesh, pieces.
+  StageInput in = load_input(input, cfg);
+  CollisionWorld world(robot);
+  world.set_object(in.pieces, T_world_object);
+  const bool table = !cfg.has("table") || cfg.at("table").boolean();
+  if (table) world.set_default_table();
+
+  // The object must fit in the hand: the Allegro spans about 0.25 m fingertip to thumb tip.
+  const ObjectBox box = object_box(in.mesh);
+  if (2 * box.half.minCoeff() > 0.25)
+    throw InputError(in.source + ": the object's smallest extent " + std::to_string(2 * box.half.minCoeff()) +
+                     " m is larger than the hand can span (~0.25 m)");
+
+  GraspProblem problem(robot, *in.surface, world, T_world_object, po);
+  const SynthesisResult result = synthesize(problem, *in.surface, box, so);
+
+  // Outputs.
+  StagingDir stage(out_dir);
+  Json grasps = Json::array();
+  for (size_t r = 0; r < result.grasps.size(); ++r) grasps.push_back(grasp_json(result.grasps[r], static_cast<int>(r), po.pyramid));
+  fs::path hulls = in.hulls_dir;
+  if (hulls.empty()) {
+    // Computed here: keep them beside the grasps so the execute stage simulates the same pieces.
+    fs::create_directories(stage.path() / "hulls");
+    Json files = Json::array();
+    for (size_t i = 0; i < in.pieces.size(); ++i) {
+      char name[32];
+      std::snprintf(name, sizeof name, "hull_%02zu", i);
+      datasets::write_obj(in.pieces[i], stage.path() / "hulls" / (std::string(name) + ".obj"));
+      datasets::write_stl(in.pieces[i], stage.path() / "hulls" / (std::string(name) + ".stl"));
+      files.push_back({{"obj", std::string(name) + ".obj"}, {"stl", std::string(name) + ".stl"}});
+    }
+    Json d = in.decomposition;
+    d["hulls"] = files;
+    write_json_atomic(stage.path() / "hulls" / "decomposition.json", d);
+    hulls = out_dir / "hulls";
+  }
+  const GraspCandidate* best = !result.grasps.empty() && result.grasps[0].feasible ? &result.grasps[0] : nullptr;
+  Json summary{{"grasps", result.grasps.size()},
+               {"feasible", result.feasible},
+               {"seconds", result.seconds},
+               {"seconds_per_feasible", result.feasible ? Json(result.seconds_per_feasible()) : Json(nullptr)},
+               {"best_L_fc", best ? Json(best->evaluation.L_fc) : Json(nullptr)},
+               {"best_lbar_star", best ? Json(best->evaluation.lbar_star) : Json(nullptr)},
+               {"objective", objective_name(po.objective)},
+               {"mode", mode_name}};
+  if (!best) summary["reason"] = result.grasps.empty() ? "no grasp attempted" : "no feasible grasp: " + result.grasps[0].solver_status;
+
+  Json doc{{"format", "pong.grasps"},
+           {"version", 1},
+           {"robot", {{"urdf", fs::absolute(urdf).string()}, {"config", fs::absolute(robot_config).string()},
+                      {"mode", mode_name}, {"joint_names", robot.joint_names()}, {"dof", robot.dof()},
+                      {"fingertip_radius_m", robot.fingertip_radius()}}},
+           {"object", {{"source", in.source}, {"T_world_object", to_json(T_world_object.matrix())},
+                       {"hulls", fs::absolute(hulls).string()}, {"pieces", in.pieces.size()}, {"table", table},
+                       {"surface", in.surface->description()}}},
+           {"objective", objective_name(po.objective)},
+           {"options", {{"mu", po.pyramid.mu}, {"n_s", po.pyramid.n_s}, {"K", po.pong.K}, {"nodes", po.pong.nodes},
+                        {"lbar_min", po.lbar_min}, {"fingertip_penetration_m", po.fingertip_penetration_m},
+                        {"sigma", {{"model", surface::sigma_model_name(po.contact.sigma.model)},
+                                   {"k_curv_m", po.contact.sigma.k_curv_m}, {"sigma0", po.contact.sigma.sigma0},
+                                   {"epsilon", po.contact.sigma.epsilon}}},
+                        {"grasps", so.grasps}, {"resamples", so.resamples}, {"seed", so.seed},
+                        {"time_limit_s", so.solver.time_limit_s}}},
+           {"summary", summary},
+           {"grasps", grasps}};
+  write_json_atomic(stage.path() / "grasps.json", doc);
+
+  if (best) {
+    Kinematics kin(robot);
+    kin.update(best->q);
+    const TriangleMesh hand = robot_mesh(kin, T_world_object.inverse());
+    const TriangleMesh scene = merge_meshes({&in.mesh, &hand}, SceneOptions{}.object_colour);
+    datasets::write_ply(scene, stage.path() / "scene.ply");
+    if (!cfg.has("preview") || cfg.at("preview").boolean()) {
+      // Look from the side of the palm, a little from above.
+      const Eigen::Vector3d palm_x = T_world_object.inverse().linear() * kin.palm_pose().linear().col(0);
+      Eigen::Vector3d dir = -palm_x + Eigen::Vector3d(0, 0, 0.6);
+      if (std::abs(palm_x.z()) > 0.8) dir = Eigen::Vector3d(1.0, -0.7, 0.45);  // top-down: a low oblique view
+      write_preview(scene, box.centre, dir, stage.path() / "preview.png");
+    }
+  }
+  stage.commit();
+  return summary;
+}
+
+}  // namespace pong::grasp
