@@ -182,16 +182,92 @@ Voxels voxelise(const TriangleMesh& mesh, const datasets::GroundTruthSurface& gt
   const Eigen::Vector3i n = (((hi - lo) / g.h).array().ceil().cast<int>() + 2 * pad + 1).matrix();
   g.nx = n.x(), g.ny = n.y(), g.nz = n.z();
   const size_t total = size_t(g.nx) * g.ny * g.nz;
-  g.sd.assign(total, 1e30f);
+  for (int a = -1; a <= 1; ++a)
+    for (int b = -1; b <= 1; ++b)
+      for (int c = -1; c <= 1; ++c) {
+        if (a == 0 && b == 0 && c == 0) continue;
+        g.offsets26.push_back((a * g.ny + b) * g.nz + c);
+        if (std::abs(a) + std::abs(b) + std::abs(c) == 1) g.offsets6.push_back((a * g.ny + b) * g.nz + c);
+      }
+  // Exact signed distances only near the surface: voxels whose centre is within 2 h (L-inf) of a
+  // triangle's box. Far from the mesh an AABB closest-point query is slow and only the sign and a
+  // rough magnitude are needed (the hull-outside term reads them): the sign from a flood fill of the
+  // far voxels connected to the grid border (the near band separates outside from inside: a far centre
+  // is > 2 h from the surface, a step is h), the magnitude from a two-sweep chamfer transform.
+  std::vector<char> near(total, 0);
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
+    Vector3d a = mesh.vertices.row(mesh.faces(f, 0)), lo3 = a, hi3 = a;
+    for (int k = 1; k < 3; ++k) {
+      const Vector3d x = mesh.vertices.row(mesh.faces(f, k));
+      lo3 = lo3.cwiseMin(x), hi3 = hi3.cwiseMax(x);
+    }
+    const Eigen::Vector3i i0 = ((lo3 - g.origin) / g.h - 2 * Vector3d::Ones()).array().ceil().cast<int>().max(0).matrix();
+    const Eigen::Vector3i i1 = ((hi3 - g.origin) / g.h + 2 * Vector3d::Ones()).array().floor().cast<int>().matrix();
+    for (int i = i0.x(); i <= std::min(i1.x(), g.nx - 1); ++i)
+      for (int j = i0.y(); j <= std::min(i1.y(), g.ny - 1); ++j)
+        for (int k = i0.z(); k <= std::min(i1.z(), g.nz - 1); ++k) near[size_t(g.id(i, j, k))] = 1;
+  }
+  std::vector<int> band_ids;
+  for (size_t v = 0; v < total; ++v)
+    if (near[v]) band_ids.push_back(int(v));
+  const float inf = 1e30f;
+  g.sd.assign(total, inf);
   std::vector<Vector3d> closest(total);
-  const double band = 0.5 * std::sqrt(3.0) * g.h;
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, total), [&](const tbb::blocked_range<size_t>& r) {
-    for (size_t v = r.begin(); v != r.end(); ++v) {
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, band_ids.size()), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t t = r.begin(); t != r.end(); ++t) {
+      const size_t v = size_t(band_ids[t]);
       const auto q = gt.query(g.centre(int(v)));
       g.sd[v] = float(q.signed_distance);
       closest[v] = q.closest_point;
     }
   });
+  std::vector<char> outside(total, 0);  // far and connected to the border
+  std::vector<int> stack;
+  for (int i = 0; i < g.nx; ++i)
+    for (int j = 0; j < g.ny; ++j)
+      for (int k = 0; k < g.nz; ++k)
+        if ((i == 0 || j == 0 || k == 0 || i == g.nx - 1 || j == g.ny - 1 || k == g.nz - 1) && !near[size_t(g.id(i, j, k))] &&
+            !outside[size_t(g.id(i, j, k))])
+          outside[size_t(g.id(i, j, k))] = 1, stack.push_back(g.id(i, j, k));
+  while (!stack.empty()) {
+    const int v = stack.back();
+    stack.pop_back();
+    const int k = v % g.nz, j = (v / g.nz) % g.ny, i = v / (g.nz * g.ny);
+    const int nb[6][3] = {{i - 1, j, k}, {i + 1, j, k}, {i, j - 1, k}, {i, j + 1, k}, {i, j, k - 1}, {i, j, k + 1}};
+    for (const auto& q : nb) {
+      if (q[0] < 0 || q[1] < 0 || q[2] < 0 || q[0] >= g.nx || q[1] >= g.ny || q[2] >= g.nz) continue;
+      const int w = g.id(q[0], q[1], q[2]);
+      if (!near[size_t(w)] && !outside[size_t(w)]) outside[size_t(w)] = 1, stack.push_back(w);
+    }
+  }
+  {  // chamfer transform of |sd| from the band (26 neighbours, weights h |offset|), forward then backward
+    std::vector<float> m(total);
+    for (size_t v = 0; v < total; ++v) m[v] = near[v] ? std::abs(g.sd[v]) : inf;
+    auto relax = [&](int i, int j, int k, int sign) {
+      const size_t v = size_t(g.id(i, j, k));
+      if (near[v]) return;
+      float best = m[v];
+      for (int a = -1; a <= 1; ++a)
+        for (int b = -1; b <= 1; ++b)
+          for (int c = -1; c <= 1; ++c) {
+            const int order = a != 0 ? a : (b != 0 ? b : c);  // neighbours already swept
+            if (order != -sign) continue;
+            const int ii = i + a, jj = j + b, kk = k + c;
+            if (ii < 0 || jj < 0 || kk < 0 || ii >= g.nx || jj >= g.ny || kk >= g.nz) continue;
+            best = std::min(best, m[size_t(g.id(ii, jj, kk))] + float(g.h * std::sqrt(double(a * a + b * b + c * c))));
+          }
+      m[v] = best;
+    };
+    for (int i = 0; i < g.nx; ++i)
+      for (int j = 0; j < g.ny; ++j)
+        for (int k = 0; k < g.nz; ++k) relax(i, j, k, +1);
+    for (int i = g.nx - 1; i >= 0; --i)
+      for (int j = g.ny - 1; j >= 0; --j)
+        for (int k = g.nz - 1; k >= 0; --k) relax(i, j, k, -1);
+    for (size_t v = 0; v < total; ++v)
+      if (!near[v]) g.sd[v] = outside[v] ? m[v] : -m[v];
+  }
+  const double band = 0.5 * std::sqrt(3.0) * g.h;
   g.sample_of.assign(total, -1);
   for (size_t v = 0; v < total; ++v) {
     if (!(g.sd[v] < band)) continue;
@@ -201,13 +277,6 @@ Voxels voxelise(const TriangleMesh& mesh, const datasets::GroundTruthSurface& gt
       g.samples.push_back(closest[v]);
     }
   }
-  for (int a = -1; a <= 1; ++a)
-    for (int b = -1; b <= 1; ++b)
-      for (int c = -1; c <= 1; ++c) {
-        if (a == 0 && b == 0 && c == 0) continue;
-        g.offsets26.push_back((a * g.ny + b) * g.nz + c);
-        if (std::abs(a) + std::abs(b) + std::abs(c) == 1) g.offsets6.push_back((a * g.ny + b) * g.nz + c);
-      }
   return g;
 }
 
