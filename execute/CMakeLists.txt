@@ -17,6 +17,8 @@ add_library(pong_execute
   mjcf.cpp              # MJCF generated from a RobotModel + URDF inertials, object pieces, table
   simulation.cpp        # the shaky pickup in MuJoCo and the FRoGGeR success test
   render.cpp            # offscreen frames (OSMesa) of a simulated pick
+  trajectory.cpp        # pick trajectory: OMPL RRTConnect + FCL validity, trapezoidal time parameterisation, checks
+  trajectory_export.cpp # trajectory.csv / trajectory.json (ROS JointTrajectory + Allegro joint_cmd)
   execute_stage.cpp     # the driver's entry point (run dir in, execute/ out) and `pong execute simulate`
 )
 target_include_directories(pong_execute PUBLIC ${PONG_SOURCE_ROOT})

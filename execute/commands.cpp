@@ -80,12 +80,59 @@ void add_simulate(CLI::App& group) {
   });
 }
 
+struct TrajArgs {
+  std::string grasps, pieces, out;
+  int rank = 0;
+  double rate = 100, hand_rate = 100, velocity_scale = 0.4, lift = 0.2, backoff = 0.1, planning_time = 5;
+  uint64_t seed = 1;
+};
+
+void add_trajectory(CLI::App& group) {
+  auto a = std::make_shared<TrajArgs>();
+  auto* c = group.add_subcommand(
+      "trajectory",
+      "Plan the pick of an arm_hand grasp (home -> pre-grasp -> approach -> close -> squeeze -> lift; OMPL RRTConnect "
+      "with FCL distances, trapezoidal time parameterisation), check it independently and write "
+      "<out>/trajectory.csv and trajectory.json (ROS JointTrajectory + Allegro joint_cmd stream)");
+  c->add_option("--grasps", a->grasps, "grasps.json (format pong.grasps v1, mode arm_hand)")->required();
+  c->add_option("--rank", a->rank, "rank of the grasp")->capture_default_str();
+  c->add_option("--pieces", a->pieces, "convex pieces folder (default: the grasp file's object.hulls)");
+  c->add_option("--out", a->out, "output folder")->required();
+  c->add_option("--rate", a->rate, "arm trajectory samples per second")->capture_default_str();
+  c->add_option("--hand-rate", a->hand_rate, "Allegro joint_cmd stream rate (Hz)")->capture_default_str();
+  c->add_option("--velocity-scale", a->velocity_scale, "fraction of the URDF velocity limits")->capture_default_str();
+  c->add_option("--lift", a->lift, "lift height (m)")->capture_default_str();
+  c->add_option("--backoff", a->backoff, "pre-grasp back-off along the approach (m)")->capture_default_str();
+  c->add_option("--planning-time", a->planning_time, "RRTConnect budget (s)")->capture_default_str();
+  c->add_option("--seed", a->seed, "OMPL seed")->capture_default_str();
+  c->callback([a] {
+    TrajectoryRequest rq;
+    rq.grasps = a->grasps;
+    rq.rank = a->rank;
+    rq.pieces = a->pieces;
+    rq.hand_rate_hz = a->hand_rate;
+    rq.options.rate_hz = a->rate;
+    rq.options.velocity_scale = a->velocity_scale;
+    rq.options.lift_m = a->lift;
+    rq.options.backoff_m = a->backoff;
+    rq.options.planning_time_s = a->planning_time;
+    rq.options.seed = a->seed;
+    const Json j = plan_trajectory_file(rq, a->out);
+    std::printf("trajectory: %.2f s, %zu samples, planned in %.2f s, check %s -> %s/trajectory.csv, trajectory.json\n",
+                j["duration_s"].get<double>(), j["samples"].get<size_t>(), j["planning_s"].get<double>(),
+                j["check"]["ok"].get<bool>() ? "ok" : "FAILED", a->out.c_str());
+    if (!j["check"]["ok"].get<bool>())
+      throw NumericalError("trajectory check failed: " + j["check"]["violations"][0].get<std::string>());
+  });
+}
+
 }  // namespace
 
 void add_commands(CLI::App& app) {
   auto* group = app.add_subcommand("execute", "Execute a grasp: MuJoCo pickup simulation, pick trajectory and export");
   group->require_subcommand(1);
   add_simulate(*group);
+  add_trajectory(*group);
 }
 
 }  // namespace pong::execute

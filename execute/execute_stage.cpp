@@ -7,6 +7,8 @@
 #include "datasets/core/error.h"
 #include "datasets/core/files.h"
 #include "datasets/object.h"
+#include "execute/squeeze.h"
+#include "execute/trajectory_export.h"
 
 namespace pong::execute {
 namespace {
@@ -104,6 +106,28 @@ Json simulate_grasp_file(const SimulateRequest& rq, const fs::path& out_dir, Pic
 
 namespace pong::execute {
 
+Json plan_trajectory_file(const TrajectoryRequest& rq, const fs::path& out_dir) {
+  require_file(rq.grasps, "grasp file");
+  const GraspsFile file = read_grasps_file(rq.grasps);
+  if (file.mode != grasp::RobotMode::ArmHand)
+    throw InputError(rq.grasps.string() + ": robot.mode: the pick trajectory needs an arm_hand grasp (this file is free_hand)");
+  const GraspRecord& g = grasp_by_rank(file, rq.rank);
+  fs::path pieces_dir = rq.pieces;
+  if (pieces_dir.empty()) {
+    if (!file.hulls) throw InputError(rq.grasps.string() + ": object.hulls: null and no pieces folder given (--pieces)");
+    pieces_dir = *file.hulls;
+  }
+  const std::vector<TriangleMesh> pieces = load_convex_pieces(pieces_dir);
+  const grasp::RobotModel model = load_grasp_robot(file);
+  const SqueezeTargets sq = squeeze_targets(model, g.q, g.contacts, file.T_world_object, rq.squeeze_depth_m);
+  const PickTrajectory t = plan_pick(model, g.q, sq.ik.q, pieces, file.T_world_object, rq.options);
+  const TrajectoryCheck c = check_trajectory(model, t, pieces, file.T_world_object, rq.options);
+  fs::create_directories(out_dir);
+  write_trajectory(out_dir, model, t, rq.options, rq.hand_rate_hz, c);
+  return {{"duration_s", t.duration_s}, {"planning_s", t.planning_s}, {"samples", t.samples.size()},
+          {"lift_line_deviation_m", t.lift_line_deviation_m}, {"check", c.to_json()}};
+}
+
 Json run_execute_stage(const fs::path& run_dir, const Json& config) {
   if (!config.is_object()) throw InputError("config: execute: expected an object");
   static const std::vector<std::string> known = {"grasps", "pieces", "pieces_source", "object", "mass_kg", "density_kg_m3",
@@ -167,6 +191,19 @@ Json run_execute_stage(const fs::path& run_dir, const Json& config) {
                   {"realtime_factor", wall_s > 0 ? sim_s / wall_s : 0.0}};
   write_json_atomic(stage.path() / "sim.json", {{"format", "pong.sim_summary"}, {"version", 1}, {"grasps", rq.grasps.string()},
                                                 {"pieces", rq.pieces.string()}, {"runs", runs}, {"figures", figures}});
+  if (config.value("trajectory", true)) {
+    if (file.mode == grasp::RobotMode::ArmHand) {
+      TrajectoryRequest tr;
+      tr.grasps = rq.grasps;
+      tr.rank = ranks.front();
+      tr.pieces = rq.pieces;
+      const Json tj = plan_trajectory_file(tr, stage.path());
+      figures["trajectory_duration_s"] = tj["duration_s"];
+      figures["trajectory_check_ok"] = tj["check"]["ok"];
+    } else {
+      figures["trajectory"] = "skipped: free_hand grasps have no arm configuration";
+    }
+  }
   stage.commit();
   return figures;
 }

@@ -19,6 +19,7 @@
 
 #include "datasets/core/json_io.h"
 #include "execute/simulation.h"
+#include "execute/trajectory.h"
 
 namespace pong::execute {
 
@@ -40,6 +41,18 @@ struct SimulateRequest {
 // Runs one simulated pick and writes sim.json (+ model.xml, frames/) into out_dir; returns sim.json's content.
 // Errors: IoError for missing files, InputError for bad grasp files / options (one line naming the field).
 Json simulate_grasp_file(const SimulateRequest& request, const fs::path& out_dir, PickupResult* result = nullptr);
+
+// Plans, checks and exports the pick trajectory of an arm_hand grasp into out_dir (trajectory.csv / .json);
+// returns the check. Throws InputError for a free_hand grasp file, NumericalError when planning fails.
+struct TrajectoryRequest {
+  fs::path grasps;
+  int rank = 0;
+  fs::path pieces;                 // empty = the grasp file's object.hulls
+  double squeeze_depth_m = 0.01;
+  double hand_rate_hz = 100;
+  TrajectoryOptions options;
+};
+Json plan_trajectory_file(const TrajectoryRequest& request, const fs::path& out_dir);
 
 // The driver's stage: reads run_dir/grasp/grasps.json and run_dir/surface/hulls (or config "pieces": a
 // ground-truth decomposition, then pieces_source "ground_truth"), simulates the top `grasps` feasible grasps
