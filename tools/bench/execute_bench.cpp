@@ -1,6 +1,7 @@
 // Simulation speed of the execute stage: simulated seconds per wall second (target >= 5x real time on one
 // core for the hand + a 16-piece object), and planning time of the pick trajectory. Prints JSON.
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -30,16 +31,23 @@ int main(int argc, char** argv) {
       PickupOptions o;
       o.perturb = perturb;
       o.stop_on_failure = false;  // always the full 3 s
-      double best = 0, sim = 0;
+      // Wall-clock and CPU-time ratios: on a loaded shared machine the CPU-time one is the per-core speed.
+      double best = 0, best_cpu = 0, sim = 0;
       bool success = false;
       for (int r = 0; r < repeats; ++r) {
+        timespec c0, c1;
+        clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c0);
         const PickupResult res = simulate_pickup(p.scene, o);
+        clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c1);
+        const double cpu = (c1.tv_sec - c0.tv_sec) + 1e-9 * (c1.tv_nsec - c0.tv_nsec);
         best = std::max(best, res.simulated_s / res.wall_s);
+        best_cpu = std::max(best_cpu, res.simulated_s / cpu);
         sim = res.simulated_s;
         success = res.success;
       }
       out["cases"].push_back({{"object", "sphere r=3.5 cm"}, {"pieces", pieces}, {"perturbed", perturb},
-                              {"simulated_s", sim}, {"success", success}, {"best_realtime_factor", best}});
+                              {"simulated_s", sim}, {"success", success}, {"best_realtime_factor_wall", best},
+                              {"best_realtime_factor_cpu", best_cpu}});
     }
   }
   fs::remove_all(dir);
