@@ -233,7 +233,18 @@ SynthesisResult synthesize(GraspProblem& problem, const surface::ImplicitSurface
         continue;
       }
       cand.q_initial = guess.q;
-      const SolveResult s = solve_slsqp(problem, guess.q, o.solver);
+      Eigen::VectorXd start = guess.q;
+      const Objective objective = problem.options().objective;
+      cand.warm_started = false;
+      if (o.min_weight_warm_start && objective != Objective::MinWeight && problem.evaluate(start, false).objective <= 0) {
+        problem.set_objective(Objective::MinWeight);
+        const SolveResult w = solve_slsqp(problem, start, o.solver);
+        problem.set_objective(objective);
+        cand.solver_evaluations += w.evaluations;
+        cand.warm_started = true;
+        start = w.q;
+      }
+      const SolveResult s = solve_slsqp(problem, start, o.solver);
       cand.q = s.q;
       cand.solver_status = s.status;
       cand.solver_evaluations += s.evaluations;

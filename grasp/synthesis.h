@@ -38,6 +38,11 @@ struct SynthesisOptions {
   uint64_t seed = 0;
   SolverOptions solver;
   InitialGuessOptions guess;
+  // PONG and Ferrari-Canny are 0, with a zero gradient, wherever the grasp is not force closure, so
+  // from such a start SLSQP sees a flat objective and stops (ftol) before (13c) holds. Then a first
+  // solve maximises lbar* (FRoGGeR's objective, informative everywhere) under the same constraints,
+  // and the requested objective is maximised from its result.
+  bool min_weight_warm_start = true;
   bool quiet = false;    // progress on stderr
   void check() const;
 };
@@ -64,6 +69,7 @@ struct GraspCandidate {
   Evaluation evaluation;   // at q (no gradients)
   ConstraintCheck check;
   std::string solver_status;  // NLopt's result, "time limit", or why no start was found
+  bool warm_started = false;  // a min-weight solve ran first (SynthesisOptions::min_weight_warm_start)
   int solver_evaluations = 0;
   double solve_seconds = 0;   // all attempts of this grasp, incl. sampling
 };

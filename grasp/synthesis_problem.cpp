@@ -77,6 +77,11 @@ GraspProblem::GraspProblem(const RobotModel& robot, const surface::ImplicitSurfa
                                            report_.self.size());
 }
 
+void GraspProblem::set_objective(Objective objective) {
+  options_.objective = objective;
+  cached_ = false;
+}
+
 const Evaluation& GraspProblem::evaluate(const Eigen::VectorXd& q, bool gradients) {
   if (q.size() != dof()) throw InputError("q: expected " + std::to_string(dof()) + " values, got " + std::to_string(q.size()));
   if (cached_ && eval_.q == q && (eval_.has_gradients || !gradients)) return eval_;

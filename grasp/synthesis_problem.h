@@ -94,6 +94,8 @@ class GraspProblem {
   int num_inequalities() const { return num_inequalities_; }
   int num_equalities() const { return robot_.num_fingertips(); }
   const ProblemOptions& options() const { return options_; }
+  // Switches the objective (13a) and drops the cached evaluation (the constraints are unchanged).
+  void set_objective(Objective objective);
   const RobotModel& robot() const { return robot_; }
   const Eigen::Isometry3d& T_world_object() const { return T_world_object_; }
 

@@ -56,24 +56,10 @@ std::vector<TriangleMesh> read_hulls(const fs::path& dir) {
 
 std::vector<TriangleMesh> decompose(const TriangleMesh& mesh, const JsonReader& cfg, Json& how) {
   const int n = static_cast<int>(cfg.has("pieces") ? cfg.at("pieces").integer() : 16);
+  if (n < 1) cfg.at("pieces").fail("must be >= 1");
   const std::string method = cfg.string_or("decomposition", "ours");
-  std::vector<surface::ConvexPiece> pieces;
-  double seconds = 0;
-  if (method == "ours") {
-    surface::ConcavityOptions o;
-    o.max_pieces = n;
-    pieces = surface::decompose_concavity(mesh, o, &seconds);
-  } else if (method == "hacd") {
-    surface::DecompositionOptions o;
-    o.max_pieces = n;
-    pieces = surface::decompose_hacd(datasets::decimate_mesh(mesh, 4000), o, &seconds);
-  } else {
-    cfg.at("decomposition").fail("expected ours or hacd, got '" + method + "'");
-  }
-  how = {{"method", method}, {"max_pieces", n}, {"pieces", pieces.size()}, {"seconds", seconds}};
-  std::vector<TriangleMesh> out;
-  for (auto& p : pieces) out.push_back(std::move(p.mesh));
-  return out;
+  if (method != "ours" && method != "hacd") cfg.at("decomposition").fail("expected ours or hacd, got '" + method + "'");
+  return collision_pieces(mesh, n, method, method == "hacd" ? 4000 : 20000, &how);
 }
 
 StageInput load_input(const std::string& input, const JsonReader& cfg) {
@@ -97,9 +83,7 @@ StageInput load_input(const std::string& input, const JsonReader& cfg) {
     in.surface = surface::load_surface(input);
     in.mesh = object.mesh;
   }
-  // Collision pieces computed here from a coarser copy (the pieces bound the mesh, not the reverse).
-  const TriangleMesh coarse = in.mesh.num_faces() > 20000 ? datasets::decimate_mesh(in.mesh, 20000) : in.mesh;
-  in.pieces = decompose(coarse, cfg, in.decomposition);
+  in.pieces = decompose(in.mesh, cfg, in.decomposition);
   return in;
 }
 
@@ -159,6 +143,39 @@ void write_preview(const TriangleMesh& scene, const Eigen::Vector3d& target, con
 }
 
 }  // namespace
+
+std::vector<TriangleMesh> collision_pieces(const TriangleMesh& mesh, int max_pieces, const std::string& method,
+                                           int64_t max_faces, Json* how) {
+  std::string why;
+  for (int64_t faces = max_faces;; faces *= 2) {
+    const bool full = faces >= mesh.num_faces();
+    const TriangleMesh coarse = full ? mesh : datasets::decimate_mesh(mesh, faces);
+    std::vector<surface::ConvexPiece> pieces;
+    double seconds = 0;
+    try {
+      if (method == "hacd") {
+        surface::DecompositionOptions o;
+        o.max_pieces = max_pieces;
+        pieces = surface::decompose_hacd(coarse, o, &seconds);
+      } else {
+        surface::ConcavityOptions o;
+        o.max_pieces = max_pieces;
+        pieces = surface::decompose_concavity(coarse, o, &seconds);
+      }
+    } catch (const InputError& e) {
+      // A decimated copy that is no longer closed / manifold: try a finer one.
+      if (full) throw;
+      why = e.what();
+      continue;
+    }
+    if (how)
+      *how = {{"method", method}, {"max_pieces", max_pieces}, {"pieces", pieces.size()}, {"seconds", seconds},
+              {"input_faces", coarse.num_faces()}, {"retried_because", why}};
+    std::vector<TriangleMesh> out;
+    for (auto& p : pieces) out.push_back(std::move(p.mesh));
+    return out;
+  }
+}
 
 Json run_grasp_stage(const std::string& input, const fs::path& out_dir, const Json& config_json) {
   const JsonReader cfg(config_json, "grasp config", "grasp");

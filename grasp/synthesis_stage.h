@@ -31,10 +31,21 @@
 #include <string>
 
 #include "datasets/core/json_io.h"
+#include "datasets/core/mesh.h"
+
+#include <vector>
 
 namespace pong::grasp {
 
 namespace fs = std::filesystem;
+
+// Convex pieces for collision checking from an object mesh: our concavity-driven decomposition
+// (surface/concavity_decomposition.h, or HACD) of a copy decimated to `max_faces` (the pieces bound the
+// mesh, they need not follow every facet); when decimation breaks the mesh's manifoldness the next,
+// finer copy is tried, and finally the full mesh.
+std::vector<TriangleMesh> collision_pieces(const TriangleMesh& mesh, int max_pieces = 16,
+                                           const std::string& method = "ours", int64_t max_faces = 20000,
+                                           Json* how = nullptr);
 
 // Runs the stage; returns the summary figures (grasps, feasible, best L_fc, seconds per feasible
 // grasp, ...). Throws InputError / IoError naming the input or config field at fault. "No feasible

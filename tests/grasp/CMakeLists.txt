@@ -23,3 +23,6 @@ endif()
 # Grasp synthesis on analytic objects (SLSQP, independent constraint check, determinism).
 pong_add_test(grasp_synthesis_test SOURCES synthesis_test.cpp ${PROJECT_SOURCE_DIR}/tests/capture/test_meshes.cpp
   LIBS pong_synthesis)
+if(TARGET pong)
+  add_dependencies(grasp_synthesis_test pong)  # the command test runs the binary
+endif()

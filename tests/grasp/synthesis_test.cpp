@@ -5,8 +5,15 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "datasets/core/json_io.h"
+#include "grasp/synthesis_stage.h"
 
 #include "datasets/core/error.h"
+#include <unistd.h>
 #include "tests/capture/test_meshes.h"
 
 namespace pong::grasp {
@@ -43,7 +50,173 @@ TEST(Synthesis, FindsFeasibleGraspsOnASphere) {
                  g.solver_evaluations);
     for (const auto& v : g.check.violations) std::fprintf(stderr, "   %s\n", v.c_str());
   }
-  EXPECT_GE(r.feasible, 1);
+  EXPECT_GE(r.feasible, 3);
+  // Every grasp reported feasible passes the independent check, which is re-run here from scratch.
+  for (const GraspCandidate& g : r.grasps) {
+    if (!g.feasible) continue;
+    GraspProblem fresh(robot, scene.surface, world, scene.T_world_object, po);
+    const ConstraintCheck c = check_constraints(fresh, g.q, so.solver);
+    EXPECT_TRUE(c.feasible);
+    EXPECT_LE(c.surface_m, so.solver.accept_surface_m);
+    EXPECT_GE(c.lbar_star, po.lbar_min - so.solver.lbar_tol);
+    EXPECT_GT(g.evaluation.L_fc, 0.05);  // a ball is easy: the bound is well above zero
+  }
+  // Ranked: feasible first, by objective.
+  for (size_t i = 1; i < r.grasps.size(); ++i)
+    if (r.grasps[i].feasible) EXPECT_GE(r.grasps[i - 1].evaluation.objective, r.grasps[i].evaluation.objective);
+}
+
+TEST(Synthesis, ProblemGradientsMatchFiniteDifferences) {
+  SphereScene scene;
+  const RobotModel robot = load_robot(RobotMode::FreeHand);
+  RobotModel hand = robot;
+  hand.set_nominal_palm_pose(scene.T_world_object);
+  CollisionWorld world(hand);
+  world.set_object({scene.mesh}, scene.T_world_object);
+  world.set_default_table();
+  GraspProblem problem(hand, scene.surface, world, scene.T_world_object, ProblemOptions{});
+  Kinematics kin(hand);
+  Rng rng(7);
+  const InitialGuess guess = sample_initial_guess(hand, kin, scene.surface, object_box(scene.mesh), scene.T_world_object, {}, rng);
+  ASSERT_TRUE(guess.ok) << guess.reason;
+  // Solve a little so the grasp is force closure (L_fc > 0 and differentiable), then differentiate.
+  SolverOptions so;
+  so.max_evaluations = 60;
+  const Eigen::VectorXd q = solve_slsqp(problem, guess.q, so).q;
+  const Evaluation e = problem.evaluate(q, true);
+  ASSERT_GT(e.L_fc, 0.0);
+  ASSERT_TRUE(e.objective_gradient_valid) << e.objective_note;
+  const double h = 1e-6;
+  for (int j = 0; j < problem.dof(); ++j) {
+    Eigen::VectorXd qp = q, qm = q;
+    qp[j] += h;
+    qm[j] -= h;
+    const Evaluation ep = problem.evaluate(qp, false);
+    const Evaluation em = problem.evaluate(qm, false);
+    const double fd = (ep.objective - em.objective) / (2 * h);
+    EXPECT_NEAR(e.objective_gradient[j], fd, 1e-4 * std::max(1.0, std::abs(fd))) << "dL_fc/dq_" << j;
+    for (int i = 0; i < e.equality.size(); ++i) {
+      const double fe = (ep.equality[i] - em.equality[i]) / (2 * h);
+      EXPECT_NEAR(e.equality_jacobian(i, j), fe, 1e-6 * std::max(1.0, std::abs(fe))) << "ds(x_" << i << ")/dq_" << j;
+    }
+    const double fl = (ep.inequality[0] - em.inequality[0]) / (2 * h);
+    EXPECT_NEAR(e.inequality_jacobian(0, j), fl, 1e-4 * std::max(1.0, std::abs(fl))) << "d(0.3 - lbar*)/dq_" << j;
+  }
+}
+
+TEST(Synthesis, IsDeterministicForASeed) {
+  SphereScene scene;
+  const RobotModel robot = load_robot(RobotMode::ArmHand);
+  CollisionWorld world(robot);
+  world.set_object({scene.mesh}, scene.T_world_object);
+  world.set_default_table();
+  SynthesisOptions so;
+  so.grasps = 2;
+  so.quiet = true;
+  so.solver.time_limit_s = 60;  // the wall-clock limit is the one non-deterministic stop: keep it out of reach
+  Eigen::MatrixXd qs[2];
+  for (int run = 0; run < 2; ++run) {
+    GraspProblem problem(robot, scene.surface, world, scene.T_world_object, ProblemOptions{});
+    const SynthesisResult r = synthesize(problem, scene.surface, object_box(scene.mesh), so);
+    qs[run].resize(robot.dof(), 2);
+    for (int g = 0; g < 2; ++g) qs[run].col(g) = r.grasps[g].q;
+  }
+  EXPECT_EQ(qs[0], qs[1]);
+}
+
+TEST(Synthesis, UnreachableObjectGivesNoFeasibleGraspWithAReason) {
+  SphereScene scene;
+  scene.T_world_object = Eigen::Isometry3d(Eigen::Translation3d(2.5, 0.0, 0.0));  // beyond the arm's reach
+  const RobotModel robot = load_robot(RobotMode::ArmHand);
+  CollisionWorld world(robot);
+  world.set_object({scene.mesh}, scene.T_world_object);
+  GraspProblem problem(robot, scene.surface, world, scene.T_world_object, ProblemOptions{});
+  SynthesisOptions so;
+  so.grasps = 1;
+  so.quiet = true;
+  so.guess.max_tries = 3;
+  const SynthesisResult r = synthesize(problem, scene.surface, object_box(scene.mesh), so);
+  ASSERT_EQ(r.grasps.size(), 1u);
+  EXPECT_FALSE(r.grasps[0].feasible);
+  EXPECT_NE(r.grasps[0].solver_status.find("cannot reach"), std::string::npos) << r.grasps[0].solver_status;
+}
+
+TEST(Synthesis, IndependentCheckRejectsAConfigurationOffTheSurface) {
+  SphereScene scene;
+  const RobotModel robot = load_robot(RobotMode::ArmHand);
+  CollisionWorld world(robot);
+  world.set_object({scene.mesh}, scene.T_world_object);
+  GraspProblem problem(robot, scene.surface, world, scene.T_world_object, ProblemOptions{});
+  const ConstraintCheck c = check_constraints(problem, robot.home(), SolverOptions{});
+  EXPECT_FALSE(c.feasible);
+  EXPECT_FALSE(c.violations.empty());
+}
+
+TEST(Synthesis, BadOptionsAreNamed) {
+  EXPECT_THROW(parse_objective("max_fun"), InputError);
+  SynthesisOptions so;
+  so.grasps = 0;
+  EXPECT_THROW(so.check(), InputError);
+  ProblemOptions po;
+  po.lbar_min = 1.5;
+  EXPECT_THROW(po.check(), InputError);
+}
+
+namespace fs = std::filesystem;
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("pong_synthesis_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  return p;
+}
+
+TEST(GraspStage, WritesRankedGraspsSceneAndPreviewForABuiltinObject) {
+  const fs::path out = temp_dir("stage");
+  const Json summary = run_grasp_stage("sphere", out, Json{{"grasps", 2}, {"mode", "free_hand"}, {"quiet", true}});
+  EXPECT_GE(summary["feasible"].get<int>(), 1);
+  const JsonReader doc = JsonReader::from_file(out / "grasps.json");
+  EXPECT_EQ(doc.at("format").string(), "pong.grasps");
+  EXPECT_EQ(doc.at("robot").at("joint_names").items().size(), 16u);
+  const auto grasps = doc.at("grasps").items();
+  ASSERT_EQ(grasps.size(), 2u);
+  EXPECT_TRUE(grasps[0].at("feasible").boolean());
+  EXPECT_EQ(grasps[0].at("q").vector().size(), 22);
+  EXPECT_EQ(grasps[0].at("contacts").items().size(), 4u);
+  EXPECT_TRUE(grasps[0].at("violations").at("feasible").boolean());
+  EXPECT_TRUE(fs::exists(out / "scene.ply"));
+  EXPECT_TRUE(fs::exists(out / "preview.png"));
+  EXPECT_TRUE(fs::exists(out / "hulls" / "decomposition.json"));
+  fs::remove_all(out);
+}
+
+TEST(GraspStage, BadConfigNamesTheFieldAndWritesNothing) {
+  const fs::path out = temp_dir("bad");
+  auto message = [&](const Json& cfg) {
+    try {
+      run_grasp_stage("sphere", out, cfg);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message(Json{{"grasp_count", 3}}).find("grasp_count"), std::string::npos);
+  EXPECT_NE(message(Json{{"objective", "fun"}}).find("objective"), std::string::npos);
+  EXPECT_NE(message(Json{{"mode", "two_hands"}}).find("mode"), std::string::npos);
+  EXPECT_NE(message(Json{{"grasps", 0}}).find("grasps"), std::string::npos);
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(GraspStage, CommandFailsWithOneLineForAMissingInput) {
+  const fs::path out = temp_dir("cmd");
+  const std::string cmd = std::string(PONG_BINARY) + " grasp synthesize /nonexistent/surface --out " + out.string() +
+                          " > " + out.string() + ".log 2>&1";
+  const int rc = std::system(cmd.c_str());
+  EXPECT_NE(rc, 0);
+  std::ifstream log(out.string() + ".log");
+  std::string all((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+  EXPECT_NE(all.find("/nonexistent/surface"), std::string::npos) << all;
+  EXPECT_FALSE(fs::exists(out));
+  fs::remove(out.string() + ".log");
 }
 
 }  // namespace

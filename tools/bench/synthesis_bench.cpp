@@ -1,0 +1,166 @@
+// pong_bench_synthesis: grasp synthesis on the dataset objects with ground-truth surfaces (issue 6's
+// targets): median time per feasible grasp, the share of (object, start) pairs feasible within the
+// resamples, and the curvature at the contacts of PONG versus min-weight grasps on the same starts.
+//
+//   pong_bench_synthesis [--objects camera,teacup,...] [--starts 8] [--mode arm_hand|free_hand]
+//                        [--objectives pong,min_weight] [--seed 0] [--out synthesis.json]
+// Prints one JSON document (per object and objective: feasible/starts, median and all per-grasp
+// seconds, L_fc, lbar*, mean |mean curvature| and max |kappa| at the contacts) and a summary table.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "datasets/core/json_io.h"
+#include "datasets/mesher.h"
+#include "datasets/object.h"
+#include "grasp/synthesis.h"
+#include "grasp/synthesis_stage.h"
+#include "surface/extract.h"
+
+using namespace pong;
+
+namespace {
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  size_t a = 0;
+  while (a <= s.size()) {
+    const size_t b = s.find(',', a);
+    out.push_back(s.substr(a, b == std::string::npos ? std::string::npos : b - a));
+    if (b == std::string::npos) break;
+    a = b + 1;
+  }
+  return out;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return -1;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> objects = {"camera", "teacup", "rubiks_cube", "tape_dispenser", "teddy_bear"};
+  std::vector<std::string> objectives = {"pong", "min_weight"};
+  int starts = 8;
+  uint64_t seed = 0;
+  std::string mode = "arm_hand", out;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "pong_bench_synthesis: %s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--objects") objects = split(next());
+    else if (a == "--objectives") objectives = split(next());
+    else if (a == "--starts") starts = std::stoi(next());
+    else if (a == "--seed") seed = std::stoull(next());
+    else if (a == "--mode") mode = next();
+    else if (a == "--out") out = next();
+    else {
+      std::fprintf(stderr, "usage: pong_bench_synthesis [--objects a,b] [--starts N] [--mode arm_hand|free_hand] "
+                           "[--objectives pong,min_weight] [--seed S] [--out file.json]\n");
+      return a == "--help" ? 0 : 2;
+    }
+  }
+  try {
+    const grasp::RobotMode rm = mode == "free_hand" ? grasp::RobotMode::FreeHand : grasp::RobotMode::ArmHand;
+    grasp::RobotModel robot = grasp::RobotModel::load(
+        rm == grasp::RobotMode::ArmHand ? grasp::default_urdf() : grasp::default_hand_urdf(),
+        grasp::RobotConfig::from_file(grasp::default_robot_config()), rm);
+    Eigen::Isometry3d T = Eigen::Isometry3d(Eigen::Translation3d(0.5, 0, 0));
+    if (rm == grasp::RobotMode::FreeHand) robot.set_nominal_palm_pose(T);
+    Json results = Json::array();
+    std::vector<double> all_feasible_seconds;
+    int total_starts = 0, total_feasible = 0;
+    std::printf("%-15s %-11s %9s %10s %10s %10s %12s\n", "object", "objective", "feasible", "median s", "mean L_fc",
+                "mean lbar*", "|H| contacts");
+    for (const std::string& name : objects) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const datasets::Object object = datasets::resolve_object(name);
+      const auto surface = surface::load_surface(name);
+      std::vector<TriangleMesh> pieces;
+      try {
+        for (auto& p : grasp::collision_pieces(object.mesh)) pieces.push_back(std::move(p));
+      } catch (const std::exception& e) {
+        std::printf("%-15s decomposition failed: %s\n", name.c_str(), e.what());
+        results.push_back({{"object", name}, {"error", e.what()}});
+        continue;
+      }
+      const double setup_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      grasp::CollisionWorld world(robot);
+      world.set_object(pieces, T);
+      world.set_default_table();
+      const grasp::ObjectBox box = grasp::object_box(object.mesh);
+      for (const std::string& objective : objectives) {
+        grasp::ProblemOptions po;
+        po.objective = grasp::parse_objective(objective);
+        grasp::GraspProblem problem(robot, *surface, world, T, po);
+        grasp::SynthesisOptions so;
+        so.grasps = starts;
+        so.seed = seed;
+        so.quiet = true;
+        const grasp::SynthesisResult r = grasp::synthesize(problem, *surface, box, so);
+        std::vector<double> secs, L, lbar, H, kmax;
+        Json per = Json::array();
+        for (const auto& g : r.grasps) {
+          per.push_back({{"start", g.index}, {"feasible", g.feasible}, {"attempts", g.attempts},
+                         {"seconds", g.solve_seconds}, {"status", g.solver_status}, {"L_fc", g.evaluation.L_fc},
+                         {"lbar_star", g.evaluation.lbar_star}});
+          if (!g.feasible) continue;
+          secs.push_back(g.solve_seconds);
+          L.push_back(g.evaluation.L_fc);
+          lbar.push_back(g.evaluation.lbar_star);
+          for (const auto& c : g.evaluation.contacts) {
+            H.push_back(std::abs(0.5 * (c.kappa1 + c.kappa2)));
+            kmax.push_back(std::max(std::abs(c.kappa1), std::abs(c.kappa2)));
+          }
+        }
+        auto mean = [](const std::vector<double>& v) {
+          double s = 0;
+          for (double x : v) s += x;
+          return v.empty() ? -1.0 : s / v.size();
+        };
+        if (objective == objectives.front()) {
+          total_starts += starts;
+          total_feasible += r.feasible;
+          all_feasible_seconds.insert(all_feasible_seconds.end(), secs.begin(), secs.end());
+        }
+        std::printf("%-15s %-11s %5d/%-3d %10.3f %10.4f %10.3f %12.1f\n", name.c_str(), objective.c_str(), r.feasible,
+                    starts, median(secs), mean(L), mean(lbar), mean(H));
+        std::fflush(stdout);
+        results.push_back({{"object", name}, {"objective", objective}, {"mode", mode}, {"starts", starts},
+                           {"feasible", r.feasible}, {"median_seconds_per_feasible", median(secs)},
+                           {"total_seconds", r.seconds}, {"setup_seconds", setup_s}, {"mean_L_fc", mean(L)},
+                           {"mean_lbar_star", mean(lbar)}, {"mean_abs_mean_curvature_at_contacts", mean(H)},
+                           {"mean_max_abs_kappa_at_contacts", mean(kmax)}, {"pieces", pieces.size()},
+                           {"grasps", per}});
+      }
+    }
+    const Json doc{{"benchmark", "pong_bench_synthesis"},
+                   {"objectives", objectives},
+                   {"seed", seed},
+                   {"summary", {{"starts", total_starts}, {"feasible", total_feasible},
+                                {"feasible_fraction", total_starts ? double(total_feasible) / total_starts : 0.0},
+                                {"median_seconds_per_feasible", median(all_feasible_seconds)}}},
+                   {"results", results}};
+    std::printf("summary (%s): %d/%d starts feasible within %d resamples; median %.3f s per feasible grasp\n",
+                objectives.front().c_str(), total_feasible, total_starts, grasp::SynthesisOptions{}.resamples,
+                median(all_feasible_seconds));
+    if (!out.empty()) write_json_atomic(out, doc);
+    else std::printf("%s\n", doc.dump(2).c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "pong_bench_synthesis: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
