@@ -6,12 +6,20 @@ target_link_libraries(pong_driver PUBLIC pong_capture pong_datasets PRIVATE ${Op
 # The driver runs the stages in-process through their libraries (tools/driver_stages.cpp picks up
 # grasp/synthesis_stage.h and execute/execute_stage.h by __has_include when they exist).
 foreach(stage reconstruct surface grasp execute)
-  if(TARGET pong_${stage})
-    target_link_libraries(pong_driver PUBLIC pong_${stage})
+  # The grasp stage's entry point (grasp/synthesis_stage.h) lives in pong_synthesis.
+  set(lib pong_${stage})
+  if(stage STREQUAL "grasp")
+    set(lib pong_synthesis)
+  endif()
+  if(TARGET ${lib})
+    target_link_libraries(pong_driver PUBLIC ${lib})
     string(TOUPPER ${stage} STAGE)
     target_compile_definitions(pong_driver PRIVATE PONG_DRIVER_LINKS_${STAGE}=1)
   endif()
 endforeach()
+if(TARGET pong_grasp)
+  target_link_libraries(pong_driver PUBLIC pong_grasp)
+endif()
 
 add_executable(pong pong_main.cpp commands.cpp run_command.cpp)
 target_link_libraries(pong PRIVATE pong_datasets_commands pong_capture_commands pong_dataset_commands pong_driver CLI11::CLI11 pong_warnings)

@@ -19,6 +19,10 @@
 #include "reconstruct/memory.h"
 #include "reconstruct/render.h"
 #include "surface/convex_decomposition.h"
+#if __has_include("surface/concavity_decomposition.h")
+#include "surface/concavity_decomposition.h"
+#define PONG_DRIVER_HAS_CONCAVITY 1
+#endif
 #include "surface/extract.h"
 
 // The grasp and execute stages join the table when their entry points are in the tree (the lead's
@@ -285,12 +289,23 @@ struct SurfaceSettings {
   surface::DecompositionOptions pieces;
   int64_t decompose_faces = 0;
   surface::MetricsOptions metrics;
+  std::string method = "hacd";  // "ours" (concavity_decomposition.h) or "hacd", as `pong surface decompose --method`
+  int voxels = 48;
 };
 
 Json surface_defaults_json() {
   surface::ExtractOptions e;
   surface::DecompositionOptions d;
+#ifdef PONG_DRIVER_HAS_CONCAVITY
+  const std::string method = "ours";  // the decompose command's default
+  const int voxels = surface::ConcavityOptions{}.voxels;
+#else
+  const std::string method = "hacd";
+  const int voxels = 48;
+#endif
   return {{"level", "auto"},
+          {"method", method},
+          {"voxels", voxels},
           {"smoothing_m", e.smoothing_m},
           {"faces", e.target_faces},
           {"sigma_model", surface::sigma_model_name(e.sigma.model)},
@@ -300,15 +315,15 @@ Json surface_defaults_json() {
           {"pieces", d.max_pieces},
           {"hull_vertices", d.max_hull_vertices},
           {"concavity", d.hacd_concavity},
-          // HACD runs on a decimated copy of the mesh (its cost grows quickly with the face count;
-          // the surface benchmark times it at 1000 faces); mesh.ply keeps full resolution.
+          // The decomposition runs on a decimated copy of the mesh (HACD's cost grows quickly with the
+          // face count; the surface benchmark times it at 1000 faces); mesh.ply keeps full resolution.
           {"decompose_faces", 3000},
           {"metrics_samples", surface::MetricsOptions{}.volume_samples}};
 }
 
 SurfaceSettings surface_settings(const StageContext& c) {
   const JsonReader s = c.section("surface");
-  refuse_unknown(s, {"level", "smoothing_m", "faces", "sigma_model", "k_curv_m", "sigma0", "decompose", "pieces",
+  refuse_unknown(s, {"level", "method", "voxels", "smoothing_m", "faces", "sigma_model", "k_curv_m", "sigma0", "decompose", "pieces",
                      "hull_vertices", "concavity", "decompose_faces", "metrics_samples"});
   SurfaceSettings r;
   const JsonReader level = s.at("level");
@@ -329,6 +344,14 @@ SurfaceSettings surface_settings(const StageContext& c) {
     s.fail(e.what());
   }
   r.decompose = s.at("decompose").boolean();
+  r.method = s.at("method").string();
+#ifdef PONG_DRIVER_HAS_CONCAVITY
+  if (r.method != "ours" && r.method != "hacd") s.at("method").fail("expected \"ours\" or \"hacd\", got '" + r.method + "'");
+#else
+  if (r.method != "hacd") s.at("method").fail("expected \"hacd\" (the only method in this build), got '" + r.method + "'");
+#endif
+  r.voxels = int(s.at("voxels").integer());
+  if (r.voxels < 8) s.at("voxels").fail("must be at least 8");
   r.pieces.max_pieces = int(s.at("pieces").integer());
   if (r.pieces.max_pieces < 1) s.at("pieces").fail("must be at least 1");
   r.pieces.max_hull_vertices = int(s.at("hull_vertices").integer());
@@ -361,18 +384,33 @@ Json decompose_into(const TriangleMesh& mesh, const SurfaceSettings& s, const fs
   const TriangleMesh input = decomposition_input(mesh, s.decompose_faces, &note);
   const auto t0 = std::chrono::steady_clock::now();
   double hacd_seconds = 0;
-  const auto pieces = surface::decompose_hacd(input, s.pieces, &hacd_seconds);
+  std::vector<surface::ConvexPiece> pieces;
+  Json options = {{"max_pieces", s.pieces.max_pieces}};
+#ifdef PONG_DRIVER_HAS_CONCAVITY
+  if (s.method == "ours") {
+    surface::ConcavityOptions co;
+    co.max_pieces = s.pieces.max_pieces;
+    co.voxels = s.voxels;
+    pieces = surface::decompose_concavity(input, co, &hacd_seconds);
+    options["voxels"] = co.voxels;
+  }
+#endif
+  if (s.method == "hacd") {
+    pieces = surface::decompose_hacd(input, s.pieces, &hacd_seconds);
+    options["max_hull_vertices"] = s.pieces.max_hull_vertices;
+    options["concavity"] = s.pieces.hacd_concavity;
+  }
   // Metrics against the full-resolution mesh: that is the surface the pieces stand for.
   surface::DecompositionMetrics m = surface::decomposition_metrics(mesh, pieces, s.metrics);
   m.seconds = hacd_seconds;
   Json j = m.to_json();
-  j["method"] = "hacd";
+  j["method"] = s.method;
   j["input"] = fs::absolute(out.parent_path() / "mesh.ply").string();
   j["input_triangles"] = mesh.num_faces();
-  j["hacd_input_triangles"] = input.num_faces();
-  j["hacd_input"] = note;
-  j["options"] = {{"max_pieces", s.pieces.max_pieces}, {"max_hull_vertices", s.pieces.max_hull_vertices},
-                  {"concavity", s.pieces.hacd_concavity}};
+  j["decomposition_input_triangles"] = input.num_faces();
+  j["decomposition_input"] = note;
+  j["metrics_against"] = "mesh.ply (full resolution)";
+  j["options"] = options;
   Json files = Json::array();
   StagingDir stage(out);
   for (size_t i = 0; i < pieces.size(); ++i) {
@@ -424,7 +462,8 @@ StageResult run_surface(const StageContext& c) {
     r.figures["pieces"] = d["hulls"].size();
     for (const char* k : {"excess_volume_pct", "missing_volume_pct", "uncovered_pct_of_diagonal", "outside_pct_of_diagonal"})
       if (d.contains(k)) r.figures[k] = d[k];
-    r.figures["hacd_input_triangles"] = d["hacd_input_triangles"];
+    r.figures["decomposition_method"] = d["method"];
+    r.figures["decomposition_input_triangles"] = d["decomposition_input_triangles"];
     r.figures["decompose_seconds"] = secs;
     r.outputs.push_back((out / "hulls").string());
   }

@@ -99,7 +99,7 @@ TEST(Driver, RunsFromAnExternalCaptureWithoutGroundTruth) {
   r = run_pong("run -q --from reconstruct --capture " + (d / "cap").string() +
                " --set reconstruct.resolution=16 --set reconstruct.levels=1 --set 'reconstruct.rays=[4000]'"
                " --set 'reconstruct.solves=[1]' --set 'reconstruct.iterations=[10]' --set reconstruct.orbit_views=1"
-               " --set surface.decompose=false --out " + run.string());
+               " --set surface.decompose=false --to surface --out " + run.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto j = JsonReader::from_file(run / "run.json");
   EXPECT_EQ(j.at("stages").at("capture").at("status").string(), "skipped");

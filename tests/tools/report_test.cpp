@@ -1,6 +1,7 @@
 // The run report in a real browser: a tiny run's report.html is screenshotted by headless Debian
 // chromium and the picture must hold the report's images (many distinct colours), not a blank page.
 #include "tools/report.h"
+#include "tools/driver.h"
 
 #include <gtest/gtest.h>
 
@@ -68,8 +69,14 @@ void check_self_contained(const fs::path& run) {
   // contact sheet, held-out pairs (2 views), orbit, sigma mesh, pieces
   EXPECT_GE(count(html, "src=\"data:image/png;base64,"), 6);
   for (const char* s : {"Run summary", "reconstruct", "heldout_psnr_db", "Held-out mean PSNR", "coloured by &sigma;",
-                        "Convex pieces", "The grasp stage has not run", "The execute stage has not run"})
+                        "Convex pieces"})
     EXPECT_NE(html.find(s), std::string::npos) << s;
+  // Later stages: a placeholder until their outputs exist (the grasp stage runs in builds that have it).
+  EXPECT_EQ(html.find("The grasp stage has not run") != std::string::npos, !fs::exists(run / "grasp" / "grasps.json"));
+  EXPECT_EQ(html.find("The execute stage has not run") != std::string::npos, !fs::is_directory(run / "execute"));
+  if (stage_available("grasp")) {
+    EXPECT_TRUE(fs::exists(run / "grasp" / "grasps.json"));
+  }
 }
 
 void check_fill_ins(const fs::path& dir) {
