@@ -50,7 +50,17 @@ GraspRecord read_grasp(const JsonReader& g, int dof) {
     rec.q[i] = v;
   }
   if (auto l = g.find("L_fc"); l && l->raw().is_number()) rec.L_fc = l->raw().get<double>();
-  if (auto s = g.find("seed"); s && s->raw().is_number_integer()) rec.seed = s->raw().get<uint64_t>();
+  if (auto s = g.find("seed")) {  // a number, or a decimal string (64-bit seeds do not survive JSON doubles)
+    if (s->raw().is_number_unsigned()) {
+      rec.seed = s->raw().get<uint64_t>();
+    } else if (s->raw().is_string()) {
+      try {
+        rec.seed = std::stoull(s->string());
+      } catch (const std::exception&) {
+        s->fail("not a non-negative integer");
+      }
+    }
+  }
   const JsonReader cs = g.at("contacts");
   for (const JsonReader& c : cs.items()) {
     GraspContact gc;

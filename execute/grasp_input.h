@@ -4,12 +4,13 @@
 // grasps.json (the fields read here; others are ignored):
 //   {"format":"pong.grasps","version":1,
 //    "robot":{"urdf":"<path>","config":"<path>","mode":"arm_hand"|"free_hand","joint_names":[...],
-//             "nominal_palm_pose":[[4x4]] (optional, FreeHand only; default identity, see robot_model.h)},
+//             "nominal_palm_pose":[[4x4]] (optional, FreeHand only; when absent, identity or the grasp stage's
+//             translation to the object position, whichever reproduces fingertip_centres_world_m)},
 //    "object":{"source":"<surface spec>","T_world_object":[[4x4 row-major]],"hulls":"<dir>"|null},
 //    "grasps":[{"rank":0,"feasible":true,"q":[...],"L_fc":..,
 //               "contacts":[{"finger":"index","point_m":[x,y,z],"normal":[inward unit]}, ...],
 //               "fingertip_centres_world_m":[[x,y,z] x 4] (optional; checked against FK when present),
-//               "seed":..}]}
+//               "seed": integer or decimal string}]}
 // Frames: contact points and normals in the object frame; T_world_object maps object points into the
 // world frame of the robot mode (ArmHand: fr3_link0; FreeHand: the frame the palm coordinates refer to).
 // Relative robot/hull paths are resolved against the grasp file's folder first, then the working folder.

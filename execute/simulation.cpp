@@ -429,9 +429,25 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
 PreparedGrasp prepare_grasp(const GraspsFile& file, const GraspRecord& g, std::vector<TriangleMesh> pieces,
                             double object_mass_kg, double squeeze_depth_m, std::unique_ptr<grasp::RobotModel>& hand_model) {
   const std::string where = file.path.string() + ": grasps[rank " + std::to_string(g.rank) + "]";
-  const grasp::RobotModel planned = load_grasp_robot(file);
+  grasp::RobotModel planned = load_grasp_robot(file);
   grasp::Kinematics kin(planned);
   kin.update(g.q);
+  // FreeHand files without robot.nominal_palm_pose: the palm coordinates are relative to a nominal pose the
+  // file does not state. Candidates: identity, and the grasp stage's choice (the object position, see
+  // grasp/synthesis_stage.cpp); the one whose FK gives the recorded fingertip centres is used.
+  if (planned.mode() == grasp::RobotMode::FreeHand && !file.nominal_palm_pose && !g.tip_centres_world.empty()) {
+    auto matches = [&]() {
+      kin.update(g.q);
+      for (int f = 0; f < planned.num_fingertips() && f < static_cast<int>(g.tip_centres_world.size()); ++f)
+        if ((kin.fingertip_centre(f) - g.tip_centres_world[f]).norm() > 1e-3) return false;
+      return true;
+    };
+    if (!matches()) {
+      planned.set_nominal_palm_pose(Eigen::Isometry3d(Eigen::Translation3d(file.T_world_object.translation())));
+      if (!matches()) planned.set_nominal_palm_pose(Eigen::Isometry3d::Identity());
+    }
+    kin.update(g.q);
+  }
   const Eigen::Isometry3d palm = kin.palm_pose();
   // Cross-check the recorded fingertip centres (robot or nominal-palm mismatch shows here).
   if (!g.tip_centres_world.empty()) {

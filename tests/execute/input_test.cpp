@@ -130,3 +130,20 @@ TEST(ExecuteInput, BadOptions) {
   const std::string m = error_of<pong::InputError>([] { run_execute_stage("/nonexistent_run", Json{{"bogus", 1}}); });
   EXPECT_NE(m.find("execute.bogus"), std::string::npos) << m;
 }
+
+TEST(ExecuteInput, FreeHandNominalPalmPoseOfTheGraspStageIsRecognised) {
+  // The grasp stage sets the FreeHand nominal palm pose to the object position without writing it: the palm
+  // coordinates t are then relative to that position. The fingertip centres tell which convention holds.
+  const GraspsFile f0 = read_grasps_file(fixture().tg.grasps_json);
+  std::unique_ptr<pong::grasp::RobotModel> h0, h1;
+  const PreparedGrasp p0 = prepare_grasp(f0, f0.grasps[0], load_convex_pieces(fixture().tg.hulls), 0.1, 0.01, h0);
+  Json j = fixture().grasps;
+  const Eigen::Vector3d p(0.3, -0.1, 0.02);
+  for (int k = 0; k < 3; ++k) {
+    j["object"]["T_world_object"][k][3] = j["object"]["T_world_object"][k][3].get<double>() + p[k];
+    j["grasps"][0]["q"][k] = j["grasps"][0]["q"][k].get<double>() - p[k];
+  }
+  const GraspsFile f1 = read_grasps_file(write_variant("nominal", j));
+  const PreparedGrasp p1 = prepare_grasp(f1, f1.grasps[0], load_convex_pieces(fixture().tg.hulls), 0.1, 0.01, h1);
+  EXPECT_LT((p1.scene.palm_world.matrix() - p0.scene.palm_world.matrix()).norm(), 1e-9);
+}
