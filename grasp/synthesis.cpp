@@ -249,7 +249,17 @@ SynthesisResult synthesize(GraspProblem& problem, const surface::ImplicitSurface
       cand.solver_status = s.status;
       cand.solver_evaluations += s.evaluations;
       cand.check = check_constraints(problem, s.q, o.solver);
-      cand.evaluation = problem.evaluate(s.q, false);
+      if (!cand.check.feasible && cand.warm_started) {
+        // The second solve left the feasible set it started from: keep the warm start's grasp (feasible,
+        // with a lower objective) rather than report none.
+        const ConstraintCheck warm = check_constraints(problem, start, o.solver);
+        if (warm.feasible) {
+          cand.q = start;
+          cand.check = warm;
+          cand.solver_status = s.status + " (infeasible; the min-weight warm start's grasp is kept)";
+        }
+      }
+      cand.evaluation = problem.evaluate(cand.q, false);
       cand.feasible = cand.check.feasible;
       if (cand.feasible) break;
     }

@@ -275,7 +275,9 @@ Json run_grasp_stage(const std::string& input, const fs::path& out_dir, const Js
            {"version", 1},
            {"robot", {{"urdf", fs::absolute(urdf).string()}, {"config", fs::absolute(robot_config).string()},
                       {"mode", mode_name}, {"joint_names", robot.joint_names()}, {"dof", robot.dof()},
-                      {"fingertip_radius_m", robot.fingertip_radius()}}},
+                      {"fingertip_radius_m", robot.fingertip_radius()},
+                      // free_hand: q = (t, r, hand) is relative to this palm pose (robot_model.h)
+                      {"nominal_palm_pose", to_json(robot.nominal_palm_pose().matrix())}}},
            {"object", {{"source", in.source}, {"T_world_object", to_json(T_world_object.matrix())},
                        {"hulls", fs::absolute(hulls).string()}, {"pieces", in.pieces.size()}, {"table", table},
                        {"surface", in.surface->description()}}},
