@@ -10,6 +10,7 @@
 #include <fstream>
 
 #include "datasets/core/json_io.h"
+#include "datasets/object.h"
 #include "grasp/synthesis_stage.h"
 
 #include "datasets/core/error.h"
@@ -171,8 +172,13 @@ fs::path temp_dir(const std::string& name) {
 }
 
 TEST(GraspStage, WritesRankedGraspsSceneAndPreviewForABuiltinObject) {
-  const fs::path out = temp_dir("stage");
-  const Json summary = run_grasp_stage("sphere", out, Json{{"grasps", 2}, {"mode", "free_hand"}, {"quiet", true}});
+  const fs::path out = temp_dir("stage"), object_dir = temp_dir("object");
+  // A coarse builtin sphere saved as an object folder keeps the ground-truth SDF and pieces quick.
+  datasets::BuiltinOptions bo;
+  bo.resolution = 32;
+  datasets::save_object(datasets::make_builtin_object("sphere", bo), object_dir);
+  const Json summary =
+      run_grasp_stage(object_dir.string(), out, Json{{"grasps", 2}, {"mode", "free_hand"}, {"quiet", true}});
   EXPECT_GE(summary["feasible"].get<int>(), 1);
   const JsonReader doc = JsonReader::from_file(out / "grasps.json");
   EXPECT_EQ(doc.at("format").string(), "pong.grasps");
@@ -187,6 +193,7 @@ TEST(GraspStage, WritesRankedGraspsSceneAndPreviewForABuiltinObject) {
   EXPECT_TRUE(fs::exists(out / "preview.png"));
   EXPECT_TRUE(fs::exists(out / "hulls" / "decomposition.json"));
   fs::remove_all(out);
+  fs::remove_all(object_dir);
 }
 
 TEST(GraspStage, BadConfigNamesTheFieldAndWritesNothing) {
