@@ -1,6 +1,7 @@
 #include "grasp/vlp.h"
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -30,24 +31,26 @@ void RayShooter::reset(const Matrix6Xd& W, int n_s, double degeneracy_tol) {
   W_ = W;
   n_ = static_cast<int>(W.cols());
   n_s_ = std::max(1, n_s);
+  wmax_ = std::max(W.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
   face_.reserve(n_);
   deg_tol_ = degeneracy_tol;
   have_basis_ = false;
-  in_basis_.assign(n_, 0);
+  y_checked_ = false;
   d_.resize(n_);
   row_.resize(n_);
-  total_pivots_ = cold_starts_ = 0;
+  total_pivots_ = cold_starts_ = repairs_ = 0;
   since_refactor_ = 0;
 }
 
+// A fresh factorisation of the current basis: B^-1, y = B^-T 1 and the reduced costs from W.
 void RayShooter::refactor() {
-  Eigen::Matrix<double, 6, 6> B;
-  for (int r = 0; r < 6; ++r) B.col(r) = W_.col(basis_[r]);
-  Binv_ = B.partialPivLu().inverse();
+  for (int r = 0; r < 6; ++r) B_.col(r) = W_.col(basis_[r]);
+  Binv_ = B_.partialPivLu().inverse();
   y_ = Binv_.transpose() * Vector6d::Ones();
   d_.noalias() = -(W_.transpose() * y_);
   d_.array() += 1.0;
   for (int r = 0; r < 6; ++r) d_[basis_[r]] = 0.0;
+  y_checked_ = false;
   since_refactor_ = 0;
 }
 
@@ -60,11 +63,7 @@ bool RayShooter::cold_start(const Vector6d& z) {
   o.degeneracy_tol = deg_tol_;
   const LpSolution& s = lp_.solve(A_, z, c_, o);
   if (s.status != LpStatus::Optimal || s.redundant_rows > 0) return false;
-  std::fill(in_basis_.begin(), in_basis_.end(), 0);
-  for (int r = 0; r < 6; ++r) {
-    basis_[r] = s.basis[r];
-    in_basis_[basis_[r]] = 1;
-  }
+  for (int r = 0; r < 6; ++r) basis_[r] = s.basis[r];
   refactor();
   have_basis_ = true;
   return true;
@@ -72,23 +71,103 @@ bool RayShooter::cold_start(const Vector6d& z) {
 
 void RayShooter::pivot(int r, int q, const Vector6d& u) {
   // Dual simplex step: column q enters in row r (u = B^-1 W_q, u[r] = row r . W_q < 0).
-  const double td = d_[q] / u[r];  // row_ holds row r of B^-1 W (set by shoot)
+  const double td = d_[q] / u[r];  // row_ holds row r of B^-1 W (set by dual_simplex)
   d_ -= td * row_;
   y_ += td * Binv_.row(r).transpose();
-  Binv_.row(r) /= u[r];
-  xB_[r] /= u[r];
-  for (int i = 0; i < 6; ++i) {
-    if (i == r) continue;
-    Binv_.row(i) -= u[i] * Binv_.row(r);
-    xB_[i] -= u[i] * xB_[r];
-  }
-  in_basis_[basis_[r]] = 0;
+  // B^-1 <- E B^-1 (row r divided by u_r, u_i times it subtracted from the others) as one rank-one
+  // update on a copy of the new row r (no aliasing), then row r itself.
+  const Eigen::Matrix<double, 1, 6> nr = Binv_.row(r) / u[r];
+  const double xr = xB_[r] / u[r];
+  Binv_.noalias() -= u * nr;
+  Binv_.row(r) = nr;
+  xB_ -= xr * u;
+  xB_[r] = xr;
   d_[basis_[r]] = -td;
   basis_[r] = q;
-  in_basis_[q] = 1;
+  B_.col(r) = W_.col(q);
   d_[q] = 0.0;
+  y_checked_ = false;
   ++total_pivots_;
   ++since_refactor_;
+}
+
+// Dual simplex iterations from the current (dual feasible) basis until x_B = B^-1 z >= 0.
+RayShooter::Phase RayShooter::dual_simplex(const Vector6d& z) {
+  for (int iter = 0;; ++iter) {
+    int r = 0;
+    double xmin = xB_[0], xabs = std::abs(xB_[0]);
+    for (int i = 1; i < 6; ++i) {
+      if (xB_[i] < xmin) {
+        xmin = xB_[i];
+        r = i;
+      }
+      xabs = std::max(xabs, std::abs(xB_[i]));
+    }
+    if (xmin >= -1e-13 * (1.0 + xabs)) return Phase::Feasible;
+    if (iter >= 100) return Phase::IterationLimit;  // cycling guard
+    // Entering column: ratio test on the reduced costs over the negative entries of row r. An entry
+    // below the rounding error of the row (|B^-1_r|_1 max|W| eps) may be an exact zero: never a pivot.
+    // The basic columns' entries are 1 (column r) or such rounding errors, so they never qualify.
+    row_.noalias() = (Binv_.row(r) * W_).transpose();
+    const double piv_tol = pivot_tol_ * Binv_.row(r).cwiseAbs().sum() * wmax_;
+    const double *row = row_.data(), *dj = d_.data();
+    int q = -1;
+    double best = std::numeric_limits<double>::infinity(), best_a = 0.0;
+    for (int j = 0; j < n_; ++j) {
+      const double a = row[j];
+      if (a >= -piv_tol) continue;
+      const double ratio = std::max(dj[j], 0.0) / -a;
+      if (ratio < best - 1e-15 || (ratio <= best + 1e-15 && -a > best_a)) {
+        best = ratio;
+        best_a = -a;
+        q = j;
+      }
+    }
+    // No column: z is not in cone(W) (impossible when 0 is interior) or rounding.
+    if (q < 0) return Phase::NoEnteringColumn;
+    const Vector6d u = Binv_ * W_.col(q);
+    pivot(r, q, u);
+    if (since_refactor_ >= 24) {
+      refactor();
+      xB_.noalias() = Binv_ * z;
+    }
+  }
+}
+
+// W^T y <= 1 + this certifies gauge >= z.y / (1 + this): kCertificateTol plus ~15 times the worst
+// rounding error of computing W_j . y.
+double RayShooter::dual_tolerance(double ynorm) const { return kCertificateTol + kRounding * wmax_ * ynorm; }
+
+// The optimality certificate of the current basis for z (see the header), NaN-safe (any non-finite
+// value fails). With d = 1 - W^T y and the residual e = W_B x_B - z:
+//  - dual feasibility: d_j >= -delta for every column, basic ones included (checked whenever y changed;
+//    the reduced costs are then recomputed from W, which also clears the drift of the rank-one updates),
+//    so gauge(z) >= z.y / (1 + delta) (weak duality);
+//  - primal: x_B >= 0 (the exit test of dual_simplex), so gauge(z + e) <= 1^T x_B, and to first order
+//    gauge(z) <= 1^T x_B - y.e (y is the gradient of the gauge in z); e itself must be tiny;
+//  - complementary slackness: 1^T x_B - y.e - z.y = d_B . x_B ~ 0.
+// So 1^T x_B = gauge(z) to a relative kCertificateTol + O(kRounding max|W| |y|_1), the accuracy that
+// rounding allows on the facet (|y| is large when the facet passes close to the origin).
+bool RayShooter::certified(const Vector6d& z) {
+  const double gauge = xB_.sum();
+  if (!(gauge > 0.0)) return false;
+  const double ynorm = y_.cwiseAbs().sum(), zmax = z.cwiseAbs().maxCoeff();
+  const double delta = dual_tolerance(ynorm);
+  if (!y_checked_) {
+    d_.noalias() = -(W_.transpose() * y_);
+    d_.array() += 1.0;
+    if (!(d_.minCoeff() >= -delta)) return false;
+    for (int r = 0; r < 6; ++r) {
+      dB_[r] = d_[basis_[r]];
+      d_[basis_[r]] = 0.0;
+    }
+    y_checked_ = true;
+  }
+  if (!(dB_.cwiseAbs().dot(xB_) <= delta * gauge)) return false;
+  const Vector6d e = B_ * xB_ - z;
+  const double scale = zmax + wmax_ * gauge;  // of the rounding in e
+  if (!(e.cwiseAbs().maxCoeff() <= 1e-8 * scale)) return false;
+  return std::abs(y_.dot(e)) <= kCertificateTol * gauge + kRounding * ynorm * scale;
 }
 
 RayStatus RayShooter::shoot(const Vector6d& v) {
@@ -98,49 +177,27 @@ RayStatus RayShooter::shoot(const Vector6d& v) {
   degeneracy_ = "";
   if (!have_basis_ && !cold_start(z)) return RayStatus::Infeasible;
   xB_.noalias() = Binv_ * z;
-  int iter = 0;
-  for (;;) {
-    int r;
-    const double xmin = xB_.minCoeff(&r);
-    const double scale = 1.0 + xB_.cwiseAbs().maxCoeff();
-    if (xmin >= -1e-13 * scale) break;
-    // Entering column: ratio test on the reduced costs over the negative entries of row r.
-    int q = -1;
-    double best = std::numeric_limits<double>::infinity(), best_a = 0.0;
-    row_.noalias() = (Binv_.row(r) * W_).transpose();
-    for (int j = 0; j < n_; ++j) {
-      if (in_basis_[j]) continue;
-      const double a = row_[j];
-      if (a >= -1e-12) continue;
-      const double ratio = std::max(d_[j], 0.0) / -a;
-      if (ratio < best - 1e-15 || (ratio <= best + 1e-15 && -a > best_a)) {
-        best = ratio;
-        best_a = -a;
-        q = j;
+  // Warm start; if its answer is not certified: the same basis freshly factorised, when that is dual
+  // feasible (the maintained B^-1 had drifted), else (the basis itself is wrong) from scratch.
+  bool cold = false;
+  for (int attempt = 0;; ++attempt) {
+    const Phase ph = dual_simplex(z);
+    if (ph == Phase::Feasible && certified(z)) break;
+    if (cold) return RayStatus::Failed;  // the cold answer failed its certificate too
+    if (attempt == 0) ++repairs_;
+    if (attempt == 0 && ph == Phase::Feasible) {
+      refactor();
+      if (d_.allFinite() && d_.minCoeff() >= -dual_tolerance(y_.cwiseAbs().sum())) {
+        xB_.noalias() = Binv_ * z;
+        continue;
       }
     }
-    if (q < 0) {
-      // Either z is not in cone(W) (impossible when 0 is interior) or rounding: retry from scratch once.
-      if (!cold_start(z)) return RayStatus::Infeasible;
-      xB_.noalias() = Binv_ * z;
-      if (xB_.minCoeff() < -1e-9 * (1.0 + xB_.cwiseAbs().maxCoeff())) return RayStatus::Failed;
-      break;
-    }
-    const Vector6d u = Binv_ * W_.col(q);
-    pivot(r, q, u);
-    if (since_refactor_ >= 24) {
-      refactor();
-      xB_.noalias() = Binv_ * z;
-    }
-    if (++iter > 100) {  // cycling guard: solve from scratch (Bland's rule inside)
-      if (!cold_start(z)) return RayStatus::Failed;
-      xB_.noalias() = Binv_ * z;
-      break;
-    }
+    if (!cold_start(z)) return RayStatus::Infeasible;
+    cold = true;
+    xB_.noalias() = Binv_ * z;
   }
-  const double gauge = xB_.sum();
-  if (!(gauge > 0.0) || !std::isfinite(gauge)) return RayStatus::Failed;
-  theta_ = 1.0 / gauge;
+  theta_ = 1.0 / xB_.sum();
+  if (!std::isfinite(theta_)) return RayStatus::Failed;
   return RayStatus::Ok;
 }
 
@@ -150,14 +207,9 @@ void RayShooter::classify(const std::array<int, 6>& basis, const Vector6d& xB, c
   degeneracy_ = "";
   const double gauge = xB.sum();
   // The wrenches on the facet hyperplane y.w = 1: the basis and the non-basic ones with ~0 reduced cost.
-  face_.clear();
-  on_face_.assign(n_, 0);
-  for (int r = 0; r < 6; ++r) {
-    face_.push_back(basis[r]);
-    on_face_[basis[r]] = 1;
-  }
+  face_.assign(basis.begin(), basis.end());
   for (int j = 0; j < n_; ++j)
-    if (!on_face_[j] && d[j] <= deg_tol_) face_.push_back(j);
+    if (d[j] <= deg_tol_ && std::find(basis.begin(), basis.end(), j) == basis.end()) face_.push_back(j);
   const int nf = static_cast<int>(face_.size());
   if (nf > 6 && nf - 6 > structural_dependencies(face_.data(), nf, n_s_)) {
     degenerate_ = true;
@@ -186,7 +238,7 @@ void VlpBatch::resize(int nf, int ns, int k) {
   reason.clear();
   degenerate_count = 0;
   dual_nonunique_count = 0;
-  pivots = cold_starts = 0;
+  pivots = cold_starts = repairs = 0;
 }
 
 void solve_vlps(const ContactSet& c, const PyramidOptions& o, const Matrix6Xd& W, int K, double deg_tol,
@@ -228,6 +280,7 @@ void solve_vlps(const ContactSet& c, const PyramidOptions& o, const Matrix6Xd& W
                        std::to_string(k) + ")";
           out.pivots = shooter.pivots();
           out.cold_starts = shooter.cold_starts();
+          out.repairs = shooter.repairs();
           return;
         }
         const double th = shooter.theta();
@@ -279,6 +332,7 @@ void solve_vlps(const ContactSet& c, const PyramidOptions& o, const Matrix6Xd& W
     }
   out.pivots = shooter.pivots();
   out.cold_starts = shooter.cold_starts();
+  out.repairs = shooter.repairs();
 }
 
 }  // namespace pong::grasp

@@ -12,6 +12,16 @@
 // (a facet) of the previous query and restarts the dual simplex from it, so most queries cost one 6x6
 // matrix-vector product and a sign check, and the others one or two pivots.
 //
+// Every answer carries a checked optimality certificate that does not trust the maintained B^-1: the
+// weights satisfy W_B a_B = z and a_B >= 0 (residual against the basis columns themselves), y is dual
+// feasible (W^T y <= 1, recomputed from W whenever y changed) and the duality gap z.y - 1^T a_B is ~0.
+// Then 1^T a_B = gauge(z) to the tolerance. A query that fails the check is retried from a fresh
+// factorisation of its basis and, if that basis is not dual feasible, solved from scratch (cold start).
+// The ratio test only accepts pivot elements that are large against the rounding error of row r of
+// B^-1 W: entries that are zero in exact arithmetic (columns in the span of the other basic columns,
+// often with ~0 reduced cost because of the structural dependencies) otherwise come out as +-1e-12 once
+// B^-1 has grown, win the ratio test with ratio 0, and make the basis singular.
+//
 // Sensitivities (envelope theorem), written in the variables of (27): with nu the duals of the six
 // rows theta v + W alpha = 0 and alpha27 the optimal weights,
 //   d theta = nu . (theta dv + dW alpha27);   here nu = theta y, alpha27 = theta a.
@@ -73,23 +83,40 @@ class RayShooter {
   const std::vector<int>& positive_support() const { return positive_; }
   const char* degeneracy() const { return degeneracy_; }
   long pivots() const { return total_pivots_; }     // dual simplex pivots since reset
-  long cold_starts() const { return cold_starts_; } // queries solved from scratch since reset
+  long cold_starts() const { return cold_starts_; } // queries solved from scratch since reset (incl. fallbacks)
+  long repairs() const { return repairs_; }  // warm-started solves without a certified optimum since reset
+
+  // Tolerances of the certificate (relative; see the header comment) and of the ratio test's pivot
+  // element (relative to |row r of B^-1|_1 max|W|, the scale of its rounding error).
+  static constexpr double kCertificateTol = 1e-10;
+  static constexpr double kRounding = 1e-14;  // rounding allowance per unit of sum |terms| of a 6-term dot product (~15 u 6)
+  static constexpr double kPivotTol = 1e-9;
+  // Overrides kPivotTol until the next call (kept across reset). Tests set 0 (any negative entry may
+  // pivot, the unsafe rule) to exercise the certificate and its fallbacks.
+  void set_pivot_tolerance(double relative) { pivot_tol_ = relative; }
 
  private:
+  enum class Phase { Feasible, NoEnteringColumn, IterationLimit };
   bool cold_start(const Vector6d& z);
-  std::vector<char> on_face_;
   void refactor();
   void pivot(int r, int q, const Vector6d& u);
+  Phase dual_simplex(const Vector6d& z);
+  bool certified(const Vector6d& z);
+  double dual_tolerance(double ynorm) const;
 
   Matrix6Xd W_;
   int n_ = 0, n_s_ = 1;
   double deg_tol_ = 1e-9;
+  double wmax_ = 1.0;      // max |W_ij| (scale of the rounding errors)
+  double pivot_tol_ = kPivotTol;
   std::vector<int> face_;  // columns on the facet hit by the ray
   bool have_basis_ = false;
+  bool y_checked_ = false;  // y_ was checked dual feasible (and d_ recomputed from W) since it last changed
   std::array<int, 6> basis_{};
-  std::vector<char> in_basis_;
-  Eigen::Matrix<double, 6, 6> Binv_;
+  Eigen::Matrix<double, 6, 6> B_;     // basis columns W_B (the certificate's residual does not use Binv_)
+  Eigen::Matrix<double, 6, 6> Binv_;  // maintained by rank-one (product-form) updates, refactored every 24
   Vector6d y_, xB_;
+  Vector6d dB_ = Vector6d::Zero();  // 1 - W_B^T y from the last check of y (~0; rounding and drift)
   Eigen::VectorXd d_;  // reduced costs 1 - W_j . y
   Eigen::VectorXd row_;
   double theta_ = 0.0;
@@ -97,7 +124,7 @@ class RayShooter {
   const char* degeneracy_ = "";
   std::vector<int> positive_;
   int since_refactor_ = 0;
-  long total_pivots_ = 0, cold_starts_ = 0;
+  long total_pivots_ = 0, cold_starts_ = 0, repairs_ = 0;
   DenseSimplex lp_;
   Eigen::MatrixXd A_;
   Eigen::VectorXd c_;
@@ -134,6 +161,8 @@ struct VlpBatch {
   int degenerate_count = 0;        // entries with degenerate = true (ties, non-unique weights)
   int dual_nonunique_count = 0;    // entries with dual_nonunique = true (resolved by pong_from_vlps)
   long pivots = 0, cold_starts = 0;
+  long repairs = 0;                // warm-started answers that failed the optimality certificate (then
+                                   // refactored or solved cold; cold starts are in cold_starts)
 
   VlpEntry& at(int i, int k) { return entries[static_cast<size_t>(i) * K + k]; }
   const VlpEntry& at(int i, int k) const { return entries[static_cast<size_t>(i) * K + k]; }

@@ -9,6 +9,7 @@
 #include "grasp/glpk_reference.h"
 #include "grasp/min_weight.h"
 #include "grasp/pong_bound.h"
+#include "grasp/vlp.h"
 #include "grasp_test_util.h"
 
 namespace pong::grasp {
@@ -109,14 +110,8 @@ TEST(LpVersusGlpk, VlpThetasOnRandomGrasps) {
   EXPECT_GT(gradients, 150);
 }
 
-// KNOWN BUG (open, disabled until fixed): on this grasp (five contacts, n_s = 6, mu = 0.5, K = 16) the
-// warm-started RayShooter stops at non-optimal facets: 46 of 480 theta_ijk are up to 50% too small, L_fc
-// 0.00906 instead of GLPK's 0.01060. In a debug run, row r of B^-1 W from the Eigen product
-// (Binv_.row(r) * W_) differed from the same dot products written out, and reduced costs went negative.
-// Computing the row explicitly fixes this grasp but moves the failure to others of
-// VlpThetasOnRandomGrasps (rounding-sensitive), so the shooter needs a real fix. Run with
-// --gtest_also_run_disabled_tests.
-TEST(LpVersusGlpk, DISABLED_VlpThetasOnAGraspThatBrokeTheWarmStart) {
+// Five contacts on which the shooter used to fail (VlpThetasOnAGraspThatBrokeTheWarmStart).
+ContactSet grasp_that_broke_the_warm_start() {
   Eigen::Matrix3Xd x(3, 5), n(3, 5), t1(3, 5), t2(3, 5);
   x << -0.029581821935760727, -0.021782041805383127, 0.025868839018294773, 0.010853666072828578, -0.044796716233204491,
       -0.035921533461140451, 0.038609559737237342, 0.036943974468676394, 0.044679783252978417, 0.0098272832378054446,
@@ -135,6 +130,19 @@ TEST(LpVersusGlpk, DISABLED_VlpThetasOnAGraspThatBrokeTheWarmStart) {
   c.normals = n;
   c.t1 = t1;
   c.t2 = t2;
+  return c;
+}
+
+// Regression: on the grasp above (five contacts, n_s = 6, mu = 0.5, K = 16) the warm-started RayShooter
+// used to stop at non-optimal facets (46 of 480 theta_ijk up to 50% too small; L_fc 0.01054 instead of
+// GLPK's 0.01366 with these sigmas). Cause: the dual ratio test accepted pivot elements down to an absolute 1e-12. After a small
+// (legitimate) pivot row r of B^-1 W had entries ~3e3, and three columns of finger 0 that are exactly
+// dependent on the basis (entries ~1e-12 = rounding noise, reduced costs ~-4e-15 so ratio 0) won the ratio
+// test; the pivot made the basis singular (|B^-1| ~ 1e16), the maintained reduced costs stayed >= 0 by
+// construction while the true ones were -2.6, and the shooter reported primal feasible = optimal. Both
+// the relative pivot tolerance and the optimality certificate (vlp.h) fix it independently.
+TEST(LpVersusGlpk, VlpThetasOnAGraspThatBrokeTheWarmStart) {
+  const ContactSet c = grasp_that_broke_the_warm_start();
   PyramidOptions p;
   p.n_s = 6;
   p.mu = 0.5;
@@ -156,6 +164,168 @@ TEST(LpVersusGlpk, DISABLED_VlpThetasOnAGraspThatBrokeTheWarmStart) {
   EXPECT_NEAR(ours.L, ref.L, 1e-12 + 1e-9 * ref.L);
 }
 
+TEST(LpVersusGlpk, VlpThetasStressAcrossPyramidsAndDirections) {
+  // Every theta_ijk of the warm-started shooter (with its certificate and fallbacks) against one GLPK LP
+  // (27) per (finger, edge, direction): 2160 random force-closure grasps, 40 per combination of
+  // n_s in {3, 4, 6}, mu in {0.3, 0.5, 1.0}, K in {8, 16}, 3-5 contacts, a third of them barely force
+  // closure (lbar* >= 0: facets close to the origin, ill-conditioned bases).
+  std::mt19937_64 rng(15);
+  const int sides[] = {3, 4, 6}, dirs[] = {8, 16};
+  const double mus[] = {0.3, 0.5, 1.0};
+  long lps = 0, grasps = 0, pivots = 0, cold = 0, repairs = 0;
+  double max_rel = 0.0;
+  for (int ns : sides)
+    for (double mu : mus)
+      for (int K : dirs)
+        for (int nf = 3; nf <= 5; ++nf) {
+          PyramidOptions p;
+          p.n_s = ns;
+          p.mu = mu;
+          PongOptions o;
+          o.K = K;
+          PongEvaluator ev(o, p);
+          for (int t = 0; t < 40; ++t) {
+            const double min_lbar[] = {0.0, 0.01, 0.05};
+            const ContactSet c = random_fc_grasp(rng, nf, p, min_lbar[t % 3]);
+            const Eigen::Matrix2Xd s = Eigen::Matrix2Xd::Constant(2, nf, 0.2);
+            const PongResult& ours = ev.evaluate(c, s, t % 2 == 0);
+            ASSERT_EQ(ours.status, PongStatus::Ok) << ours.reason;
+            const VlpBatch& vb = ev.vlps();
+            pivots += vb.pivots;
+            cold += vb.cold_starts;
+            repairs += vb.repairs;
+            PyramidOptions po = p;
+            po.torque_scale *= torque_normalization(c, p);
+            GlpkVlpSolver glpk(wrench_matrix(c, po));
+            const DirectionTrig& dt = direction_trig(K);
+            const GeneratorTrig gt(po);
+            for (int i = 0; i < nf; ++i) {
+              const Eigen::Vector3d r = torque_arm(c.points.col(i), po);
+              for (int k = 0; k < K; ++k)
+                for (int j = 0; j < ns; ++j) {
+                  const Eigen::Vector3d d = dt.c[k] * c.t1.col(i) + dt.s[k] * c.t2.col(i);
+                  const Eigen::Vector3d g = gt.c[j] * c.t1.col(i) + gt.s[j] * c.t2.col(i);
+                  const GlpkLpResult ref = glpk.solve(vlp_ray(r, g, d, po.mu));
+                  ASSERT_TRUE(ref.optimal);
+                  const double rel = std::abs(vb.theta_all(k * ns + j, i) - ref.value) / ref.value;
+                  max_rel = std::max(max_rel, rel);
+                  ASSERT_LT(rel, 1e-7) << "n_s " << ns << " mu " << mu << " K " << K << " n_f " << nf << " grasp "
+                                       << t << " finger " << i << " edge " << j << " direction " << k;
+                  ++lps;
+                }
+            }
+            ++grasps;
+          }
+        }
+  std::printf("[ vlp stress ] %ld grasps, %ld theta_ijk vs GLPK, max rel diff %.2e; %ld pivots, %ld cold starts, "
+              "%ld failed certificates\n",
+              grasps, lps, max_rel, pivots, cold, repairs);
+  EXPECT_EQ(grasps, 2160);
+}
+
+// Checks one answer of the shooter independently of its internals: the reported basis, factorised
+// afresh, must be primal feasible for z = -v, dual feasible (W^T y <= 1 with y = B^-T 1) and give the
+// reported theta, i.e. it is an optimal basis of the gauge LP and theta = 1 / gauge(-v).
+::testing::AssertionResult optimal_answer(const Matrix6Xd& W, const RayShooter& sh, const Vector6d& v) {
+  Eigen::Matrix<double, 6, 6> B;
+  for (int b = 0; b < 6; ++b) B.col(b) = W.col(sh.basis()[b]);
+  const Eigen::PartialPivLU<Eigen::Matrix<double, 6, 6>> lu(B);
+  const Vector6d x = lu.solve(Vector6d(-v));
+  const Vector6d y = lu.transpose().solve(Vector6d::Ones());
+  const double dmin = (Eigen::VectorXd::Ones(W.cols()) - W.transpose() * y).minCoeff();
+  const double theta = 1.0 / x.sum();
+  if (x.minCoeff() < -1e-9 * x.cwiseAbs().maxCoeff() || dmin < -1e-7 || !(std::abs(theta - sh.theta()) <= 1e-7 * theta))
+    return ::testing::AssertionFailure() << "theta " << sh.theta() << ", basis gives " << theta << ", min x_B "
+                                         << x.minCoeff() << ", min reduced cost " << dmin;
+  return ::testing::AssertionSuccess();
+}
+
+TEST(RayShooter, EveryAnswerIsAnOptimalBasisOnNearDegenerateGrasps) {
+  // 20000 barely force-closure grasps (lbar* >= 0), random n_s in {3, 4, 6}, mu in {0.3, 0.5, 1.0},
+  // K in {8, 16}, 3-5 contacts, every ray of eq. 27 in the order of solve_vlps (edges within a
+  // direction): each answer checked by optimal_answer (GLPK would take minutes). The shooter before the
+  // relative pivot tolerance and the certificate failed this on 17 of these grasps (442 answers), while
+  // VlpThetasStressAcrossPyramidsAndDirections passed with it: the bug needs ~1000 grasps near the
+  // force-closure boundary to show.
+  std::mt19937_64 rng(16);
+  const int sides[] = {3, 4, 6}, dirs[] = {8, 16};
+  const double mus[] = {0.3, 0.5, 1.0};
+  RayShooter sh;
+  long answers = 0, cold = 0, repairs = 0;
+  for (int g = 0; g < 20000; ++g) {
+    PyramidOptions p;
+    p.n_s = sides[rng() % 3];
+    p.mu = mus[rng() % 3];
+    const int K = dirs[rng() % 2], nf = 3 + static_cast<int>(rng() % 3);
+    const ContactSet c = random_fc_grasp(rng, nf, p, 0.0);
+    PyramidOptions po = p;
+    po.torque_scale *= torque_normalization(c, p);
+    const Matrix6Xd W = wrench_matrix(c, po);
+    sh.reset(W, p.n_s);
+    const DirectionTrig& dt = direction_trig(K);
+    const GeneratorTrig gt(po);
+    for (int i = 0; i < nf; ++i) {
+      const Eigen::Vector3d r = torque_arm(c.points.col(i), po);
+      for (int k = 0; k < K; ++k)
+        for (int j = 0; j < p.n_s; ++j) {
+          const Eigen::Vector3d d = dt.c[k] * c.t1.col(i) + dt.s[k] * c.t2.col(i);
+          const Eigen::Vector3d gen = gt.c[j] * c.t1.col(i) + gt.s[j] * c.t2.col(i);
+          const Vector6d v = vlp_ray(r, gen, d, po.mu);
+          ASSERT_EQ(sh.shoot(v), RayStatus::Ok) << "grasp " << g;
+          ASSERT_TRUE(optimal_answer(W, sh, v)) << "grasp " << g << " finger " << i << " direction " << k;
+          ++answers;
+        }
+    }
+    cold += sh.cold_starts();
+    repairs += sh.repairs();
+  }
+  std::printf("[ ray shooter ] %ld answers on 20000 near-degenerate grasps, all optimal bases; %ld cold starts, "
+              "%ld failed certificates\n",
+              answers, cold, repairs);
+}
+
+TEST(RayShooter, CertificateCatchesAnUnsafeRatioTest) {
+  // With the pivot tolerance at 0 any negative entry of row r may pivot, rounding noise included (the
+  // failure mode of the bug above, made frequent). The certificate must catch every wrong answer: on
+  // the grasp of VlpThetasOnAGraspThatBrokeTheWarmStart all thetas still agree with GLPK, through the
+  // refactor / cold-start fallbacks, which must have been used.
+  const ContactSet c = grasp_that_broke_the_warm_start();
+  PyramidOptions p;
+  p.n_s = 6;
+  p.mu = 0.5;
+  p.unit_tolerance = 1e-9;
+  PyramidOptions po = p;
+  po.torque_scale *= torque_normalization(c, p);
+  const Matrix6Xd W = wrench_matrix(c, po);
+  for (double tol : {RayShooter::kPivotTol, 0.0}) {
+    RayShooter sh;
+    sh.set_pivot_tolerance(tol);
+    VlpBatch batch;
+    solve_vlps(c, po, W, 16, 1e-9, 1e-9, sh, batch, true);
+    ASSERT_EQ(batch.status, RayStatus::Ok) << batch.reason;
+    GlpkVlpSolver glpk(W);
+    const DirectionTrig& dt = direction_trig(16);
+    const GeneratorTrig gt(po);
+    for (int i = 0; i < 5; ++i) {
+      const Eigen::Vector3d r = torque_arm(c.points.col(i), po);
+      for (int k = 0; k < 16; ++k)
+        for (int j = 0; j < 6; ++j) {
+          const Eigen::Vector3d d = dt.c[k] * c.t1.col(i) + dt.s[k] * c.t2.col(i);
+          const Eigen::Vector3d g = gt.c[j] * c.t1.col(i) + gt.s[j] * c.t2.col(i);
+          const double ref = glpk.solve(vlp_ray(r, g, d, po.mu)).value;
+          ASSERT_LT(std::abs(batch.theta_all(k * 6 + j, i) - ref) / ref, 1e-9) << tol << " " << i << " " << j << " " << k;
+        }
+    }
+    if (tol == 0.0) {
+      EXPECT_GT(batch.repairs, 10);
+      EXPECT_GT(batch.cold_starts, 10);
+    } else {
+      EXPECT_EQ(batch.repairs, 0);
+      EXPECT_EQ(batch.cold_starts, 1);
+    }
+  }
+}
+
 TEST(DenseSimplex, RandomLpsSatisfyOptimalityCertificates) {
   // maximise c.x s.t. A_ub x <= b_ub, A_eq x = b_eq, x >= 0 with random data: every optimum must carry
   // an optimality certificate (primal feasibility, dual feasibility, equal objectives).
@@ -175,7 +345,9 @@ TEST(DenseSimplex, RandomLpsSatisfyOptimalityCertificates) {
       ++optimal;
       ASSERT_GE(r.x.minCoeff(), -1e-12);
       ASSERT_LE(((p.A_ub * r.x) - p.b_ub).maxCoeff(), 1e-9);
-      if (me > 0) ASSERT_LE((p.A_eq * r.x - p.b_eq).cwiseAbs().maxCoeff(), 1e-9);
+      if (me > 0) {
+        ASSERT_LE((p.A_eq * r.x - p.b_eq).cwiseAbs().maxCoeff(), 1e-9);
+      }
       // Dual: minimise b_ub.u + b_eq.v s.t. A_ub^T u + A_eq^T v >= c, u >= 0. Strong duality.
       ASSERT_GE(r.dual_ub.minCoeff(), -1e-9);
       Eigen::VectorXd red = p.A_ub.transpose() * r.dual_ub - p.c;
@@ -213,7 +385,9 @@ TEST(LpVersusGlpk, OriginMembershipOfSampledWrenches) {
     lp.solve(W, MinWeightOptions{}, r);
     const bool ours = r.feasible && r.lbar_star >= -1e-9;
     const bool ref = glpk_contains_origin(W);
-    if (std::abs(r.lbar_star) > 1e-7) ASSERT_EQ(ours, ref) << t << " lbar* " << r.lbar_star;
+    if (std::abs(r.lbar_star) > 1e-7) {
+      ASSERT_EQ(ours, ref) << t << " lbar* " << r.lbar_star;
+    }
     (ref ? in : out)++;
   }
   EXPECT_GT(in, 300);
