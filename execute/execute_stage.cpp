@@ -158,7 +158,16 @@ Json run_execute_stage(const fs::path& run_dir, const Json& config) {
   std::vector<int> ranks;
   for (const GraspRecord& g : file.grasps)
     if (g.feasible && static_cast<int>(ranks.size()) < count) ranks.push_back(g.rank);
-  if (ranks.empty()) throw InputError(rq.grasps.string() + ": grasps: no feasible grasp to execute");
+  if (ranks.empty()) {
+    // Not an error of this stage: the grasp stage found nothing feasible (its grasps.json says why).
+    // The run goes on and records the stage as skipped, so reports and evaluations keep the object.
+    StagingDir stage(run_dir / "execute");
+    const Json skipped{{"format", "pong.sim_summary"}, {"version", 1}, {"skipped", true},
+                       {"reason", "no feasible grasp in " + rq.grasps.string()}};
+    write_json_atomic(stage.path() / "sim.json", skipped);
+    stage.commit();
+    return Json{{"skipped", true}, {"reason", skipped["reason"]}};
+  }
 
   StagingDir stage(run_dir / "execute");
   Json runs = Json::array();

@@ -40,6 +40,8 @@ GraspRecord read_grasp(const JsonReader& g, int dof) {
   if (auto f = g.find("feasible")) rec.feasible = f->boolean();
   const JsonReader qr = g.at("q");
   const auto items = qr.items();
+  // A start for which no initial guess was found has no configuration: nothing to execute.
+  if (items.empty() && !rec.feasible) return rec;
   if (static_cast<int>(items.size()) != dof)
     qr.fail("has " + std::to_string(items.size()) + " values, the robot mode needs " + std::to_string(dof));
   rec.q.resize(dof);
