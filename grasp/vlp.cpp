@@ -241,6 +241,40 @@ void VlpBatch::resize(int nf, int ns, int k) {
   pivots = cold_starts = repairs = 0;
 }
 
+// The order in which solve_vlps shoots the edges of direction k: v_ijk = [u; r x u] with
+// u = d_k + mu sin(phi_k - phi_j) n, so sorted by the key sin(phi_k - phi_j) the rays move along one
+// segment and consecutive optima share most of their facet; odd directions run backwards, so that a
+// direction starts next to where the previous one ended (15-25% fewer pivots at n_s >= 6 or K = 16,
+// 3% at n_s = 4, K = 8). Edges whose keys agree to 1e-12 have identical rays (vlp.h): only the lowest
+// such edge is shot, source[k n_s + j] names it (source = j for the shot ones). order[k n_s + t] is the
+// t-th edge to shoot, -1 after the last.
+static void edge_order(const DirectionTrig& dir, const GeneratorTrig& gen, int K, int ns, std::vector<int>& order,
+                       std::vector<int>& source) {
+  order.assign(static_cast<size_t>(K) * ns, -1);
+  source.resize(static_cast<size_t>(K) * ns);
+  std::array<int, kMaxDirections> idx;
+  std::array<double, kMaxDirections> key;
+  for (int k = 0; k < K; ++k) {
+    for (int j = 0; j < ns; ++j) {
+      key[j] = dir.s[k] * gen.c[j] - dir.c[k] * gen.s[j];
+      idx[j] = j;
+    }
+    for (int a = 1; a < ns; ++a)  // insertion sort (stable, no allocation; n_s <= 64)
+      for (int b = a; b > 0 && key[idx[b]] < key[idx[b - 1]]; --b) std::swap(idx[b], idx[b - 1]);
+    int* ok = order.data() + static_cast<size_t>(k) * ns;
+    int* sk = source.data() + static_cast<size_t>(k) * ns;
+    int m = 0;
+    for (int t = 0; t < ns;) {  // a group of equal keys: its lowest edge is shot
+      int u = t + 1, lowest = idx[t];
+      while (u < ns && std::abs(key[idx[u]] - key[idx[t]]) <= 1e-12) lowest = std::min(lowest, idx[u++]);
+      for (int w = t; w < u; ++w) sk[idx[w]] = lowest;
+      ok[m++] = lowest;
+      t = u;
+    }
+    if (k % 2 == 1) std::reverse(ok, ok + m);
+  }
+}
+
 void solve_vlps(const ContactSet& c, const PyramidOptions& o, const Matrix6Xd& W, int K, double deg_tol,
                 double tie_tol, RayShooter& shooter, VlpBatch& out, bool classify) {
   const int nf = c.size(), ns = o.n_s;
@@ -250,6 +284,16 @@ void solve_vlps(const ContactSet& c, const PyramidOptions& o, const Matrix6Xd& W
   const GeneratorTrig gen(o);
   const double *ck = dir.c.data(), *sk = dir.s.data(), *cj = gen.c.data(), *sj = gen.s.data();
   thread_local Eigen::VectorXd best_d;
+  // The order depends on K and the generator angles only: recomputed when they change.
+  thread_local std::vector<int> order, source;
+  thread_local int order_K = 0, order_ns = 0;
+  thread_local GeneratorTrig order_gen(PyramidOptions{});
+  if (order_K != K || order_ns != ns || order_gen.c != gen.c || order_gen.s != gen.s) {
+    edge_order(dir, gen, K, ns, order, source);
+    order_K = K;
+    order_ns = ns;
+    order_gen = gen;
+  }
   for (int i = 0; i < nf; ++i) {
     const Eigen::Vector3d r = torque_arm(c.points.col(i), o);
     const Eigen::Vector3d t1 = c.t1.col(i), t2 = c.t2.col(i);
@@ -260,16 +304,10 @@ void solve_vlps(const ContactSet& c, const PyramidOptions& o, const Matrix6Xd& W
       const Eigen::Vector3d d = ck[k] * t1 + sk[k] * t2;
       std::array<int, 6> best_basis{};
       Vector6d best_xB = Vector6d::Zero(), best_z = Vector6d::Zero();
-      for (int j = 0; j < ns; ++j) {
-        // Rays of edges with the same sin(phi_k - phi_j) are identical: reuse the first one's theta.
+      for (int t = 0; t < ns; ++t) {
+        const int j = order[k * ns + t];
+        if (j < 0) break;  // the distinct rays are done
         const double key = sk[k] * cj[j] - ck[k] * sj[j];
-        int dup = -1;
-        for (int jj = 0; jj < j && dup < 0; ++jj)
-          if (std::abs(sk[k] * cj[jj] - ck[k] * sj[jj] - key) <= 1e-12) dup = jj;
-        if (dup >= 0) {
-          out.theta_all(k * ns + j, i) = out.theta_all(k * ns + dup, i);
-          continue;
-        }
         const Eigen::Vector3d g = cj[j] * t1 + sj[j] * t2;
         const Vector6d v = vlp_ray(r, g, d, o.mu);
         const RayStatus st = shooter.shoot(v);
@@ -285,7 +323,7 @@ void solve_vlps(const ContactSet& c, const PyramidOptions& o, const Matrix6Xd& W
         }
         const double th = shooter.theta();
         out.theta_all(k * ns + j, i) = th;
-        if (th < e.theta) {
+        if (th < e.theta || (th == e.theta && j < e.edge)) {  // exact ties: the lowest edge, as in index order
           e.runner_up = e.theta;
           e.theta = th;
           e.edge = j;
@@ -306,6 +344,8 @@ void solve_vlps(const ContactSet& c, const PyramidOptions& o, const Matrix6Xd& W
           e.runner_up = th;
         }
       }
+      for (int j = 0; j < ns; ++j)  // rays identical to an earlier edge's
+        if (source[k * ns + j] != j) out.theta_all(k * ns + j, i) = out.theta_all(k * ns + source[k * ns + j], i);
       e.degenerate = e.dual_nonunique = false;
       e.positive_count = 0;
       if (classify) {

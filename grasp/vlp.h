@@ -178,7 +178,8 @@ inline Vector6d vlp_ray(const Eigen::Vector3d& r, const Eigen::Vector3d& g, cons
 }
 
 // Solves all n_f n_s K VLPs with the warm-started RayShooter (for each finger, direction by direction,
-// the distinct rays of the edges one after the other, so consecutive rays are close). With classify,
+// the distinct rays of the edges sorted by sin(phi_k - phi_j), odd directions backwards, so consecutive
+// rays are close). With classify,
 // the optimum of each active entry (the minimising edge of eq. 26) is classified for degeneracy (needed
 // for a gradient); ties in eq. 26 are always detected. W is the mean wrench matrix built with
 // `pyramid` (its torque scale must match). 0 must be in the interior of conv(W).

@@ -242,8 +242,8 @@ TEST(LpVersusGlpk, VlpThetasStressAcrossPyramidsAndDirections) {
 
 TEST(RayShooter, EveryAnswerIsAnOptimalBasisOnNearDegenerateGrasps) {
   // 20000 barely force-closure grasps (lbar* >= 0), random n_s in {3, 4, 6}, mu in {0.3, 0.5, 1.0},
-  // K in {8, 16}, 3-5 contacts, every ray of eq. 27 in the order of solve_vlps (edges within a
-  // direction): each answer checked by optimal_answer (GLPK would take minutes). The shooter before the
+  // K in {8, 16}, 3-5 contacts, every ray of eq. 27 (all edges in index order within a direction, the
+  // order solve_vlps used when the bug was found): each answer checked by optimal_answer (GLPK would take minutes). The shooter before the
   // relative pivot tolerance and the certificate failed this on 17 of these grasps (442 answers), while
   // VlpThetasStressAcrossPyramidsAndDirections passed with it: the bug needs ~1000 grasps near the
   // force-closure boundary to show.
