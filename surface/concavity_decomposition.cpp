@@ -4,6 +4,7 @@
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Surface_mesh.h>
+#include <CGAL/boost/graph/helpers.h>
 #include <CGAL/convex_hull_3.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -14,6 +15,7 @@
 #include <cmath>
 #include <map>
 #include <numeric>
+#include <tuple>
 
 #include "datasets/core/error.h"
 #include "datasets/mesh_check.h"
@@ -72,6 +74,76 @@ struct Hull {
   }
 };
 
+// A convex hull in a canonical form: vertices in lexicographic (x, y, z) order; every planar facet
+// fanned from its smallest vertex; triangles outward, each starting at its smallest vertex, sorted.
+// Why: CGAL's quickhull (convex_hull_3) keeps the horizon of each step in a std::map keyed by vertex
+// handles, i.e. by heap address, so the order of the vertices and faces it returns, and how it
+// triangulates a facet with more than three coplanar vertices, change from run to run and from thread
+// to thread (the hull itself does not: its vertices are exactly the extreme input points, CGAL's
+// predicates being exact). Everything downstream sums over that order (volumes, centroids) or jitters
+// the points by their position in it (hull_of), so without this two runs differ in their last bits
+// and then in their merges.
+struct CanonicalHull {
+  std::vector<Vector3d> vertices;
+  std::vector<Eigen::Vector3i> faces;  // empty when the points are flat (coplanar, collinear, < 4)
+};
+
+bool lex_less(const Vector3d& a, const Vector3d& b) {
+  return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+}
+
+CanonicalHull canonical_hull(const std::vector<Point>& pts) {
+  using Mesh = CGAL::Surface_mesh<Point>;
+  CanonicalHull out;
+  Mesh sm;
+  if (pts.size() >= 4) CGAL::convex_hull_3(pts.begin(), pts.end(), sm);
+  else
+    for (const auto& p : pts) sm.add_vertex(p);
+  // Vertices: sorted; `rank` maps a CGAL vertex index to its sorted position.
+  std::vector<Mesh::Vertex_index> vs(sm.vertices().begin(), sm.vertices().end());
+  auto coords = [&](Mesh::Vertex_index v) { return Vector3d(sm.point(v).x(), sm.point(v).y(), sm.point(v).z()); };
+  std::sort(vs.begin(), vs.end(), [&](Mesh::Vertex_index a, Mesh::Vertex_index b) { return lex_less(coords(a), coords(b)); });
+  std::vector<int> rank(sm.number_of_vertices() + sm.number_of_removed_vertices(), -1);
+  for (size_t i = 0; i < vs.size(); ++i) rank[vs[i].idx()] = int(i), out.vertices.push_back(coords(vs[i]));
+  // Flat input: CGAL returns a triangulated polygon (open) or isolated vertices.
+  if (sm.number_of_faces() < 4 || !CGAL::is_closed(sm)) return out;
+  // Planar facets: union-find over triangles joined across an edge when the four points are exactly coplanar.
+  std::vector<int> parent(sm.number_of_faces() + sm.number_of_removed_faces());
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int f) {
+    while (parent[size_t(f)] != f) f = parent[size_t(f)] = parent[size_t(parent[size_t(f)])];
+    return f;
+  };
+  for (auto h : sm.halfedges()) {
+    const auto f = sm.face(h), g = sm.face(sm.opposite(h));
+    if (f.idx() >= g.idx()) continue;
+    const Point &a = sm.point(sm.source(h)), &b = sm.point(sm.target(h)), &c = sm.point(sm.target(sm.next(h)));
+    const Point& d = sm.point(sm.target(sm.next(sm.opposite(h))));
+    if (CGAL::coplanar(a, b, c, d)) parent[size_t(find(int(f.idx())))] = find(int(g.idx()));
+  }
+  auto facet = [&](Mesh::Halfedge_index h) { return find(int(sm.face(h).idx())); };
+  // Each facet's boundary, walked in the faces' (outward) orientation from one boundary halfedge.
+  std::vector<char> walked(parent.size(), 0);
+  std::vector<int> ring;
+  for (auto h0 : sm.halfedges()) {
+    const int fc = facet(h0);
+    if (walked[size_t(fc)] || facet(sm.opposite(h0)) == fc) continue;
+    walked[size_t(fc)] = 1;
+    ring.clear();
+    auto h = h0;
+    do {
+      ring.push_back(rank[sm.source(h).idx()]);
+      h = sm.next(h);  // the next boundary halfedge leaving target(h): turn through the facet's inner edges
+      while (facet(sm.opposite(h)) == fc) h = sm.next(sm.opposite(h));
+    } while (h != h0 && ring.size() <= sm.number_of_vertices());
+    std::rotate(ring.begin(), std::min_element(ring.begin(), ring.end()), ring.end());
+    for (size_t i = 1; i + 1 < ring.size(); ++i) out.faces.emplace_back(ring[0], ring[i], ring[i + 1]);
+  }
+  std::sort(out.faces.begin(), out.faces.end(),
+            [](const Eigen::Vector3i& a, const Eigen::Vector3i& b) { return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3); });
+  return out;
+}
+
 Hull hull_of(const std::vector<Vector3d>& points) {
   Hull h;
   if (points.size() < 4) {
@@ -80,7 +152,8 @@ Hull hull_of(const std::vector<Vector3d>& points) {
   }
   // Samples on flat faces are exactly coplanar, which sends CGAL's filtered predicates to exact (GMP)
   // arithmetic most of the time; a deterministic jitter of 1e-9 of the box size breaks the ties.
-  // (These hulls only judge parts; the pieces' hulls are built from the unjittered points.)
+  // (These hulls only judge parts; the pieces' hulls are built from the unjittered points.) The jitter
+  // of a point depends on its position in `points`, which is why that order must be deterministic.
   Eigen::AlignedBox3d in;
   for (const auto& p : points) in.extend(p);
   const double jitter = 1e-9 * in.sizes().maxCoeff();
@@ -98,39 +171,47 @@ Hull hull_of(const std::vector<Vector3d>& points) {
     const double a = next(), b = next(), c = next();
     pts.emplace_back(p.x() + jitter * a, p.y() + jitter * b, p.z() + jitter * c);
   }
-  CGAL::Surface_mesh<Point> sm;
-  CGAL::convex_hull_3(pts.begin(), pts.end(), sm);
-  std::vector<int> index(sm.number_of_vertices() + sm.number_of_removed_vertices(), -1);
-  for (auto v : sm.vertices()) {
-    const Point& p = sm.point(v);
-    index[v.idx()] = int(h.vertices.size());
-    h.vertices.emplace_back(p.x(), p.y(), p.z());
-  }
-  if (sm.number_of_faces() < 4) return h;  // coplanar input: CGAL returns a polygon
+  CanonicalHull ch = canonical_hull(pts);
+  h.vertices = std::move(ch.vertices);
+  if (ch.faces.empty()) return h;  // coplanar input
+  h.faces = std::move(ch.faces);
   Eigen::AlignedBox3d box;
   for (const auto& v : h.vertices) box.extend(v);
   const double scale2 = box.sizes().squaredNorm();
   const Vector3d c = std::accumulate(h.vertices.begin(), h.vertices.end(), Vector3d(Vector3d::Zero())) / double(h.vertices.size());
   double vol = 0;
-  for (auto f : sm.faces()) {
-    Vector3d q[3];
-    Eigen::Vector3i t;
-    int k = 0;
-    for (auto v : CGAL::vertices_around_face(sm.halfedge(f), sm)) {
-      if (k < 3) q[k] = Vector3d(sm.point(v).x(), sm.point(v).y(), sm.point(v).z()), t[k] = index[v.idx()];
-      ++k;
-    }
-    h.faces.push_back(t);
-    const Vector3d nn = (q[1] - q[0]).cross(q[2] - q[0]);
-    vol += (q[0] - c).dot((q[1] - c).cross(q[2] - c)) / 6;
+  for (const auto& t : h.faces) {
+    const Vector3d &q0 = h.vertices[size_t(t[0])], &q1 = h.vertices[size_t(t[1])], &q2 = h.vertices[size_t(t[2])];
+    const Vector3d nn = (q1 - q0).cross(q2 - q0);
+    vol += (q0 - c).dot((q1 - c).cross(q2 - c)) / 6;
     if (!(nn.norm() > 1e-10 * scale2)) continue;  // a sliver: its normal is rounding noise
     h.n.push_back(nn.normalized());
-    h.d.push_back(h.n.back().dot(q[0]));
+    h.d.push_back(h.n.back().dot(q0));
   }
   h.volume = std::abs(vol);
   if (vol < 0)  // CGAL's faces are outward; keep the planes outward whatever happens
     for (size_t f = 0; f < h.n.size(); ++f) h.n[f] = -h.n[f], h.d[f] = -h.d[f];
   return h;
+}
+
+// A final piece: the canonical hull of unjittered points. Throws NumericalError when they are flat.
+ConvexPiece piece_of(const std::vector<Vector3d>& points) {
+  std::vector<Point> pts;
+  pts.reserve(points.size());
+  for (const auto& p : points) pts.emplace_back(p.x(), p.y(), p.z());
+  const CanonicalHull ch = canonical_hull(pts);
+  if (ch.faces.empty()) throw NumericalError("convex decomposition: a piece's points are coplanar");
+  ConvexPiece piece;
+  piece.mesh.vertices.resize(Eigen::Index(ch.vertices.size()), 3);
+  for (size_t i = 0; i < ch.vertices.size(); ++i) piece.mesh.vertices.row(Eigen::Index(i)) = ch.vertices[i].transpose();
+  piece.mesh.faces.resize(Eigen::Index(ch.faces.size()), 3);
+  for (size_t i = 0; i < ch.faces.size(); ++i) piece.mesh.faces.row(Eigen::Index(i)) = ch.faces[i].transpose();
+  piece.volume_m3 = datasets::signed_volume(piece.mesh);
+  if (piece.volume_m3 < 0) {  // CGAL's faces are outward; keep them so whatever happens
+    piece.mesh.faces.col(1).swap(piece.mesh.faces.col(2));
+    piece.volume_m3 = -piece.volume_m3;
+  }
+  return piece;
 }
 
 // ---- Voxels -----------------------------------------------------------------------------------------
@@ -173,11 +254,81 @@ struct Voxels {
   double volume_share(int v) const { return std::clamp(0.5 - double(sd[size_t(v)]) / h, 0.0, 1.0) * h * h * h; }
 };
 
+// Which voxel centres are inside the mesh, from its winding number along the grid lines parallel to
+// x: a line (y_j, z_k) crosses triangle f at some x with sign -sign(n_f.x) (entering through an outward
+// face means n.x < 0), and the winding number at a centre is the sum over the crossings before it;
+// inside = winding > 0.
+// Why not the sign of GroundTruthSurface's signed distance: its angle-weighted pseudo-normal sign
+// assumes a mesh that does not fold over itself, and coarse marching-cubes meshes do (a 16^3
+// reconstruction gave voxels 7 h outside the bounding box a negative distance; those solid voxels
+// reached the grid border, where the neighbour offsets leave the grid: the crash of the merge step).
+// The winding number is exact for any closed, consistently oriented mesh, folded or not: the
+// point-in-triangle tests use CGAL's exact orientation predicate in the (y, z) plane, and a line through
+// an edge or a vertex is moved symbolically by (eps, eps^2) (simulation of simplicity), so of the
+// triangles sharing an edge exactly one is crossed, and every closed line sums to zero.
+std::vector<char> inside_by_winding(const TriangleMesh& mesh, const Voxels& g) {
+  using P2 = K::Point_2;
+  // Side of the moved point p + (eps, eps^2) of the directed line u -> v (never 0 for u != v).
+  auto side = [](const P2& u, const P2& v, const P2& p) {
+    const CGAL::Orientation o = CGAL::orientation(u, v, p);
+    if (o != CGAL::COLLINEAR) return int(o);
+    // cross(v - u, (eps, eps^2)) = (v - u).x eps^2 - (v - u).y eps: the eps term leads.
+    if (v.y() != u.y()) return v.y() < u.y() ? 1 : -1;
+    return v.x() > u.x() ? 1 : -1;
+  };
+  struct Crossing {
+    int column;  // j * nz + k
+    double x;
+    int dir;     // +1 entering, -1 leaving (moving towards +x)
+    bool operator<(const Crossing& o) const { return std::tie(column, x, dir) < std::tie(o.column, o.x, o.dir); }
+  };
+  std::vector<Crossing> crossings;
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
+    const Vector3d a = mesh.vertices.row(mesh.faces(f, 0)), b = mesh.vertices.row(mesh.faces(f, 1)),
+                   c = mesh.vertices.row(mesh.faces(f, 2));
+    const P2 A(a.y(), a.z()), B(b.y(), b.z()), C(c.y(), c.z());
+    const CGAL::Orientation o = CGAL::orientation(A, B, C);
+    if (o == CGAL::COLLINEAR) continue;  // parallel to x: no moved line crosses it
+    const double ylo = std::min({a.y(), b.y(), c.y()}), yhi = std::max({a.y(), b.y(), c.y()});
+    const double zlo = std::min({a.z(), b.z(), c.z()}), zhi = std::max({a.z(), b.z(), c.z()});
+    // Candidate lines, one more on each side than the box needs (the exact test decides).
+    const int j0 = std::max(0, int(std::floor((ylo - g.origin.y()) / g.h)) - 1), j1 = std::min(g.ny - 1, int(std::ceil((yhi - g.origin.y()) / g.h)) + 1);
+    const int k0 = std::max(0, int(std::floor((zlo - g.origin.z()) / g.h)) - 1), k1 = std::min(g.nz - 1, int(std::ceil((zhi - g.origin.z()) / g.h)) + 1);
+    for (int j = j0; j <= j1; ++j)
+      for (int k = k0; k <= k1; ++k) {
+        const Vector3d centre = g.centre(g.id(0, j, k));  // the same bits as the voxel centres
+        const P2 p(centre.y(), centre.z());
+        if (side(A, B, p) != int(o) || side(B, C, p) != int(o) || side(C, A, p) != int(o)) continue;
+        // x of the crossing from barycentric weights (rounding here only moves it by ~1e-16 m).
+        auto cross = [](const P2& u, const P2& v, const P2& q) {
+          return (u.x() - q.x()) * (v.y() - q.y()) - (u.y() - q.y()) * (v.x() - q.x());
+        };
+        const double wa = cross(B, C, p), wb = cross(C, A, p), wc = cross(A, B, p), sum = wa + wb + wc;
+        double x = sum != 0 ? (wa * a.x() + wb * b.x() + wc * c.x()) / sum : (a.x() + b.x() + c.x()) / 3;
+        x = std::clamp(x, std::min({a.x(), b.x(), c.x()}), std::max({a.x(), b.x(), c.x()}));
+        crossings.push_back({j * g.nz + k, x, o == CGAL::NEGATIVE ? 1 : -1});
+      }
+  }
+  std::sort(crossings.begin(), crossings.end());
+  std::vector<char> inside(size_t(g.nx) * g.ny * g.nz, 0);
+  for (size_t t = 0; t < crossings.size();) {
+    const int column = crossings[t].column, j = column / g.nz, k = column % g.nz;
+    int winding = 0;
+    for (int i = 0; i < g.nx; ++i) {
+      const double x = g.centre(g.id(i, j, k)).x();
+      while (t < crossings.size() && crossings[t].column == column && crossings[t].x < x) winding += crossings[t++].dir;
+      inside[size_t(g.id(i, j, k))] = winding > 0;
+    }
+    while (t < crossings.size() && crossings[t].column == column) ++t;
+  }
+  return inside;
+}
+
 Voxels voxelise(const TriangleMesh& mesh, const datasets::GroundTruthSurface& gt, int resolution) {
   Voxels g;
   const Vector3d lo = mesh.bbox_min(), hi = mesh.bbox_max();
   g.h = (hi - lo).maxCoeff() / resolution;
-  const int pad = 2;  // border voxels are >= 1.5 h from the mesh, never solid: neighbours stay in the grid
+  const int pad = 2;  // border voxel centres are 2 h outside the bounding box, never solid: neighbours stay in the grid
   g.origin = lo - pad * g.h * Vector3d::Ones();
   const Eigen::Vector3i n = (((hi - lo) / g.h).array().ceil().cast<int>() + 2 * pad + 1).matrix();
   g.nx = n.x(), g.ny = n.y(), g.nz = n.z();
@@ -189,11 +340,11 @@ Voxels voxelise(const TriangleMesh& mesh, const datasets::GroundTruthSurface& gt
         g.offsets26.push_back((a * g.ny + b) * g.nz + c);
         if (std::abs(a) + std::abs(b) + std::abs(c) == 1) g.offsets6.push_back((a * g.ny + b) * g.nz + c);
       }
-  // Exact signed distances only near the surface: voxels whose centre is within 2 h (L-inf) of a
-  // triangle's box. Far from the mesh an AABB closest-point query is slow and only the sign and a
-  // rough magnitude are needed (the hull-outside term reads them): the sign from a flood fill of the
-  // far voxels connected to the grid border (the near band separates outside from inside: a far centre
-  // is > 2 h from the surface, a step is h), the magnitude from a two-sweep chamfer transform.
+  // Signs everywhere from the winding number (inside_by_winding). Exact distances only near the
+  // surface: voxels whose centre is within 2 h (L-inf) of a triangle's box. Far from the mesh an AABB
+  // closest-point query is slow and only a rough magnitude is needed (the hull-outside term reads it):
+  // a two-sweep chamfer transform from the band.
+  const std::vector<char> inside = inside_by_winding(mesh, g);
   std::vector<char> near(total, 0);
   for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
     Vector3d a = mesh.vertices.row(mesh.faces(f, 0)), lo3 = a, hi3 = a;
@@ -212,34 +363,15 @@ Voxels voxelise(const TriangleMesh& mesh, const datasets::GroundTruthSurface& gt
     if (near[v]) band_ids.push_back(int(v));
   const float inf = 1e30f;
   g.sd.assign(total, inf);
-  std::vector<Vector3d> closest(total);
+  std::vector<Vector3d> closest(total, Vector3d::Zero());
   tbb::parallel_for(tbb::blocked_range<size_t>(0, band_ids.size()), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t t = r.begin(); t != r.end(); ++t) {
       const size_t v = size_t(band_ids[t]);
       const auto q = gt.query(g.centre(int(v)));
-      g.sd[v] = float(q.signed_distance);
+      g.sd[v] = float(inside[v] ? -std::abs(q.signed_distance) : std::abs(q.signed_distance));
       closest[v] = q.closest_point;
     }
   });
-  std::vector<char> outside(total, 0);  // far and connected to the border
-  std::vector<int> stack;
-  for (int i = 0; i < g.nx; ++i)
-    for (int j = 0; j < g.ny; ++j)
-      for (int k = 0; k < g.nz; ++k)
-        if ((i == 0 || j == 0 || k == 0 || i == g.nx - 1 || j == g.ny - 1 || k == g.nz - 1) && !near[size_t(g.id(i, j, k))] &&
-            !outside[size_t(g.id(i, j, k))])
-          outside[size_t(g.id(i, j, k))] = 1, stack.push_back(g.id(i, j, k));
-  while (!stack.empty()) {
-    const int v = stack.back();
-    stack.pop_back();
-    const int k = v % g.nz, j = (v / g.nz) % g.ny, i = v / (g.nz * g.ny);
-    const int nb[6][3] = {{i - 1, j, k}, {i + 1, j, k}, {i, j - 1, k}, {i, j + 1, k}, {i, j, k - 1}, {i, j, k + 1}};
-    for (const auto& q : nb) {
-      if (q[0] < 0 || q[1] < 0 || q[2] < 0 || q[0] >= g.nx || q[1] >= g.ny || q[2] >= g.nz) continue;
-      const int w = g.id(q[0], q[1], q[2]);
-      if (!near[size_t(w)] && !outside[size_t(w)]) outside[size_t(w)] = 1, stack.push_back(w);
-    }
-  }
   {  // chamfer transform of |sd| from the band (26 neighbours, weights h |offset|), forward then backward
     std::vector<float> m(total);
     for (size_t v = 0; v < total; ++v) m[v] = near[v] ? std::abs(g.sd[v]) : inf;
@@ -265,12 +397,16 @@ Voxels voxelise(const TriangleMesh& mesh, const datasets::GroundTruthSurface& gt
       for (int j = g.ny - 1; j >= 0; --j)
         for (int k = g.nz - 1; k >= 0; --k) relax(i, j, k, -1);
     for (size_t v = 0; v < total; ++v)
-      if (!near[v]) g.sd[v] = outside[v] ? m[v] : -m[v];
+      if (!near[v]) g.sd[v] = inside[v] ? -m[v] : m[v];
   }
   const double band = 0.5 * std::sqrt(3.0) * g.h;
   g.sample_of.assign(total, -1);
   for (size_t v = 0; v < total; ++v) {
     if (!(g.sd[v] < band)) continue;
+    // Never solid on the grid's border layer (there the centre is 2 h outside the bounding box, so the
+    // winding number is 0 and |sd| >= 2 h anyway): every part's 26 neighbour offsets stay in the grid.
+    const int k = int(v % size_t(g.nz)), j = int((v / size_t(g.nz)) % size_t(g.ny)), i = int(v / (size_t(g.nz) * g.ny));
+    if (i == 0 || j == 0 || k == 0 || i == g.nx - 1 || j == g.ny - 1 || k == g.nz - 1) continue;
     g.solid.push_back(int(v));
     if (g.sd[v] > -band) {
       g.sample_of[v] = int(g.samples.size());
@@ -783,14 +919,14 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
   for (size_t i = 0; i < group_points.size(); ++i) {
     if (group_points[i].empty()) continue;
     try {
-      pieces.push_back(convex_hull(group_points[i]));
+      pieces.push_back(piece_of(group_points[i]));
     } catch (const NumericalError&) {
       // Flat: thicken by a micrometre-scale offset along every axis so the piece still covers them.
       auto pts = group_points[i];
       const double e = 1e-6 * diag;
       for (const auto& x : group_points[i])
         for (int a = 0; a < 3; ++a) pts.push_back(x + e * Vector3d::Unit(a));
-      pieces.push_back(convex_hull(pts));
+      pieces.push_back(piece_of(pts));
     }
   }
   st.seconds_pieces = since(t3);
