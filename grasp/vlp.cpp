@@ -108,8 +108,9 @@ RayShooter::Phase RayShooter::dual_simplex(const Vector6d& z) {
     // Entering column: ratio test on the reduced costs over the negative entries of row r. An entry
     // below the rounding error of the row (|B^-1_r|_1 max|W| eps) may be an exact zero: never a pivot.
     // The basic columns' entries are 1 (column r) or such rounding errors, so they never qualify.
-    row_.noalias() = (Binv_.row(r) * W_).transpose();
-    const double piv_tol = pivot_tol_ * Binv_.row(r).cwiseAbs().sum() * wmax_;
+    const Eigen::Matrix<double, 1, 6> br = Binv_.row(r);  // fixed-size dots: faster than a gemv at n ~ 16
+    for (int j = 0; j < n_; ++j) row_[j] = br.dot(W_.col(j).transpose());
+    const double piv_tol = pivot_tol_ * br.cwiseAbs().sum() * wmax_;
     const double *row = row_.data(), *dj = d_.data();
     int q = -1;
     double best = std::numeric_limits<double>::infinity(), best_a = 0.0;
@@ -154,9 +155,12 @@ bool RayShooter::certified(const Vector6d& z) {
   const double ynorm = y_.cwiseAbs().sum(), zmax = z.cwiseAbs().maxCoeff();
   const double delta = dual_tolerance(ynorm);
   if (!y_checked_) {
-    d_.noalias() = -(W_.transpose() * y_);
-    d_.array() += 1.0;
-    if (!(d_.minCoeff() >= -delta)) return false;
+    double dmin = std::numeric_limits<double>::infinity();
+    for (int j = 0; j < n_; ++j) {
+      d_[j] = 1.0 - W_.col(j).dot(y_);
+      dmin = std::min(dmin, d_[j]);
+    }
+    if (!(dmin >= -delta)) return false;
     for (int r = 0; r < 6; ++r) {
       dB_[r] = d_[basis_[r]];
       d_[basis_[r]] = 0.0;
