@@ -1,8 +1,10 @@
 // Convex decomposition: ours (concavity_decomposition.h) on shapes whose answer is known (an L of two
-// boxes, a convex solid), coverage and excess on a builtin object, bad inputs, determinism, and the
+// boxes, a convex solid), coverage and excess on a builtin object, a folded coarse marching-cubes mesh
+// (once a crash), bad inputs, determinism (also across thread counts), and the
 // `pong surface decompose --method` switch.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <tbb/global_control.h>
 
 #include <cstdio>
 
@@ -122,16 +124,67 @@ TEST(ConcavityDecomposition, BuiltinObjectIsCoveredWithLittleExcess) {
   EXPECT_LE(decompose_concavity(m, o).size(), 3u);
 }
 
-// DISABLED: two runs in one process differ (open bug, see README); re-enable when fixed.
-TEST(ConcavityDecomposition, DISABLED_IsDeterministic) {
+// Two runs in one process, and runs on 1 and 2 threads, give bit-identical pieces. (They used to
+// differ in the merges: CGAL's convex_hull_3 returns its vertices and faces in an order that depends
+// on heap addresses, and the hulls were used in that order.)
+TEST(ConcavityDecomposition, IsDeterministic) {
   const TriangleMesh m = builtin("camera", 2000);
-  const auto a = decompose_concavity(m), b = decompose_concavity(m);
-  ASSERT_EQ(a.size(), b.size());
-  for (size_t i = 0; i < a.size(); ++i) {
-    ASSERT_EQ(a[i].mesh.vertices.rows(), b[i].mesh.vertices.rows());
-    EXPECT_EQ(a[i].mesh.vertices, b[i].mesh.vertices);
-    EXPECT_EQ(a[i].mesh.faces, b[i].mesh.faces);
+  struct Run {
+    std::vector<ConvexPiece> pieces;
+    ConcavityStats stats;
+  };
+  auto run = [&](int threads) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
+    Run r;
+    r.pieces = decompose_concavity(m, {}, nullptr, &r.stats);
+    return r;
+  };
+  const Run a = run(2), b = run(2), one = run(1);
+  EXPECT_GE(a.stats.merges, 1);  // the merge step (where runs used to part) is exercised
+  for (const Run* other : {&b, &one}) {
+    EXPECT_EQ(a.stats.cuts, other->stats.cuts);
+    EXPECT_EQ(a.stats.merges, other->stats.merges);
+    ASSERT_EQ(a.pieces.size(), other->pieces.size());
+    for (size_t i = 0; i < a.pieces.size(); ++i) {
+      ASSERT_EQ(a.pieces[i].mesh.vertices.rows(), other->pieces[i].mesh.vertices.rows()) << "piece " << i;
+      EXPECT_EQ(a.pieces[i].mesh.vertices, other->pieces[i].mesh.vertices) << "piece " << i;
+      EXPECT_EQ(a.pieces[i].mesh.faces, other->pieces[i].mesh.faces) << "piece " << i;
+      EXPECT_EQ(a.pieces[i].volume_m3, other->pieces[i].volume_m3) << "piece " << i;
+    }
   }
+}
+
+// tests/data/coarse_marching_cubes_16.ply: the surface stage's marching-cubes mesh of a coarse 16^3
+// reconstruction (26 vertices, 48 faces): closed and outward by check_mesh, but it folds over itself,
+// so pseudo-normal signs of the distance are wrong in places (once: solid voxels 7 voxel sizes outside
+// its bounding box, on the grid border, and a segfault of `pong run --from grasp` in the merge step).
+TEST(ConcavityDecomposition, FoldedCoarseMarchingCubesMesh) {
+  const fs::path file = fs::path(PONG_TEST_DATA) / "coarse_marching_cubes_16.ply";
+  const TriangleMesh m = datasets::read_mesh(file);
+  ASSERT_EQ(m.num_faces(), 48);
+  ASSERT_TRUE(datasets::check_mesh(m).ok()) << datasets::check_mesh(m).problem();
+  const auto pieces = decompose_concavity(m);
+  ASSERT_GE(pieces.size(), 1u);
+  EXPECT_LE(pieces.size(), 16u);
+  // Every piece vertex is a mesh point or an inside voxel centre: within the mesh's bounding box.
+  const Eigen::Vector3d lo = m.bbox_min(), hi = m.bbox_max();
+  const double eps = 1e-9 * (hi - lo).norm();
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    EXPECT_TRUE(datasets::check_mesh(pieces[i].mesh).ok()) << "piece " << i << ": " << datasets::check_mesh(pieces[i].mesh).problem();
+    EXPECT_GT(pieces[i].volume_m3, 0) << "piece " << i;
+    for (Eigen::Index v = 0; v < pieces[i].mesh.num_vertices(); ++v) {
+      const Eigen::Vector3d x = pieces[i].mesh.vertices.row(v);
+      EXPECT_TRUE(((x - lo).array() >= -eps).all() && ((hi - x).array() >= -eps).all())
+          << "piece " << i << " vertex " << x.transpose() << " outside the mesh box " << lo.transpose() << " .. " << hi.transpose();
+    }
+  }
+  EXPECT_LE(decomposition_metrics(m, pieces).uncovered_pct, 1e-6);  // coverage holds by construction
+  // The command the driver runs on it (exit 139 before the fix).
+  const fs::path dir = pong::surface::testing::temp_dir("decompose_folded");
+  const CmdResult r = run_pong("surface decompose " + file.string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_TRUE(fs::exists(dir / "out" / "decomposition.json")) << r.out;
+  fs::remove_all(dir);
 }
 
 TEST(ConcavityDecomposition, BadInputsGiveClearErrors) {
