@@ -128,19 +128,48 @@ Json plan_trajectory_file(const TrajectoryRequest& rq, const fs::path& out_dir) 
           {"lift_line_deviation_m", t.lift_line_deviation_m}, {"check", c.to_json()}};
 }
 
-Json run_execute_stage(const fs::path& run_dir, const Json& config) {
-  if (!config.is_object()) throw InputError("config: execute: expected an object");
+namespace {
+
+// The stage's settings from its configuration: every field is checked before any file is read.
+struct ExecuteSettings {
+  SimulateRequest rq;
+  bool frames = true, perturbed = true, trajectory = true;
+  int count = 1;
+};
+
+ExecuteSettings parse_execute_settings(const fs::path& run_dir, const Json& config, const std::string& source) {
+  const JsonReader cfg(config, source, "execute");
+  if (!config.is_object()) cfg.fail("expected an object");
   static const std::vector<std::string> known = {"grasps", "pieces", "pieces_source", "object", "mass_kg", "density_kg_m3",
                                                  "frames", "trajectory", "pickup", "count", "perturbed"};
-  for (const auto& [k, v] : config.items())
-    if (std::find(known.begin(), known.end(), k) == known.end()) throw InputError("config: execute." + k + ": unknown field");
-  SimulateRequest rq;
-  rq.grasps = config.contains("grasps") ? fs::path(config["grasps"].get<std::string>()) : run_dir / "grasp" / "grasps.json";
-  rq.pieces = config.contains("pieces") ? fs::path(config["pieces"].get<std::string>()) : run_dir / "surface" / "hulls";
-  rq.pieces_source = config.value("pieces_source", config.contains("pieces") ? "given" : "reconstructed");
-  if (config.contains("mass_kg")) rq.mass_kg = config["mass_kg"].get<double>();
-  if (config.contains("density_kg_m3")) rq.density_kg_m3 = config["density_kg_m3"].get<double>();
-  rq.object = config.value("object", "");
+  for (const auto& k : cfg.keys())
+    if (std::find(known.begin(), known.end(), k) == known.end()) cfg.at(k).fail("unknown field");
+  ExecuteSettings st;
+  SimulateRequest& rq = st.rq;
+  rq.grasps = cfg.has("grasps") ? fs::path(cfg.at("grasps").string()) : run_dir / "grasp" / "grasps.json";
+  rq.pieces = cfg.has("pieces") ? fs::path(cfg.at("pieces").string()) : run_dir / "surface" / "hulls";
+  rq.pieces_source = cfg.string_or("pieces_source", cfg.has("pieces") ? "given" : "reconstructed");
+  if (cfg.has("mass_kg")) rq.mass_kg = cfg.at("mass_kg").number();
+  if (cfg.has("density_kg_m3")) rq.density_kg_m3 = cfg.at("density_kg_m3").number();
+  rq.object = cfg.string_or("object", "");
+  if (cfg.has("pickup")) rq.options = PickupOptions::from_json(config["pickup"]);
+  st.frames = !cfg.has("frames") || cfg.at("frames").boolean();
+  st.perturbed = !cfg.has("perturbed") || cfg.at("perturbed").boolean();
+  st.trajectory = !cfg.has("trajectory") || cfg.at("trajectory").boolean();
+  st.count = cfg.has("count") ? static_cast<int>(cfg.at("count").integer()) : 1;
+  if (st.count < 1) cfg.at("count").fail("must be >= 1");
+  return st;
+}
+
+}  // namespace
+
+void check_execute_config(const Json& config, const std::string& source) {
+  parse_execute_settings(fs::path("."), config, source);
+}
+
+Json run_execute_stage(const fs::path& run_dir, const Json& config) {
+  ExecuteSettings st = parse_execute_settings(run_dir, config, "execute config");
+  SimulateRequest& rq = st.rq;
   if (rq.object.empty() && !rq.mass_kg && fs::exists(run_dir / "run.json")) {
     // The driver's object (a builtin or an object folder) gives the mass.
     const Json run = JsonReader::from_file(run_dir / "run.json").raw();
@@ -148,11 +177,9 @@ Json run_execute_stage(const fs::path& run_dir, const Json& config) {
         !run["config"].contains("capture_from"))
       rq.object = run["config"]["object"].get<std::string>();
   }
-  if (config.contains("pickup")) rq.options = PickupOptions::from_json(config["pickup"]);
-  const bool frames = config.value("frames", true);
-  const int count = config.value("count", 1);
-  const bool perturbed = config.value("perturbed", true);
-  if (count < 1) throw InputError("config: execute.count: must be >= 1");
+  const bool frames = st.frames;
+  const int count = st.count;
+  const bool perturbed = st.perturbed;
 
   const GraspsFile file = read_grasps_file(rq.grasps);
   std::vector<int> ranks;
@@ -200,18 +227,41 @@ Json run_execute_stage(const fs::path& run_dir, const Json& config) {
                   {"realtime_factor", wall_s > 0 ? sim_s / wall_s : 0.0}};
   write_json_atomic(stage.path() / "sim.json", {{"format", "pong.sim_summary"}, {"version", 1}, {"grasps", rq.grasps.string()},
                                                 {"pieces", rq.pieces.string()}, {"runs", runs}, {"figures", figures}});
-  if (config.value("trajectory", true)) {
+  if (st.trajectory) {
     if (file.mode == grasp::RobotMode::ArmHand) {
-      TrajectoryRequest tr;
-      tr.grasps = rq.grasps;
-      tr.rank = ranks.front();
-      tr.pieces = rq.pieces;
-      const Json tj = plan_trajectory_file(tr, stage.path());
-      figures["trajectory_duration_s"] = tj["duration_s"];
-      figures["trajectory_check_ok"] = tj["check"]["ok"];
+      // The best grasp's pick trajectory; when its pre-grasp or lift pose is out of the arm's reach
+      // or no collision-free path is found, the next feasible grasp's. Not finding one is a result
+      // of this run (recorded in sim.json and the figures), not a failure of the simulations above.
+      Json attempts = Json::array();
+      for (const GraspRecord& g : file.grasps) {
+        if (!g.feasible) continue;
+        TrajectoryRequest tr;
+        tr.grasps = rq.grasps;
+        tr.rank = g.rank;
+        tr.pieces = rq.pieces;
+        try {
+          const Json tj = plan_trajectory_file(tr, stage.path());
+          figures["trajectory_rank"] = g.rank;
+          figures["trajectory_duration_s"] = tj["duration_s"];
+          figures["trajectory_check_ok"] = tj["check"]["ok"];
+          break;
+        } catch (const NumericalError& e) {
+          std::printf("execute: trajectory for rank %d: %s\n", g.rank, e.what());
+          attempts.push_back({{"rank", g.rank}, {"error", e.what()}});
+        }
+      }
+      if (!figures.contains("trajectory_rank")) {
+        figures["trajectory"] = "failed: no feasible grasp has a pick trajectory";
+        figures["trajectory_failures"] = attempts;
+      } else if (!attempts.empty()) {
+        figures["trajectory_failures"] = attempts;
+      }
     } else {
       figures["trajectory"] = "skipped: free_hand grasps have no arm configuration";
     }
+    Json summary = JsonReader::from_file(stage.path() / "sim.json").raw();
+    summary["figures"] = figures;
+    write_json_atomic(stage.path() / "sim.json", summary);
   }
   stage.commit();
   return figures;

@@ -62,4 +62,8 @@ Json plan_trajectory_file(const TrajectoryRequest& request, const fs::path& out_
 // mass_kg, density_kg_m3, frames (true), trajectory (true), pickup {PickupOptions keys}.
 Json run_execute_stage(const fs::path& run_dir, const Json& config);
 
+// Checks a configuration as run_execute_stage would (unknown fields, types, ranges) without reading
+// any file, so the driver can refuse a typo before the upstream stages run. Throws InputError.
+void check_execute_config(const Json& config, const std::string& source = "execute config");
+
 }  // namespace pong::execute

@@ -177,24 +177,36 @@ std::vector<TriangleMesh> collision_pieces(const TriangleMesh& mesh, int max_pie
   }
 }
 
-Json run_grasp_stage(const std::string& input, const fs::path& out_dir, const Json& config_json) {
-  const JsonReader cfg(config_json, "grasp config", "grasp");
-  if (!config_json.is_object()) cfg.fail("must be a JSON object");
+namespace {
+
+// Everything the configuration says, parsed and checked before anything is loaded or solved.
+struct StageSettings {
+  std::string mode_name;
+  RobotMode mode = RobotMode::ArmHand;
+  fs::path urdf, robot_config;
+  ProblemOptions po;
+  SynthesisOptions so;
+  Eigen::Isometry3d T_world_object = Eigen::Isometry3d::Identity();
+  bool table = true;
+};
+
+StageSettings parse_settings(const JsonReader& cfg) {
+  if (!cfg.raw().is_object()) cfg.fail("must be a JSON object");
   for (const auto& k : cfg.keys())
     if (!kKeys.count(k)) cfg.at(k).fail("unknown field");
+  StageSettings st;
+  st.mode_name = cfg.string_or("mode", "arm_hand");
+  if (st.mode_name != "arm_hand" && st.mode_name != "free_hand") cfg.at("mode").fail("expected arm_hand or free_hand");
+  st.mode = st.mode_name == "arm_hand" ? RobotMode::ArmHand : RobotMode::FreeHand;
+  st.urdf = st.mode == RobotMode::ArmHand ? fs::path(cfg.string_or("urdf", default_urdf().string()))
+                                          : fs::path(cfg.string_or("hand_urdf", default_hand_urdf().string()));
+  st.robot_config = cfg.string_or("robot_config", default_robot_config().string());
 
-  // Robot.
-  const std::string mode_name = cfg.string_or("mode", "arm_hand");
-  if (mode_name != "arm_hand" && mode_name != "free_hand") cfg.at("mode").fail("expected arm_hand or free_hand");
-  const RobotMode mode = mode_name == "arm_hand" ? RobotMode::ArmHand : RobotMode::FreeHand;
-  const fs::path urdf = mode == RobotMode::ArmHand ? fs::path(cfg.string_or("urdf", default_urdf().string()))
-                                                   : fs::path(cfg.string_or("hand_urdf", default_hand_urdf().string()));
-  const fs::path robot_config = cfg.string_or("robot_config", default_robot_config().string());
-  RobotModel robot = RobotModel::load(urdf, RobotConfig::from_file(robot_config), mode);
-
-  // Problem options.
-  ProblemOptions po;
-  po.objective = parse_objective(cfg.string_or("objective", "pong"));
+  ProblemOptions& po = st.po;
+  const std::string objective = cfg.string_or("objective", "pong");
+  if (objective != "pong" && objective != "min_weight" && objective != "ferrari_canny")
+    cfg.at("objective").fail("expected pong, min_weight or ferrari_canny, got '" + objective + "'");
+  po.objective = parse_objective(objective);
   po.pyramid.mu = cfg.number_or("mu", po.pyramid.mu);
   po.pyramid.n_s = static_cast<int>(cfg.number_or("n_s", po.pyramid.n_s));
   po.pong.K = static_cast<int>(cfg.number_or("K", po.pong.K));
@@ -202,32 +214,70 @@ Json run_grasp_stage(const std::string& input, const fs::path& out_dir, const Js
   po.lbar_min = cfg.number_or("lbar_min", po.lbar_min);
   po.fingertip_penetration_m = cfg.number_or("fingertip_penetration_m", po.fingertip_penetration_m);
   if (auto s = cfg.find("sigma")) {
-    if (s->has("model")) po.contact.sigma.model = surface::parse_sigma_model(s->at("model").string());
+    if (s->has("model")) {
+      const std::string model = s->at("model").string();
+      if (model != "shifted_log" && model != "paper_log") s->at("model").fail("expected shifted_log or paper_log");
+      po.contact.sigma.model = surface::parse_sigma_model(model);
+    }
     po.contact.sigma.k_curv_m = s->number_or("k_curv_m", po.contact.sigma.k_curv_m);
     po.contact.sigma.sigma0 = s->number_or("sigma0", po.contact.sigma.sigma0);
     po.contact.sigma.epsilon = s->number_or("epsilon", po.contact.sigma.epsilon);
   }
-  SynthesisOptions so;
+  try {
+    po.check();
+  } catch (const InputError& e) {
+    cfg.fail(e.what());
+  }
+  SynthesisOptions& so = st.so;
   so.grasps = static_cast<int>(cfg.number_or("grasps", so.grasps));
   so.resamples = static_cast<int>(cfg.number_or("resamples", so.resamples));
   so.seed = static_cast<uint64_t>(cfg.number_or("seed", 0));
   so.solver.time_limit_s = cfg.number_or("time_limit_s", so.solver.time_limit_s);
   so.quiet = cfg.has("quiet") && cfg.at("quiet").boolean();
-  so.check();
+  try {
+    so.check();
+  } catch (const InputError& e) {
+    cfg.fail(e.what());
+  }
 
   Eigen::Vector3d position(0.5, 0.0, 0.0);
   if (cfg.has("object_position_m")) position = cfg.at("object_position_m").vector(3);
   const double yaw = cfg.number_or("object_yaw_rad", 0.0);
-  Eigen::Isometry3d T_world_object = Eigen::Isometry3d::Identity();
-  T_world_object.translation() = position;
-  T_world_object.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  if (mode == RobotMode::FreeHand) robot.set_nominal_palm_pose(Eigen::Isometry3d(Eigen::Translation3d(position)));
+  st.T_world_object.translation() = position;
+  st.T_world_object.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  st.table = !cfg.has("table") || cfg.at("table").boolean();
+  if (cfg.has("preview")) (void)cfg.at("preview").boolean();
+  if (cfg.has("pieces") && cfg.at("pieces").integer() < 1) cfg.at("pieces").fail("must be >= 1");
+  const std::string method = cfg.string_or("decomposition", "ours");
+  if (method != "ours" && method != "hacd") cfg.at("decomposition").fail("expected ours or hacd, got '" + method + "'");
+  return st;
+}
+
+}  // namespace
+
+void check_grasp_config(const Json& config, const std::string& source) {
+  parse_settings(JsonReader(config, source, "grasp"));
+}
+
+Json run_grasp_stage(const std::string& input, const fs::path& out_dir, const Json& config_json) {
+  const JsonReader cfg(config_json, "grasp config", "grasp");
+  StageSettings st = parse_settings(cfg);
+  const std::string& mode_name = st.mode_name;
+  const RobotMode mode = st.mode;
+  const fs::path& urdf = st.urdf;
+  const fs::path& robot_config = st.robot_config;
+  RobotModel robot = RobotModel::load(urdf, RobotConfig::from_file(robot_config), mode);
+  const ProblemOptions& po = st.po;
+  const SynthesisOptions& so = st.so;
+  const Eigen::Isometry3d T_world_object = st.T_world_object;
+  if (mode == RobotMode::FreeHand)
+    robot.set_nominal_palm_pose(Eigen::Isometry3d(Eigen::Translation3d(T_world_object.translation())));
 
   // Surface, mesh, pieces.
   StageInput in = load_input(input, cfg);
   CollisionWorld world(robot);
   world.set_object(in.pieces, T_world_object);
-  const bool table = !cfg.has("table") || cfg.at("table").boolean();
+  const bool table = st.table;
   if (table) world.set_default_table();
 
   // The object must fit in the hand: the Allegro spans about 0.25 m fingertip to thumb tip.

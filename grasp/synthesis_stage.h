@@ -52,4 +52,8 @@ std::vector<TriangleMesh> collision_pieces(const TriangleMesh& mesh, int max_pie
 // grasp" is not an error: grasps.json records every attempt with its reason and the summary says so.
 Json run_grasp_stage(const std::string& input, const fs::path& out_dir, const Json& config);
 
+// Checks a configuration as run_grasp_stage would (unknown fields, types, ranges) without loading or
+// solving anything, so a driver can refuse a typo before hours of upstream work. Throws InputError.
+void check_grasp_config(const Json& config, const std::string& source = "grasp config");
+
 }  // namespace pong::grasp

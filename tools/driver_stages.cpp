@@ -528,6 +528,7 @@ const std::vector<StageDef>& stage_table() {
                    },
                    [](const StageContext& c) { check_object_section(c, "grasp"); }, nullptr};
 #ifdef PONG_DRIVER_HAS_GRASP
+    grasp.check = [](const StageContext& c) { grasp::check_grasp_config(c.config->at("grasp"), c.config_name); };
     grasp.available = true;
     grasp.run = run_grasp;
 #endif
@@ -537,6 +538,7 @@ const std::vector<StageDef>& stage_table() {
                      [](const StageContext& c) { return std::vector<fs::path>{c.run_dir / "grasp" / "grasps.json"}; },
                      [](const StageContext& c) { check_object_section(c, "execute"); }, nullptr};
 #ifdef PONG_DRIVER_HAS_EXECUTE
+    execute.check = [](const StageContext& c) { execute::check_execute_config(c.config->at("execute"), c.config_name); };
     execute.available = true;
     execute.run = run_execute;
 #endif

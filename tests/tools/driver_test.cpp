@@ -134,13 +134,19 @@ TEST(Driver, RefusesBadInputInOneLine) {
       {"--from nowhere" + out, "--from: unknown stage 'nowhere'", 2},
       {"--to nowhere" + out, "--to: unknown stage 'nowhere'", 2},
       {"--from surface --to capture" + out, "--from surface comes after --to capture", 2},
-      {"--to execute" + out, "not available in this build", 2},
       {"--from surface" + out, "stage surface: missing input " + (d / "run" / "reconstruct" / "grid.json").string(), 2},
       {"--from reconstruct" + out, "stage reconstruct: missing input " + (d / "run" / "capture" / "transforms.json").string(), 2},
       {"--capture " + (d / "nocapture").string() + out, "missing input " + (d / "nocapture").string(), 2},
       {"--out " + (d / "afile").string(), "afile: the run directory is a file", 2},
   };
-  for (const auto& c : cases) {
+  std::vector<Case> all = cases;
+#ifndef PONG_HAVE_EXECUTE
+  all.push_back({"--to execute" + out, "not available in this build", 2});
+#else
+  all.push_back({"--set execute.cuont=2" + out, "execute.cuont: unknown field", 2});
+  all.push_back({"--set grasp.objective=maximal" + out, "grasp.objective", 2});
+#endif
+  for (const auto& c : all) {
     const auto r = run_pong("run -q " + c.args);
     EXPECT_EQ(r.exit_code, c.code) << c.args << "\n" << r.output;
     EXPECT_NE(r.output.find(c.expect), std::string::npos) << c.args << "\n" << r.output;
