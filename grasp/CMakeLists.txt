@@ -14,7 +14,6 @@ add_library(pong_grasp
   vlp.cpp               # the VLP batch (eqs. 11, 26-27) solved by ray shooting
   gaussian_polygon.cpp  # Prop. 1 with Gauss-Legendre quadrature and its derivatives
   pong_bound.cpp        # L_fc (eq. 4) and its gradient
-  curvature_sigma.cpp   # eq. 12 and the always-valid variant
   monte_carlo.cpp       # Monte Carlo estimate of P_fc (eq. 2)
   glpk_reference.cpp    # the straightforward GLPK path (reference and benchmark baseline)
   grasp_json.cpp        # grasps.json in, metrics.json out

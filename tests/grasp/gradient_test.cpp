@@ -7,7 +7,6 @@
 #include <random>
 
 #include "datasets/core/error.h"
-#include "grasp/curvature_sigma.h"
 #include "grasp/ferrari_canny.h"
 #include "grasp/gaussian_polygon.h"
 #include "grasp/min_weight.h"
@@ -226,31 +225,6 @@ TEST(Gradient, GaussianPolygonMatchesFiniteDifferences) {
   std::printf("[ gradient polygon ] 300 polygons, max rel err %.2e\n", worst);
 }
 
-TEST(Gradient, CurvatureSigmaDerivative) {
-  for (CurvatureModel model : {CurvatureModel::AlwaysValid, CurvatureModel::Eq12}) {
-    CurvatureSigmaOptions o;
-    o.model = model;
-    if (model == CurvatureModel::Eq12) o.epsilon = 1.5;
-    for (double kappa : {-800.0, -20.0, -0.5, 0.3, 20.0, 50.0, 1000.0}) {
-      double ds = 0.0;
-      curvature_to_sigma(kappa, o, &ds);
-      double k = kappa;
-      const double fd = central([&] { return curvature_to_sigma(k, o); }, k, 1e-6 * std::max(1.0, std::abs(kappa)));
-      EXPECT_NEAR(ds, fd, 1e-6 * std::abs(fd) + 1e-12) << kappa;
-    }
-  }
-  // Documented values of the defaults.
-  CurvatureSigmaOptions d;
-  EXPECT_NEAR(curvature_sigma(0.0, 0.0, d).sigma1, 0.1, 1e-15);
-  EXPECT_NEAR(curvature_to_sigma(50.0, d), std::sqrt(std::log(1.1) + 0.01), 1e-15);
-  // Eq. 12 where its argument is below 1: refused with a clear error, never NaN.
-  CurvatureSigmaOptions e12;
-  e12.model = CurvatureModel::Eq12;
-  e12.epsilon = 0.5;
-  EXPECT_THROW(curvature_to_sigma(10.0, e12), NumericalError);
-  EXPECT_GT(curvature_to_sigma(1000.0, e12), 0.0);
-}
-
 TEST(Degeneracy, SymmetricGraspsAreReportedNotDifferentiated) {
   const PyramidOptions p;
   // Case A (regular tetrahedron on a sphere) and Case B (cube face centres): symmetric optima.
@@ -405,8 +379,9 @@ TEST(Invariance, TorqueOriginAndScaleLeaveLstarAndLfcUnchanged) {
       }
     }
     // Ferrari-Canny is not invariant (a sanity check that the options do act).
-    if (t < 10)
+    if (t < 10) {
       EXPECT_GT(std::abs(ferrari_canny_l1(c, p).epsilon - ferrari_canny_l1(c, q).epsilon), 1e-9);
+    }
   }
 }
 

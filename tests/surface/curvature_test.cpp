@@ -296,6 +296,13 @@ TEST(CurvatureSigma, PaperLogIsEq12AndClampsInvalidValues) {
   o.k_curv_m = 0.01;
   o.epsilon = 2.0;
   EXPECT_NEAR(curvature_sigma(100, o), std::sqrt(std::log(0.01 * 100 + 2.0)), 1e-15);
+  for (double k : {-800.0, -20.0, 0.3, 50.0, 1000.0}) {  // where eq. 12 is valid: analytic = central difference
+    double dk;
+    curvature_sigma(k, o, &dk);
+    const double h = 1e-6 * std::max(1.0, std::abs(k));
+    const double fd = (curvature_sigma(k + h, o) - curvature_sigma(k - h, o)) / (2 * h);
+    EXPECT_NEAR(dk, fd, 1e-6 * std::abs(fd) + 1e-12) << k;
+  }
   o.epsilon = 0.5;  // log(K|kappa| + eps) < 0 for small kappa: clamped, reported
   bool clamped = false;
   double d = 1;
