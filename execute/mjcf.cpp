@@ -2,10 +2,14 @@
 
 #include <cmath>
 #include <functional>
+#include <limits>
+#include <map>
+#include <tuple>
 #include <sstream>
 #include <urdf_parser/urdf_parser.h>
 
 #include "datasets/core/error.h"
+#include "surface/convex_decomposition.h"
 
 namespace pong::execute {
 namespace {
@@ -53,7 +57,91 @@ std::string geom_for_shape(const grasp::CollisionShape& s, const std::string& na
   return g.str();
 }
 
+struct Plane {
+  Eigen::Vector3d n;  // outward unit normal
+  double d;           // n . x <= d inside
+};
+
+// Vertices of the bounded intersection of half-spaces n . x <= d with `c` strictly inside, by polarity: the
+// planes' dual points n / (d - n . c) have a convex hull whose facets m . y = h are the primal vertices
+// c + m / h (coplanar dual triangles give the same vertex: merged at 1e-12 relative).
+std::vector<Eigen::Vector3d> halfspace_vertices(const std::vector<Plane>& planes, const Eigen::Vector3d& c) {
+  std::vector<Eigen::Vector3d> dual;
+  dual.reserve(planes.size());
+  for (const Plane& p : planes) dual.push_back(p.n / (p.d - p.n.dot(c)));
+  const TriangleMesh h = surface::convex_hull(dual).mesh;
+  std::vector<Eigen::Vector3d> out;
+  for (Eigen::Index f = 0; f < h.num_faces(); ++f) {
+    const Eigen::Vector3d a = h.vertices.row(h.faces(f, 0)).transpose(), b = h.vertices.row(h.faces(f, 1)).transpose(),
+                          e = h.vertices.row(h.faces(f, 2)).transpose();
+    const Eigen::Vector3d m = (b - a).cross(e - a).normalized();
+    const Eigen::Vector3d x = c + m / m.dot(a);
+    bool dup = false;
+    for (const auto& y : out) dup = dup || (x - y).norm() <= 1e-12 * std::max(1.0, x.norm());
+    if (!dup) out.push_back(x);
+  }
+  return out;
+}
+
 }  // namespace
+
+TriangleMesh bounding_hull(const TriangleMesh& piece, int max_vertices, double tolerance_m, double* excess_m) {
+  std::vector<Eigen::Vector3d> pts(piece.num_vertices());
+  for (Eigen::Index v = 0; v < piece.num_vertices(); ++v) pts[v] = piece.vertices.row(v).transpose();
+  const TriangleMesh hull = surface::convex_hull(pts).mesh;
+  if (excess_m) *excess_m = 0;
+  if (max_vertices <= 0 || hull.num_vertices() <= max_vertices) return hull;
+  // The hull's facet planes, coplanar triangles merged (same plane to 1e-9).
+  std::vector<Plane> facets;
+  {
+    std::map<std::tuple<long, long, long, long>, int> seen;
+    for (Eigen::Index f = 0; f < hull.num_faces(); ++f) {
+      const Eigen::Vector3d a = hull.vertices.row(hull.faces(f, 0)).transpose(), b = hull.vertices.row(hull.faces(f, 1)).transpose(),
+                            e = hull.vertices.row(hull.faces(f, 2)).transpose();
+      const Eigen::Vector3d cr = (b - a).cross(e - a);
+      if (!(cr.norm() > 0)) continue;  // a sliver triangle: its plane is its neighbours'
+      const Eigen::Vector3d n = cr.normalized();
+      const auto key = std::make_tuple(std::lround(n.x() * 1e9), std::lround(n.y() * 1e9), std::lround(n.z() * 1e9),
+                                       std::lround(n.dot(a) * 1e9));
+      if (seen.emplace(key, 0).second) facets.push_back({n, n.dot(a)});
+    }
+  }
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (const auto& p : pts) c += p / static_cast<double>(pts.size());
+  // Start: support planes of the 6 axis and 8 diagonal directions (a bounded polytope around the hull).
+  std::vector<Plane> sel;
+  for (int sx = -1; sx <= 1; ++sx)
+    for (int sy = -1; sy <= 1; ++sy)
+      for (int sz = -1; sz <= 1; ++sz) {
+        const int nz = (sx != 0) + (sy != 0) + (sz != 0);
+        if (nz != 1 && nz != 3) continue;
+        const Eigen::Vector3d n = Eigen::Vector3d(sx, sy, sz).normalized();
+        double d = -std::numeric_limits<double>::infinity();
+        for (Eigen::Index v = 0; v < hull.num_vertices(); ++v) d = std::max(d, n.dot(hull.vertices.row(v).transpose()));
+        sel.push_back({n, d});
+      }
+  std::vector<Eigen::Vector3d> X = halfspace_vertices(sel, c);
+  double excess = 0;
+  for (;;) {
+    // The vertex farthest outside the hull's facet planes, and the facet that cuts it off most.
+    excess = 0;
+    int worst = -1;
+    for (const auto& x : X)
+      for (size_t f = 0; f < facets.size(); ++f) {
+        const double o = facets[f].n.dot(x) - facets[f].d;
+        if (o > excess) excess = o, worst = static_cast<int>(f);
+      }
+    if (worst < 0 || excess <= tolerance_m) break;
+    std::vector<Plane> next = sel;
+    next.push_back(facets[worst]);
+    std::vector<Eigen::Vector3d> Xn = halfspace_vertices(next, c);
+    if (static_cast<int>(Xn.size()) > max_vertices) break;
+    sel = std::move(next);
+    X = std::move(Xn);
+  }
+  if (excess_m) *excess_m = excess;
+  return surface::convex_hull(X).mesh;
+}
 
 void SimModelOptions::check() const {
   auto pos = [](double v, const char* f) {
@@ -65,6 +153,9 @@ void SimModelOptions::check() const {
   pos(impratio, "impratio");
   pos(kp_hand, "kp_hand");
   pos(weld_timeconst_s, "weld_timeconst_s");
+  // 24: the starting polytope of bounding_hull (14 support planes) may have that many vertices.
+  if (max_piece_vertices != 0 && max_piece_vertices < 24) throw InputError("simulation option max_piece_vertices: must be 0 (off) or >= 24");
+  if (!(piece_tolerance_m >= 0)) throw InputError("simulation option piece_tolerance_m: must be >= 0");
   if (!(armature >= 0) || !(extra_damping >= 0)) throw InputError("simulation option armature / extra_damping: must be >= 0");
   if (condim != 1 && condim != 3 && condim != 4 && condim != 6) throw InputError("simulation option condim: must be 1, 3, 4 or 6");
   for (double k : kp_per_joint) pos(k, "kp_per_joint");
@@ -84,6 +175,9 @@ Json SimModelOptions::to_json() const {
           {"armature_kgm2", armature},
           {"weld_timeconst_s", weld_timeconst_s},
           {"table_size_m", {table_size_m.x(), table_size_m.y(), table_size_m.z()}},
+          {"table", table_plane ? "plane at the table top" : "box"},
+          {"max_piece_vertices", max_piece_vertices},
+          {"piece_tolerance_m", piece_tolerance_m},
           {"wrist", "mocap weld (hand only, free palm joint), gravity compensated by m g at every hand body"}};
 }
 
@@ -124,7 +218,9 @@ std::string make_mjcf(const SimScene& scene, const SimModelOptions& o) {
   // Object pieces as inline-vertex meshes (MuJoCo takes their convex hull).
   x << "  <asset>\n";
   for (size_t i = 0; i < scene.pieces.size(); ++i) {
-    const TriangleMesh& p = scene.pieces[i];
+    const TriangleMesh p = o.max_piece_vertices > 0 && scene.pieces[i].num_vertices() > o.max_piece_vertices
+                               ? bounding_hull(scene.pieces[i], o.max_piece_vertices, o.piece_tolerance_m)
+                               : scene.pieces[i];
     x << "    <mesh name=\"piece_" << i << "\" vertex=\"";
     for (Eigen::Index v = 0; v < p.num_vertices(); ++v) x << (v ? " " : "") << v3(p.vertices.row(v).transpose());
     x << "\"/>\n";
@@ -134,10 +230,14 @@ std::string make_mjcf(const SimScene& scene, const SimModelOptions& o) {
 
   x << "  <worldbody>\n"
     << "    <light pos=\"0 0 2\" dir=\"0 0 -1\" directional=\"true\"/>\n"
-    << "    <geom name=\"table\" type=\"box\" contype=\"4\" conaffinity=\"3\" material=\"table\" size=\""
-    << v3(0.5 * o.table_size_m) << "\" pos=\""
-    << v3(Eigen::Vector3d(scene.table_centre_xy.x(), scene.table_centre_xy.y(), scene.table_top_z - 0.5 * o.table_size_m.z()))
-    << "\"/>\n";
+    << "    <geom name=\"table\" contype=\"4\" conaffinity=\"3\" material=\"table\" ";
+  if (o.table_plane)  // size: half extents of the rendered rectangle (the collision plane is infinite), grid spacing
+    x << "type=\"plane\" size=\"" << 0.5 * o.table_size_m.x() << ' ' << 0.5 * o.table_size_m.y() << " 0.05\" pos=\""
+      << v3(Eigen::Vector3d(scene.table_centre_xy.x(), scene.table_centre_xy.y(), scene.table_top_z)) << "\"/>\n";
+  else
+    x << "type=\"box\" size=\"" << v3(0.5 * o.table_size_m) << "\" pos=\""
+      << v3(Eigen::Vector3d(scene.table_centre_xy.x(), scene.table_centre_xy.y(), scene.table_top_z - 0.5 * o.table_size_m.z()))
+      << "\"/>\n";
 
   // Object: mass split over the pieces by volume.
   std::vector<double> vol(scene.pieces.size());

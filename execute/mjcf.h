@@ -45,6 +45,19 @@ struct SimModelOptions {
   double armature = 0.001;        // kg m^2 per hand joint (rotor inertia; keeps the light finger links stable at 1 ms)
   double weld_timeconst_s = 0.01; // wrist weld stiffness (solref time constant)
   Eigen::Vector3d table_size_m{1.0, 2.0, 0.1};
+  // The table as a plane geom at the table top instead of a box of table_size_m. Same contact surface
+  // wherever the object and hand are above the table's footprint (they are: the object rests at its centre
+  // and the wrist moves <= 0.25 m); a box is "large" for MuJoCo's bounding-sphere broadphase (radius ~1.1 m),
+  // so every hand geom and every object piece went through a box narrowphase (libccd MPR for the pieces)
+  // at every step, while plane contacts are closed-form (plane-box, plane-sphere) or one support query
+  // (plane-mesh).
+  bool table_plane = true;
+  // Object pieces with more hull vertices than this are replaced by a simplified polytope that CONTAINS the
+  // piece's hull (bounding_hull below). MuJoCo 2.2's mesh support function hill-climbs the hull's vertex
+  // graph, so every libccd support query costs ~ the path length x vertex degree: decomposition pieces of
+  // the dataset objects have 500-3600 hull vertices. 0 = never simplify, else >= 24.
+  int max_piece_vertices = 0;
+  double piece_tolerance_m = 0.0005;  // stop adding facets once no vertex is more than this outside the hull
   int nconmax = 500, njmax = 2000;  // MuJoCo 2.2 sizes its arena ~ njmax^2: 8000 costs 0.5 GB per model
   void check() const;  // InputError naming the field
   Json to_json() const;
@@ -61,6 +74,16 @@ struct SimScene {
   Eigen::Vector2d table_centre_xy{0, 0};
   double table_top_z = 0;
 };
+
+// A convex polytope that contains `piece`'s convex hull, with at most max_vertices vertices (when the hull
+// has more): the intersection of a subset of the hull's own facet half-spaces (plus the support planes of 14
+// fixed directions, so that it is bounded from the start), grown greedily by the facet plane that cuts off
+// the vertex farthest outside the hull, until that vertex is within tolerance_m of the hull's facet planes
+// or one more facet would exceed max_vertices. Flat faces of the piece stay exact; the polytope only grows
+// outward (never cuts into the piece). `excess_m` receives the final largest facet-plane offset of a
+// vertex (a lower bound of its distance to the hull, equal to it on the hull's faces). Deterministic.
+// Throws NumericalError for a degenerate (flat) piece.
+TriangleMesh bounding_hull(const TriangleMesh& piece, int max_vertices, double tolerance_m, double* excess_m = nullptr);
 
 // The MJCF text. Names: bodies = link names, joints = URDF joint names, actuators "act_<joint>", object body
 // "object" with geoms "piece_<i>", table geom "table", mocap body "wrist_target". Throws InputError for a

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <numbers>
 #include <set>
+#include <ctime>
 
 #include "datasets/core/error.h"
 #include "datasets/core/random.h"
@@ -104,6 +105,13 @@ double rotation_angle_deg(const Eigen::Matrix3d& R) {
 }
 
 Json vec_json(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
+
+// CPU time of the calling thread (s): on the shared machine the per-core speed, unlike wall time.
+double thread_cpu_s() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 
 }  // namespace
 
@@ -201,6 +209,15 @@ PickupOptions PickupOptions::from_json(const Json& j, PickupOptions o) {
     mnum("solref_timeconst_s", o.model.solref_timeconst_s);
     mnum("impratio", o.model.impratio);
     if (m.contains("multiccd")) o.model.multiccd = m["multiccd"].get<bool>();
+    if (m.contains("table_plane")) {
+      if (!m["table_plane"].is_boolean()) throw InputError("pickup option model.table_plane: expected true or false");
+      o.model.table_plane = m["table_plane"].get<bool>();
+    }
+    if (m.contains("max_piece_vertices")) {
+      if (!m["max_piece_vertices"].is_number_integer()) throw InputError("pickup option model.max_piece_vertices: expected an integer");
+      o.model.max_piece_vertices = m["max_piece_vertices"].get<int>();
+    }
+    mnum("piece_tolerance_m", o.model.piece_tolerance_m);
   }
   o.check();
   return o;
@@ -328,6 +345,7 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
 
   PickupResult res;
   const auto wall0 = std::chrono::steady_clock::now();
+  const double cpu0 = thread_cpu_s();
   const double dt = m->opt.timestep;
   const long steps = std::lround(o.total_duration_s() / dt);
   const long lift_step = std::lround(o.squeeze_duration_s / dt);
@@ -363,9 +381,15 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
   };
   record();
   render_due();
+  double sum_contacts = 0, sum_rows = 0, sum_iterations = 0;
+  long stepped = 0;
   for (long step = 1; step <= steps; ++step) {
     set_mocap(step * dt);  // the target at the end of this step
     mj_step(m, d);
+    ++stepped;
+    sum_contacts += d->ncon;
+    sum_rows += d->nefc;
+    sum_iterations += d->solver_iter;
     // Blow-ups: MuJoCo resets the state on a bad acceleration and warns; a non-finite state may also remain.
     bool finite = true;
     for (int i = 0; i < m->nq && finite; ++i) finite = std::isfinite(d->qpos[i]);
@@ -413,6 +437,17 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
     render_due();
   }
   res.simulated_s = d->time;
+  if (stepped > 0) {
+    res.mean_contacts = sum_contacts / stepped;
+    res.mean_constraint_rows = sum_rows / stepped;
+    res.mean_solver_iterations = sum_iterations / stepped;
+  }
+  if (mjcb_time) {
+    static const char* const kTimerNames[mjNTIMER] = {
+        "step", "forward", "inverse", "position", "velocity", "actuation", "acceleration", "constraint",
+        "pos_kinematics", "pos_inertia", "pos_collision", "pos_make", "pos_project"};
+    for (int i = 0; i < mjNTIMER; ++i) res.mujoco_timers_s.emplace_back(kTimerNames[i], d->timer[i].duration);
+  }
   res.success = res.reason.empty();
   if (res.success) {
     char buf[160];
@@ -421,6 +456,7 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
     res.detail = buf;
   }
   res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  res.cpu_s = thread_cpu_s() - cpu0;
   return res;
 }
 

@@ -28,6 +28,7 @@
 #include <limits>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "datasets/core/json_io.h"
@@ -78,7 +79,7 @@ struct PickupResult {
   double failure_time_s = std::numeric_limits<double>::quiet_NaN();
   int hand_object_contacts_at_lift = 0;
   double max_position_error_m = 0, max_angle_error_deg = 0, max_penetration_m = 0;
-  double simulated_s = 0, wall_s = 0;
+  double simulated_s = 0, wall_s = 0, cpu_s = 0;  // wall and this thread's CPU time of the stepping loop
   // Object trajectory (world frame), subsampled at record_rate_hz: time, position, rotation vector (rad),
   // rigid-carry errors (from t_lift on; 0 before), hand-object contact count.
   std::vector<double> t_s;
@@ -86,7 +87,12 @@ struct PickupResult {
   std::vector<double> position_error_m, angle_error_deg;
   std::vector<int> hand_contacts;
   std::vector<std::filesystem::path> frames;
-  Json to_json() const;        // everything above except wall time
+  // Where the time went (not in to_json(): not deterministic): per-step means of the contact count and the
+  // constraint rows (these ARE deterministic), and MuJoCo's cumulative timers (mjData::timer, seconds) by
+  // name, filled only when the caller installed a clock in mjcb_time (the benchmark's --profile).
+  double mean_contacts = 0, mean_constraint_rows = 0, mean_solver_iterations = 0;
+  std::vector<std::pair<std::string, double>> mujoco_timers_s;
+  Json to_json() const;        // everything above except wall time and the profile
 };
 
 // Everything the simulation needs, in the simulation's own terms (a hand on a free palm).
