@@ -126,6 +126,64 @@ void add_trajectory(CLI::App& group) {
   });
 }
 
+
+struct RunArgs {
+  std::string run_dir, grasps, pieces, pieces_source, object, config_file;
+  int count = 1;
+  bool all = false, ground_truth = false, no_perturbed = false, no_frames = false, no_trajectory = false;
+  std::optional<double> mass_kg;
+};
+
+// The driver's execute stage (run_execute_stage) on a folder laid out like a run directory
+// (RUN/grasp/grasps.json, RUN/surface/hulls), for the dataset evaluation (tools/eval): the flags are
+// the stage's config keys; --config gives the rest (e.g. "pickup").
+void add_run(CLI::App& group) {
+  auto a = std::make_shared<RunArgs>();
+  auto* c = group.add_subcommand(
+      "run",
+      "Run the execute stage on a run folder: simulate the top N feasible grasps of RUN/grasp/grasps.json unperturbed and "
+      "perturbed (and plan the best one's trajectory); writes RUN/execute/sim.json with the success rates");
+  c->add_option("run", a->run_dir, "run folder (RUN/grasp/grasps.json; pieces default RUN/surface/hulls)")->required();
+  c->add_option("--grasps", a->grasps, "grasp file instead of RUN/grasp/grasps.json");
+  c->add_option("--count", a->count, "simulate the N best feasible grasps")->capture_default_str();
+  c->add_flag("--all", a->all, "simulate every feasible grasp (overrides --count)");
+  c->add_option("--pieces", a->pieces,
+                "convex pieces to simulate ('grasp' = the grasp file's object.hulls, the pieces the grasp was planned on)");
+  c->add_flag("--ground-truth", a->ground_truth, "record the pieces as the true object's (pieces_source ground_truth)");
+  c->add_option("--pieces-source", a->pieces_source, "recorded pieces_source (default: ground_truth with --ground-truth, else given)");
+  c->add_option("--object", a->object, "builtin object name or object folder (its mass)");
+  c->add_option("--mass-kg", a->mass_kg, "object mass (overrides --object)");
+  c->add_flag("--no-perturbed", a->no_perturbed, "unperturbed simulations only");
+  c->add_flag("--no-frames", a->no_frames, "no rendered frames");
+  c->add_flag("--no-trajectory", a->no_trajectory, "no pick trajectory");
+  c->add_option("--config", a->config_file, "JSON file of execute config keys (execute/execute_stage.h); flags override it");
+  c->callback([a] {
+    Json cfg = a->config_file.empty() ? Json::object() : JsonReader::from_file(a->config_file).raw();
+    if (!cfg.is_object()) throw InputError(a->config_file + ": expected a JSON object of execute config keys");
+    if (!a->grasps.empty()) cfg["grasps"] = a->grasps;
+    if (a->count < 1) throw InputError("--count: must be >= 1 (got " + std::to_string(a->count) + ")");
+    // --all: every grasp of the file is a candidate; the stage keeps the feasible ones.
+    cfg["count"] = a->all ? 1000000 : a->count;
+    if (!a->pieces.empty()) cfg["pieces"] = a->pieces == "grasp" ? std::string() : a->pieces;
+    if (!a->pieces_source.empty()) cfg["pieces_source"] = a->pieces_source;
+    else if (a->ground_truth) cfg["pieces_source"] = "ground_truth";
+    if (!a->object.empty()) cfg["object"] = a->object;
+    if (a->mass_kg) cfg["mass_kg"] = *a->mass_kg;
+    if (a->no_perturbed) cfg["perturbed"] = false;
+    if (a->no_frames) cfg["frames"] = false;
+    if (a->no_trajectory) cfg["trajectory"] = false;
+    const Json f = run_execute_stage(a->run_dir, cfg);
+    if (f.value("skipped", false)) {
+      std::printf("execute: skipped: %s\n", f["reason"].get<std::string>().c_str());
+      return;
+    }
+    auto rate = [&](const char* k) { return f[k].is_number() ? f[k].get<double>() : -1.0; };
+    std::printf("execute: %d grasps simulated on %s pieces: success unperturbed %.3f, perturbed %.3f (%.1fx real time) -> %s/execute/sim.json\n",
+                f["simulated_grasps"].get<int>(), f["pieces_source"].get<std::string>().c_str(), rate("success_rate_unperturbed"),
+                rate("success_rate_perturbed"), f["realtime_factor"].get<double>(), a->run_dir.c_str());
+  });
+}
+
 }  // namespace
 
 void add_commands(CLI::App& app) {
@@ -133,6 +191,7 @@ void add_commands(CLI::App& app) {
   group->require_subcommand(1);
   add_simulate(*group);
   add_trajectory(*group);
+  add_run(*group);
 }
 
 }  // namespace pong::execute

@@ -4,6 +4,8 @@
 //                         [--frequency fx,fy,fz] [--amplitude A] [--lift H] [--kp K] [--seed S]
 //                         [--frames] [--options <json>]
 //   pong execute trajectory --grasps <grasps.json> [--rank 0] [--pieces <dir>] --out <dir> [--rate 100]
+//   pong execute run <run dir> [--grasps F] [--count N | --all] [--pieces DIR|grasp] [--ground-truth]
+//                    [--object NAME] [--mass-kg M] [--no-perturbed] [--no-frames] [--no-trajectory] [--config JSON]
 #pragma once
 
 #include <CLI/CLI.hpp>

@@ -8,6 +8,9 @@
 # (objects/<object>/..., table.csv, table.json, plots/). Re-running resumes: finished stages are
 # skipped; --retry-failed first removes the status files of failed and skipped stages so they run again.
 # Defaults: --settings tools/eval/settings/default.json, --pong build/release/pong, --cores 2.
+# Settings: default.json (reconstructed surfaces, PONG, simulated on the true pieces), ground_truth.json
+# (the objects' exact surfaces, PONG / min-weight / Ferrari-Canny), tiny.json (seconds; the test's).
+# Extra snakemake arguments may name targets, e.g. objects/*/status/execute_pong.json to run PONG first.
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
@@ -31,11 +34,11 @@ if [ "$retry" = 1 ] && [ -d "$out/objects" ]; then
   # A stage that failed (or was skipped after a failure) is run again, and so is everything after it.
   for f in "$out"/objects/*/status/*.json; do
     [ -f "$f" ] || continue
-    if /usr/bin/python3 -c 'import json,sys; sys.exit(json.load(open(sys.argv[1])).get("status") == "done")' "$f"; then
+    if /usr/bin/python3 -c 'import json,sys; sys.exit(json.load(open(sys.argv[1])).get("status") in ("done", "disabled"))' "$f"; then
       rm -f "$f"
     fi
   done
 fi
-# Each pong stage uses 2 threads; with 2 cores, one job at a time keeps the machine responsive.
+# The reconstruct rule declares 2 threads (it runs alone); the other stages run --cores at a time.
 exec snakemake --snakefile "$here/Snakefile" --directory "$out" --cores "$cores" --resources mem_gb=16 \
-  --config manifest="$manifest" pong="$pong" settings="$settings" --keep-going --quiet "$@"
+  --config manifest="$manifest" pong="$pong" settings="$settings" --quiet --keep-going "$@"

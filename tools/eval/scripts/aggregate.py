@@ -1,23 +1,36 @@
-"""Per-object figures of every stage into table.csv and table.json.
+"""Per-object figures of every stage, per-grasp trial rows and the success-rate summary of an evaluation.
 
 Reads, per object under objects/<name>/: status/<stage>.json, reconstruct/metrics.json,
-surface/surface.json, surface/hulls/decomposition.json and, when the grasp and execute stages have
-run, grasp/grasps.json ({"grasps": [{"L_fc" | "l_fc", "synthesis_seconds", "objective", ...}]}) and
-execute/sim.json ({"trials": [{"grasp", "perturbed", "success", "L_fc"?}]}, or the execute stage's
-pong.sim with one "result"). table.json also holds
-the per-grasp rows and the per-trial rows the plots need.
+surface/surface.json, surface/hulls/decomposition.json and, per grasp objective, <objective>/grasp/grasps.json
+(format pong.grasps: ranked grasps with feasible, L_fc, lbar_star, ferrari_canny, solve_seconds) and
+<objective>/execute/sim.json (format pong.sim_summary: one run per simulated grasp and perturbation, with
+success, reason, failure_time_s). Writes:
+
+  table.csv / table.json   one row per object (stage statuses and times, reconstruction and surface figures,
+                           the first objective's grasp and success figures); table.json also holds "grasps"
+                           (one row per grasp: the trial table), "trials" (one row per simulation) and "summary"
+  trials.csv               the trial table: object, objective, surface source, rank, L_fc, lbar*, FC, feasible,
+                           unperturbed / perturbed success with failure reason and time, synthesis seconds
+  summary.json / .md       success rates per objective and perturbation: overall, for L_fc >= 0.05 (the paper's
+                           59% / 75%), per L_fc bin; grasps, feasible, synthesis times
 """
 import argparse
 import csv
 import json
 import os
 
-STAGES = ["capture", "reconstruct", "surface", "decompose", "grasp", "execute"]
-COLUMNS = ["object", "status", "failed_stage", "reason",
-           "heldout_psnr_db", "heldout_ssim", "heldout_psnr_object_db", "depth_error_median", "fit_seconds",
-           "level", "level_method", "triangles", "watertight", "volume_m3",
-           "pieces", "excess_volume_pct", "uncovered_pct_of_diagonal",
-           "grasps", "best_L_fc", "trials", "success_rate"] + [s + "_seconds" for s in STAGES] + [s + "_status" for s in STAGES]
+RECON_STAGES = ["capture", "reconstruct", "surface", "decompose"]
+OBJECT_COLUMNS = ["object", "status", "failed_stage", "reason",
+                  "heldout_psnr_db", "heldout_ssim", "heldout_psnr_object_db", "depth_error_median", "fit_seconds",
+                  "level", "level_method", "triangles", "watertight", "volume_m3",
+                  "pieces", "excess_volume_pct", "uncovered_pct_of_diagonal",
+                  "grasps", "feasible", "best_L_fc", "trials", "success_rate", "success_rate_unperturbed",
+                  "success_rate_perturbed"]
+TRIAL_COLUMNS = ["object", "objective", "surface_source", "pieces_source", "rank", "feasible", "L_fc", "lbar_star",
+                 "ferrari_canny", "synthesis_seconds", "solver_status", "success_unperturbed", "reason_unperturbed",
+                 "failure_time_unperturbed_s", "success_perturbed", "reason_perturbed", "failure_time_perturbed_s"]
+LFC_EDGES = (0.0, 0.01, 0.025, 0.05, 0.1, 0.2, 1.0)
+PAPER = {"overall": 0.59, "lfc_ge_0.05": 0.75}   # PONG paper, shaky pickup success on its dataset
 
 
 def load(path):
@@ -28,23 +41,49 @@ def load(path):
         return None
 
 
-def lfc(g):
-    for k in ("L_fc", "l_fc", "lfc"):
-        if isinstance(g.get(k), (int, float)):
-            return float(g[k])
-    return None
+def num(x):
+    return float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else None
 
 
-def object_row(name, grasp_rows, trial_rows):
+def grasp_rows(name, objective, source, d):
+    """One row per grasp of <objective>/grasp/grasps.json joined with its simulations in execute/sim.json."""
+    g = load(os.path.join(d, objective, "grasp", "grasps.json"))
+    if not g:
+        return [], []
+    sim = load(os.path.join(d, objective, "execute", "sim.json")) or {}
+    pieces_source = (sim.get("figures") or {}).get("pieces_source")
+    runs = {(r.get("rank"), bool(r.get("perturbed"))): r for r in sim.get("runs", [])}
+    rows, trials = [], []
+    for gr in g.get("grasps", []):
+        rank = gr.get("rank")
+        row = {"object": name, "objective": objective, "surface_source": source, "pieces_source": pieces_source,
+               "rank": rank, "feasible": bool(gr.get("feasible")), "L_fc": num(gr.get("L_fc")),
+               "lbar_star": num(gr.get("lbar_star")), "ferrari_canny": num(gr.get("ferrari_canny")),
+               "synthesis_seconds": num(gr.get("solve_seconds")), "solver_status": gr.get("solver_status")}
+        for pert, key in ((False, "unperturbed"), (True, "perturbed")):
+            r = runs.get((rank, pert))
+            if r is None:
+                continue
+            row["success_" + key] = bool(r.get("success"))
+            row["reason_" + key] = r.get("reason") or ""
+            row["failure_time_" + key + "_s"] = num(r.get("failure_time_s"))
+            trials.append({"object": name, "objective": objective, "surface_source": source, "grasp": rank,
+                           "perturbed": pert, "success": bool(r.get("success")), "reason": r.get("reason") or "",
+                           "L_fc": row["L_fc"]})
+        rows.append(row)
+    return rows, trials
+
+
+def object_row(name, stages, objectives, source, all_grasps, all_trials):
     d = os.path.join("objects", name)
     row = {"object": name, "status": "done", "failed_stage": "", "reason": ""}
-    for s in STAGES:
+    for s in stages:
         st = load(os.path.join(d, "status", s + ".json")) or {"status": "missing"}
         row[s + "_status"] = st.get("status")
         row[s + "_seconds"] = round(st.get("seconds", 0.0), 3)
         if st.get("status") == "failed" and not row["failed_stage"]:
             row.update(status="failed", failed_stage=s, reason=st.get("reason", ""))
-        elif st.get("status") not in ("done", "skipped") and not row["failed_stage"]:
+        elif st.get("status") not in ("done", "skipped", "disabled") and not row["failed_stage"]:
             row.update(status="incomplete", failed_stage=s, reason=st.get("reason", st.get("status", "")))
     m = load(os.path.join(d, "reconstruct", "metrics.json"))
     if m:
@@ -60,52 +99,119 @@ def object_row(name, grasp_rows, trial_rows):
     if dec:
         row.update(pieces=dec.get("pieces"), excess_volume_pct=dec.get("excess_volume_pct"),
                    uncovered_pct_of_diagonal=dec.get("uncovered_pct_of_diagonal"))
-    g = load(os.path.join(d, "grasp", "grasps.json"))
-    if g:
-        grasps = g if isinstance(g, list) else g.get("grasps", [])
-        for i, gr in enumerate(grasps):
-            grasp_rows.append({"object": name, "grasp": i, "L_fc": lfc(gr), "objective": gr.get("objective", g.get("objective") if isinstance(g, dict) else None),
-                               "synthesis_seconds": gr.get("synthesis_seconds")})
-        vals = [v for v in (lfc(x) for x in grasps) if v is not None]
-        row.update(grasps=len(grasps), best_L_fc=max(vals) if vals else None)
-    sim = load(os.path.join(d, "execute", "sim.json"))
-    if sim and "trials" not in sim and isinstance(sim.get("result"), dict):
-        # execute/execute_stage.h's pong.sim: one simulated pick of grasp `rank`.
-        sim = {"trials": [{"grasp": sim.get("rank", 0), "perturbed": bool(sim.get("settings", {}).get("perturbed", False)),
-                           "success": bool(sim["result"].get("success"))}]}
-    if sim and isinstance(sim.get("trials"), list):
-        lookup = {r["grasp"]: r["L_fc"] for r in grasp_rows if r["object"] == name}
-        ok = 0
-        for t in sim["trials"]:
-            l = t.get("L_fc", lookup.get(t.get("grasp")))
-            trial_rows.append({"object": name, "grasp": t.get("grasp"), "perturbed": bool(t.get("perturbed", False)),
-                               "success": bool(t.get("success")), "L_fc": l})
-            ok += bool(t.get("success"))
-        row.update(trials=len(sim["trials"]), success_rate=ok / len(sim["trials"]) if sim["trials"] else None)
+    for i, objective in enumerate(objectives):
+        rows, trials = grasp_rows(name, objective, source, d)
+        all_grasps += rows
+        all_trials += trials
+        if i == 0 and rows:
+            # The object table shows the first objective (the settings' primary one); summary.json has all.
+            vals = [r["L_fc"] for r in rows if r["L_fc"] is not None and r["feasible"]]
+            row.update(grasps=len(rows), feasible=sum(r["feasible"] for r in rows), best_L_fc=max(vals) if vals else None)
+            if trials:
+                row.update(trials=len(trials), success_rate=rate(trials),
+                           success_rate_unperturbed=rate([t for t in trials if not t["perturbed"]]),
+                           success_rate_perturbed=rate([t for t in trials if t["perturbed"]]))
     return row
+
+
+def rate(trials):
+    return sum(t["success"] for t in trials) / len(trials) if trials else None
+
+
+def summarise(grasps, trials, objectives):
+    """Success rates per objective x perturbation (and both together): overall, L_fc >= 0.05, per L_fc bin."""
+    out = {"paper": PAPER, "lfc_bins": list(LFC_EDGES), "objectives": {}}
+    for o in objectives:
+        g = [r for r in grasps if r["objective"] == o]
+        t = [r for r in trials if r["objective"] == o]
+        secs = sorted(r["synthesis_seconds"] for r in g if r["synthesis_seconds"] is not None)
+        feas = [r for r in g if r["feasible"]]
+        e = {"grasps": len(g), "feasible": len(feas),
+             "median_synthesis_seconds": secs[len(secs) // 2] if secs else None,
+             "mean_L_fc_feasible": sum(r["L_fc"] or 0 for r in feas) / len(feas) if feas else None}
+        for key, sel in (("unperturbed", [x for x in t if not x["perturbed"]]), ("perturbed", [x for x in t if x["perturbed"]]),
+                         ("both", t)):
+            hi = [x for x in sel if x["L_fc"] is not None and x["L_fc"] >= 0.05]
+            bins = []
+            for lo, up in zip(LFC_EDGES[:-1], LFC_EDGES[1:]):
+                b = [x for x in sel if x["L_fc"] is not None and lo <= x["L_fc"] < up]
+                bins.append({"lo": lo, "hi": up, "n": len(b), "success_rate": rate(b)})
+            e[key] = {"n": len(sel), "successes": sum(x["success"] for x in sel), "success_rate": rate(sel),
+                      "n_lfc_ge_0.05": len(hi), "success_rate_lfc_ge_0.05": rate(hi), "bins": bins}
+        out["objectives"][o] = e
+    return out
+
+
+def pct(x):
+    return "-" if x is None else f"{100 * x:.0f}%"
+
+
+def markdown(summary, source, objects):
+    lines = [f"Surface source: {source}; objects: {', '.join(objects)}.", "",
+             "| objective | grasps | feasible | median synthesis s | sims (unpert. / pert.) | success unperturbed | success perturbed "
+             "| L_fc >= 0.05: n, unperturbed / perturbed |", "|---|---|---|---|---|---|---|---|"]
+    for o, e in summary["objectives"].items():
+        u, p = e["unperturbed"], e["perturbed"]
+        ms = "-" if e["median_synthesis_seconds"] is None else f"{e['median_synthesis_seconds']:.2f}"
+        lines.append(f"| {o} | {e['grasps']} | {e['feasible']} | {ms} | {u['n']} / {p['n']} | {pct(u['success_rate'])} "
+                     f"({u['successes']}/{u['n']}) | {pct(p['success_rate'])} ({p['successes']}/{p['n']}) | "
+                     f"{u['n_lfc_ge_0.05']}: {pct(u['success_rate_lfc_ge_0.05'])} / {pct(p['success_rate_lfc_ge_0.05'])} |")
+    lines += ["", "Success rate per L_fc bin (unperturbed / perturbed, n = grasps in the bin):", "",
+              "| objective | " + " | ".join(f"[{lo:g}, {hi:g})" for lo, hi in zip(LFC_EDGES[:-1], LFC_EDGES[1:])) + " |",
+              "|---|" + "---|" * (len(LFC_EDGES) - 1)]
+    for o, e in summary["objectives"].items():
+        cells = []
+        for bu, bp in zip(e["unperturbed"]["bins"], e["perturbed"]["bins"]):
+            cells.append("-" if bu["n"] == 0 else f"{pct(bu['success_rate'])} / {pct(bp['success_rate'])} (n={bu['n']})")
+        lines.append(f"| {o} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_atomic(path, text):
+    with open(path + ".tmp", "w", newline="") as f:
+        f.write(text)
+    os.replace(path + ".tmp", path)
+
+
+def write_csv(path, columns, rows):
+    with open(path + ".tmp", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in columns})
+    os.replace(path + ".tmp", path)
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--objects", nargs="+", required=True)
+    ap.add_argument("--stages", nargs="+", default=RECON_STAGES + ["grasp_pong", "execute_pong"])
+    ap.add_argument("--objectives", nargs="+", default=["pong"])
+    ap.add_argument("--surface-source", default="reconstructed")
     ap.add_argument("--csv", required=True)
     ap.add_argument("--json", required=True)
+    ap.add_argument("--trials")
+    ap.add_argument("--summary")
+    ap.add_argument("--markdown")
     a = ap.parse_args()
     grasps, trials = [], []
-    rows = [object_row(o, grasps, trials) for o in a.objects]
-    summary = {"objects": len(rows), "done": sum(r["status"] == "done" for r in rows),
-               "failed": sum(r["status"] != "done" for r in rows)}
-    for path, text in ((a.json, json.dumps({"summary": summary, "objects": rows, "grasps": grasps, "trials": trials}, indent=2) + "\n"),):
-        with open(path + ".tmp", "w") as f:
-            f.write(text)
-        os.replace(path + ".tmp", path)
-    with open(a.csv + ".tmp", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in COLUMNS})
-    os.replace(a.csv + ".tmp", a.csv)
-    print(f"table: {summary['objects']} objects, {summary['done']} done, {summary['failed']} failed -> {a.csv}, {a.json}")
+    rows = [object_row(o, a.stages, a.objectives, a.surface_source, grasps, trials) for o in a.objects]
+    counts = {"objects": len(rows), "done": sum(r["status"] == "done" for r in rows),
+              "failed": sum(r["status"] != "done" for r in rows)}
+    summary = summarise(grasps, trials, a.objectives)
+    summary.update(surface_source=a.surface_source, objects=a.objects)
+    write_atomic(a.json, json.dumps({"summary": counts, "surface_source": a.surface_source, "objectives": a.objectives,
+                                     "stages": a.stages, "objects": rows, "grasps": grasps, "trials": trials,
+                                     "success": summary}, indent=2) + "\n")
+    write_csv(a.csv, OBJECT_COLUMNS + [s + "_seconds" for s in a.stages] + [s + "_status" for s in a.stages], rows)
+    if a.trials:
+        write_csv(a.trials, TRIAL_COLUMNS, grasps)
+    if a.summary:
+        write_atomic(a.summary, json.dumps(summary, indent=2) + "\n")
+    if a.markdown:
+        write_atomic(a.markdown, markdown(summary, a.surface_source, a.objects))
+    print(f"table: {counts['objects']} objects, {counts['done']} done, {counts['failed']} failed, "
+          f"{len(grasps)} grasps, {len(trials)} simulations -> {a.csv}, {a.json}")
 
 
 if __name__ == "__main__":

@@ -2,9 +2,10 @@
 
   stage.py --stage NAME --status objects/<obj>/status/NAME.json [--upstream STATUS ...] -- COMMAND ...
 
-Writes the status file (atomically) as {"stage", "status": "done" | "failed" | "skipped", "reason",
-"seconds", "command", "log"}: "failed" carries the command's one-line error (pong prints
-"pong: error: ..."), "skipped" says which upstream stage did not finish or that no command is set.
+Writes the status file (atomically) as {"stage", "status": "done" | "failed" | "skipped" | "disabled",
+"reason", "seconds", "command", "log"}: "failed" carries the command's one-line error (pong prints
+"pong: error: ..."), "skipped" says which upstream stage did not finish, "disabled" that the settings
+switch the stage off (no command): the stages after a disabled one run.
 The command's output goes to <status dir>/NAME.log.
 """
 import argparse
@@ -48,14 +49,14 @@ def main():
                 u = json.load(f)
         except (OSError, ValueError) as e:
             u = {"stage": os.path.basename(up), "status": f"unreadable ({e})"}
-        if u.get("status") != "done":
+        if u.get("status") not in ("done", "disabled"):
             # Name the root cause once: a skipped upstream already carries it.
             why = u.get("reason", "") if u.get("status") == "skipped" else f"upstream {u.get('stage')} {u.get('status')}: {u.get('reason', '')}"
             rec.update(status="skipped", reason=why.strip())
             write_status(a.status, rec)
             return 0
     if not cmd:
-        rec.update(status="skipped", reason=f"{a.stage}: no command (disabled or not configured in the settings)")
+        rec.update(status="disabled", reason=f"{a.stage}: disabled in the settings")
         write_status(a.status, rec)
         return 0
     log = os.path.splitext(a.status)[0] + ".log"
