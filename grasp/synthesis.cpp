@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <ctime>
 
 #include "datasets/core/error.h"
 #include "datasets/core/progress.h"
@@ -17,6 +18,17 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// CPU time of the calling thread (s): solve times that do not grow with other processes' load.
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+void add_kind(std::vector<std::string>& kinds, const std::string& k) {
+  if (std::find(kinds.begin(), kinds.end(), k) == kinds.end()) kinds.push_back(k);
+}
 
 const char* nlopt_status(nlopt_result r) {
   switch (r) {
@@ -65,15 +77,55 @@ struct SolveContext {
     }
   }
 
+  // Within the solver tolerances (13c-e); the bounds (13b) hold for every SLSQP iterate.
+  bool feasible(const Evaluation& e) const {
+    if (e.max_surface_violation() > options->surface_tol_m) return false;
+    if (e.inequality[0] > options->lbar_tol) return false;
+    return !(e.inequality.size() > 1 &&
+             e.inequality.tail(e.inequality.size() - 1).maxCoeff() > options->collision_tol_m);
+  }
+
   void track(const Evaluation& e) {
-    if (e.max_surface_violation() > options->surface_tol_m) return;
-    if (e.inequality[0] > options->lbar_tol) return;
-    if (e.inequality.size() > 1 && e.inequality.tail(e.inequality.size() - 1).maxCoeff() > options->collision_tol_m) return;
+    if (!feasible(e)) return;
     if (!have_best || e.objective > best_objective) {
       have_best = true;
       best_objective = e.objective;
       best_q = e.q;
     }
+  }
+
+  // NLopt 2.7.1 (Debian) tests ftol/xtol after every line search even while the constraints are
+  // violated (fixed upstream after 2.7.1, nlopt PR #465), so SLSQP stopped with "ftol reached" at
+  // infeasible points: most failed attempts of the benchmark. NLopt's own ftol/xtol are therefore
+  // off and the same tests (NLopt's relstop) are applied here between consecutive feasible iterates
+  // at which SLSQP asks for gradients. Consecutive feasible ones, not consecutive ones: near a
+  // force-closure boundary SLSQP alternates between a feasible iterate and a trial step where L_fc = 0
+  // (zero gradient) and crawls there until the time limit (seen on the camera).
+  bool have_prev = false;
+  double prev_objective = 0;
+  Eigen::VectorXd prev_q;
+  std::string converged;  // "ftol reached" / "xtol reached" when this test stopped the solve
+
+  static bool relstop(double old_v, double new_v, double rel, double abs) {
+    const double d = std::abs(new_v - old_v);
+    return d < abs || d < rel * 0.5 * (std::abs(new_v) + std::abs(old_v));
+  }
+
+  void accepted_iterate(const Evaluation& e) {
+    if (!feasible(e)) return;
+    if (have_prev) {
+      if (options->ftol_rel > 0 && relstop(prev_objective, e.objective, options->ftol_rel, 0.0)) {
+        converged = "ftol reached";
+      } else {
+        bool small = true;
+        for (Eigen::Index j = 0; j < e.q.size() && small; ++j) small = relstop(prev_q[j], e.q[j], options->xtol, options->xtol);
+        if (small) converged = "xtol reached";
+      }
+      if (!converged.empty()) nlopt_force_stop(opt);
+    }
+    have_prev = true;
+    prev_objective = e.objective;
+    prev_q = e.q;
   }
 };
 
@@ -84,8 +136,10 @@ double objective_cb(unsigned n, const double* x, double* grad, void* data) {
     if (grad) std::fill(grad, grad + n, 0.0);
     return 0.0;
   }
-  if (grad)
+  if (grad) {
     for (unsigned j = 0; j < n; ++j) grad[j] = -e->objective_gradient[j];
+    ctx->accepted_iterate(*e);
+  }
   return -e->objective;
 }
 
@@ -130,7 +184,26 @@ void SynthesisOptions::check() const {
 Json ConstraintCheck::to_json() const {
   return Json{{"feasible", feasible},       {"max_surface_violation_m", surface_m}, {"lbar_star", lbar_star},
               {"min_distance_m", min_distance_m}, {"worst_constraint", worst_constraint},
-              {"joint_limit_violation", joint_limit}, {"violations", violations}};
+              {"joint_limit_violation", joint_limit}, {"violations", violations}, {"kinds", kinds}};
+}
+
+Json AttemptRecord::to_json() const {
+  Json j{{"seed", std::to_string(seed)}, {"guess_ok", guess_ok}, {"guess_tries", guess_tries},
+         {"warm_started", warm_started}, {"status", status}, {"kinds", kinds}, {"feasible", feasible},
+         {"evaluations", evaluations}, {"seconds", seconds}, {"cpu_seconds", cpu_seconds}};
+  if (!guess_ok) j["guess_reason"] = guess_reason;
+  if (warm_started) {
+    j["warm_status"] = warm_status;
+    j["warm_kinds"] = warm_kinds;
+  }
+  return j;
+}
+
+std::string GraspCandidate::failure_kind() const {
+  if (feasible) return "";
+  if (history.empty()) return "none";
+  const AttemptRecord& last = history.back();
+  return last.kinds.empty() ? "unknown" : last.kinds.front();
 }
 
 ConstraintCheck check_constraints(GraspProblem& problem, const Eigen::VectorXd& q, const SolverOptions& o) {
@@ -138,14 +211,22 @@ ConstraintCheck check_constraints(GraspProblem& problem, const Eigen::VectorXd& 
   const Evaluation& e = problem.evaluate(q, false);
   const RobotModel& robot = problem.robot();
   c.joint_limit = std::max(0.0, std::max((robot.lower() - q).maxCoeff(), (q - robot.upper()).maxCoeff()));
-  if (c.joint_limit > 1e-9) c.violations.push_back("joint limits violated by " + std::to_string(c.joint_limit));
+  if (c.joint_limit > 1e-9) {
+    c.violations.push_back("joint limits violated by " + std::to_string(c.joint_limit));
+    add_kind(c.kinds, "joint_limits");
+  }
   c.surface_m = e.max_surface_violation();
   for (int i = 0; i < e.equality.size(); ++i)
-    if (std::abs(e.equality[i]) > o.accept_surface_m)
+    if (std::abs(e.equality[i]) > o.accept_surface_m) {
       c.violations.push_back("fingertip " + std::to_string(i) + " off the surface: s = " + std::to_string(e.equality[i]) + " m");
+      add_kind(c.kinds, "surface");
+    }
   c.lbar_star = e.lbar_star;
-  if (e.inequality[0] > o.lbar_tol)
+  if (e.inequality[0] > o.lbar_tol) {
     c.violations.push_back("lbar* = " + std::to_string(e.lbar_star) + " < " + std::to_string(problem.options().lbar_min));
+    add_kind(c.kinds, "lbar");
+  }
+  std::vector<std::string> distance_kinds;
   c.min_distance_m = std::numeric_limits<double>::infinity();
   for (int i = 1; i < e.inequality.size(); ++i) {
     const double d = -e.inequality[i];
@@ -153,9 +234,15 @@ ConstraintCheck check_constraints(GraspProblem& problem, const Eigen::VectorXd& 
       c.min_distance_m = d;
       c.worst_constraint = e.inequality_names[i];
     }
-    if (e.inequality[i] > o.collision_tol_m)
+    if (e.inequality[i] > o.collision_tol_m) {
       c.violations.push_back(e.inequality_names[i] + " penetrates by " + std::to_string(e.inequality[i]) + " m");
+      const std::string& name = e.inequality_names[i];
+      const std::string group = name.substr(0, name.find(':'));
+      add_kind(distance_kinds, group == "fingertip" ? "penetration" : group == "object" ? "collision" : group);
+    }
   }
+  for (const char* k : {"penetration", "collision", "table", "self"})
+    if (std::find(distance_kinds.begin(), distance_kinds.end(), k) != distance_kinds.end()) c.kinds.push_back(k);
   c.feasible = c.violations.empty();
   return c;
 }
@@ -181,10 +268,8 @@ SolveResult solve_slsqp(GraspProblem& problem, const Eigen::VectorXd& q0, const 
   tol_i[0] = o.lbar_tol;
   nlopt_add_inequality_mconstraint(ctx.opt, mi, inequality_cb, &ctx, tol_i.data());
   nlopt_add_equality_mconstraint(ctx.opt, me, equality_cb, &ctx, tol_e.data());
-  nlopt_set_xtol_rel(ctx.opt, o.xtol);
-  nlopt_set_xtol_abs1(ctx.opt, o.xtol);
+  // ftol and xtol are tested in SolveContext::accepted_iterate (feasible iterates only), not by NLopt.
   nlopt_set_maxeval(ctx.opt, o.max_evaluations);
-  if (o.ftol_rel > 0) nlopt_set_ftol_rel(ctx.opt, o.ftol_rel);
 
   std::vector<double> x(q0.data(), q0.data() + n);
   for (unsigned j = 0; j < n; ++j) x[j] = std::clamp(x[j], robot.lower()[j], robot.upper()[j]);
@@ -196,7 +281,10 @@ SolveResult solve_slsqp(GraspProblem& problem, const Eigen::VectorXd& q0, const 
   SolveResult out;
   out.seconds = seconds_since(ctx.start);
   out.evaluations = static_cast<int>(problem.evaluations() - evals0);
-  out.status = ctx.timed_out ? "time limit" : (!ctx.error.empty() ? "error: " + ctx.error : nlopt_status(r));
+  out.status = ctx.timed_out ? "time limit"
+               : !ctx.error.empty() ? "error: " + ctx.error
+               : !ctx.converged.empty() ? ctx.converged
+                                        : nlopt_status(r);
   out.q = Eigen::Map<Eigen::VectorXd>(x.data(), n);
   // Prefer the final point when it is feasible; otherwise the best feasible iterate seen.
   ctx.track(problem.evaluate(out.q, false));
@@ -223,19 +311,33 @@ SynthesisResult synthesize(GraspProblem& problem, const surface::ImplicitSurface
     GraspCandidate cand;
     cand.index = g;
     const auto tg = Clock::now();
+    const double cg = thread_cpu_seconds();
     for (int attempt = 0; attempt < o.resamples; ++attempt) {
+      const auto ta = Clock::now();
+      const double ca = thread_cpu_seconds();
+      AttemptRecord rec;
       cand.attempts = attempt + 1;
       cand.seed = mix64(o.seed ^ mix64(static_cast<uint64_t>(g) * 1000003ULL + static_cast<uint64_t>(attempt)));
+      rec.seed = cand.seed;
       Rng rng(cand.seed);
       const InitialGuess guess = sample_initial_guess(problem.robot(), kin, surface, box, problem.T_world_object(), o.guess, rng);
+      rec.guess_ok = guess.ok;
+      rec.guess_tries = guess.tries;
       if (!guess.ok) {
         cand.solver_status = guess.reason;
+        rec.guess_reason = guess.reason;
+        rec.status = "no initial guess";
+        rec.kinds = {"ik"};
+        rec.seconds = seconds_since(ta);
+        rec.cpu_seconds = thread_cpu_seconds() - ca;
+        cand.history.push_back(std::move(rec));
         continue;
       }
       cand.q_initial = guess.q;
       Eigen::VectorXd start = guess.q;
       const Objective objective = problem.options().objective;
       cand.warm_started = false;
+      const int evals0 = cand.solver_evaluations;
       if (o.min_weight_warm_start && objective != Objective::MinWeight && problem.evaluate(start, false).objective <= 0) {
         problem.set_objective(Objective::MinWeight);
         const SolveResult w = solve_slsqp(problem, start, o.solver);
@@ -243,12 +345,17 @@ SynthesisResult synthesize(GraspProblem& problem, const surface::ImplicitSurface
         cand.solver_evaluations += w.evaluations;
         cand.warm_started = true;
         start = w.q;
+        rec.warm_started = true;
+        rec.warm_status = w.status;
+        rec.warm_kinds = check_constraints(problem, start, o.solver).kinds;
       }
       const SolveResult s = solve_slsqp(problem, start, o.solver);
       cand.q = s.q;
       cand.solver_status = s.status;
       cand.solver_evaluations += s.evaluations;
       cand.check = check_constraints(problem, s.q, o.solver);
+      rec.status = s.status;
+      rec.kinds = cand.check.kinds;
       if (!cand.check.feasible && cand.warm_started) {
         // The second solve left the feasible set it started from: keep the warm start's grasp (feasible,
         // with a lower objective) rather than report none.
@@ -261,9 +368,15 @@ SynthesisResult synthesize(GraspProblem& problem, const surface::ImplicitSurface
       }
       cand.evaluation = problem.evaluate(cand.q, false);
       cand.feasible = cand.check.feasible;
+      rec.feasible = cand.feasible;
+      rec.evaluations = cand.solver_evaluations - evals0;
+      rec.seconds = seconds_since(ta);
+      rec.cpu_seconds = thread_cpu_seconds() - ca;
+      cand.history.push_back(std::move(rec));
       if (cand.feasible) break;
     }
     cand.solve_seconds = seconds_since(tg);
+    cand.cpu_seconds = thread_cpu_seconds() - cg;
     if (cand.feasible) ++result.feasible;
     char extra[160];
     std::snprintf(extra, sizeof extra, "feasible %d, last: %s, %s %.3g", result.feasible, cand.solver_status.c_str(),

@@ -4,7 +4,9 @@
 // against the constraints after the solver returns (the solver's own verdict is not trusted).
 //
 // Settings (pong-math.md, FRoGGeR): minimise -M(q); xtol_rel = xtol_abs = 1e-6, maxeval 1000, and
-// ftol_rel 1e-5 (ours: SLSQP otherwise spends most of its time on the last digits of L_fc);
+// ftol_rel 1e-5 (ours: SLSQP otherwise spends most of its time on the last digits of L_fc). ftol and
+// xtol are tested by us between consecutive feasible iterates, not by NLopt: Debian's NLopt 2.7.1
+// also stops on them at infeasible iterates (fixed upstream later, nlopt PR #465);
 // constraint tolerances: surface 5e-4 m, collisions 1e-3 m, lbar* 1e-5. The independent check accepts
 // a grasp when |s(x_i)| <= accept_surface_m (1e-3), lbar* >= lbar_min - 1e-5, every distance >= -1e-3
 // (fingertips: >= -d_pen - 1e-3) and q within the joint limits.
@@ -56,9 +58,30 @@ struct ConstraintCheck {
   std::string worst_constraint;
   double joint_limit = 0;    // max violation of q's bounds (rad or m)
   std::vector<std::string> violations;  // one line per violated constraint
+  // The violated constraint classes, each once, in this order: "joint_limits", "surface" (a fingertip
+  // off the surface, 13d), "lbar" (13c), "penetration" (a fingertip deeper than d_pen in a piece),
+  // "collision" (a hand/arm body in an object piece), "table", "self" (13e). Empty when feasible.
+  std::vector<std::string> kinds;
   Json to_json() const;
 };
 ConstraintCheck check_constraints(GraspProblem& problem, const Eigen::VectorXd& q, const SolverOptions& options);
+
+// What one solve attempt of a grasp did (for failure analysis: bench JSON, grasps.json).
+struct AttemptRecord {
+  uint64_t seed = 0;
+  bool guess_ok = false;
+  int guess_tries = 0;            // initial-guess samples drawn (IK runs)
+  std::string guess_reason;       // why no guess was found ("ik" failure)
+  bool warm_started = false;
+  std::string warm_status;        // the min-weight solve's status
+  std::vector<std::string> warm_kinds;  // its independent check's violated classes (empty: feasible)
+  std::string status;             // the final solve's status
+  std::vector<std::string> kinds; // the final independent check's violated classes; {"ik"} without a guess
+  bool feasible = false;
+  int evaluations = 0;
+  double seconds = 0, cpu_seconds = 0;  // wall clock and this thread's CPU time, sampling included
+  Json to_json() const;
+};
 
 struct GraspCandidate {
   int index = 0;           // which start (0..grasps-1)
@@ -72,6 +95,11 @@ struct GraspCandidate {
   bool warm_started = false;  // a min-weight solve ran first (SynthesisOptions::min_weight_warm_start)
   int solver_evaluations = 0;
   double solve_seconds = 0;   // all attempts of this grasp, incl. sampling
+  double cpu_seconds = 0;     // the same, CPU time of the solving thread (robust to machine load)
+  std::vector<AttemptRecord> history;  // one record per attempt
+  // The failure class of an infeasible candidate: its last attempt's first violated class ("ik" when no
+  // initial guess was found); empty when feasible.
+  std::string failure_kind() const;
 };
 
 struct SynthesisResult {

@@ -15,6 +15,7 @@
 
 #include "datasets/core/error.h"
 #include <unistd.h>
+#include "surface/mesh_sdf_surface.h"
 #include "tests/capture/test_meshes.h"
 
 namespace pong::grasp {
@@ -103,6 +104,80 @@ TEST(Synthesis, ProblemGradientsMatchFiniteDifferences) {
     const double fl = (ep.inequality[0] - em.inequality[0]) / (2 * h);
     EXPECT_NEAR(e.inequality_jacobian(0, j), fl, 1e-4 * std::max(1.0, std::abs(fl))) << "d(0.3 - lbar*)/dq_" << j;
   }
+}
+
+// NLopt 2.7.1 stops SLSQP on ftol/xtol even at infeasible iterates (nlopt PR #465); from a start that
+// is not force closure the PONG objective is flat, so it stopped there at once with "ftol reached".
+// The convergence tests now run in our callbacks at feasible iterates only: a solve may end
+// infeasible (time, evaluations), but never with a convergence status.
+TEST(Synthesis, SolverReportsConvergenceOnlyAtFeasiblePoints) {
+  // A 6 cm cube on the table (ground-truth SDF of its mesh, smoothed edges): the case where SLSQP used
+  // to stop early, like the Rubik's cube of the benchmark.
+  const TriangleMesh cube = capture::testing::box(Eigen::Vector3d(-0.03, -0.03, 0), Eigen::Vector3d(0.03, 0.03, 0.06));
+  surface::MeshSdfOptions mo;
+  mo.spacing_m = 0.003;
+  const surface::MeshSdfSurface surface(cube, mo);
+  const Eigen::Isometry3d T(Eigen::Translation3d(0.5, 0.0, 0.0));
+  const RobotModel robot = load_robot(RobotMode::ArmHand);
+  CollisionWorld world(robot);
+  world.set_object({cube}, T);
+  world.set_default_table();
+  GraspProblem problem(robot, surface, world, T, ProblemOptions{});
+  Kinematics kin(robot);
+  SolverOptions so;
+  so.time_limit_s = 60;  // deterministic: evaluations bound the solve
+  so.max_evaluations = 200;
+  int converged = 0, infeasible_converged = 0;
+  for (uint64_t seed = 1; seed <= 8; ++seed) {
+    Rng rng(seed);
+    const InitialGuess guess = sample_initial_guess(robot, kin, surface, object_box(cube), T, {}, rng);
+    if (!guess.ok) continue;
+    const SolveResult r = solve_slsqp(problem, guess.q, so);
+    const ConstraintCheck c = check_constraints(problem, r.q, so);
+    std::fprintf(stderr, "seed %d: %s after %d evaluations, feasible %d\n", static_cast<int>(seed), r.status.c_str(),
+                 r.evaluations, c.feasible);
+    if (r.status == "ftol reached" || r.status == "xtol reached") {
+      ++converged;
+      if (!c.feasible) ++infeasible_converged;
+    }
+  }
+  EXPECT_EQ(infeasible_converged, 0) << "solves reported converged at infeasible points";
+  EXPECT_GE(converged, 3);
+}
+
+// Failed attempts say which constraint class is violated (bench and grasps.json failure analysis).
+TEST(Synthesis, CheckNamesTheViolatedConstraintClasses) {
+  SphereScene scene;
+  const RobotModel robot = load_robot(RobotMode::ArmHand);
+  CollisionWorld world(robot);
+  world.set_object({scene.mesh}, scene.T_world_object);
+  world.set_default_table();
+  GraspProblem problem(robot, scene.surface, world, scene.T_world_object, ProblemOptions{});
+  // Home: fingertips far off the surface, not force closure.
+  const ConstraintCheck c = check_constraints(problem, robot.home(), SolverOptions{});
+  ASSERT_FALSE(c.feasible);
+  ASSERT_GE(c.kinds.size(), 2u);
+  EXPECT_EQ(c.kinds[0], "surface");
+  EXPECT_EQ(c.kinds[1], "lbar");
+  // Outside the joint limits: named first.
+  Eigen::VectorXd q = robot.home();
+  q[0] = robot.upper()[0] + 0.1;
+  const ConstraintCheck j = check_constraints(problem, q, SolverOptions{});
+  ASSERT_FALSE(j.kinds.empty());
+  EXPECT_EQ(j.kinds[0], "joint_limits");
+  // Synthesis records every attempt with its classes; an unreachable object fails as "ik".
+  scene.T_world_object = Eigen::Isometry3d(Eigen::Translation3d(2.5, 0.0, 0.0));
+  CollisionWorld far(robot);
+  far.set_object({scene.mesh}, scene.T_world_object);
+  GraspProblem unreachable(robot, scene.surface, far, scene.T_world_object, ProblemOptions{});
+  SynthesisOptions so;
+  so.grasps = 1;
+  so.quiet = true;
+  so.guess.max_tries = 2;
+  const SynthesisResult r = synthesize(unreachable, scene.surface, object_box(scene.mesh), so);
+  ASSERT_EQ(r.grasps[0].history.size(), static_cast<size_t>(so.resamples));
+  EXPECT_EQ(r.grasps[0].failure_kind(), "ik");
+  EXPECT_FALSE(r.grasps[0].history[0].guess_ok);
 }
 
 TEST(Synthesis, IsDeterministicForASeed) {

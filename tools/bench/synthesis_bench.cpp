@@ -4,12 +4,17 @@
 //
 //   pong_bench_synthesis [--objects camera,teacup,...] [--starts 8] [--mode arm_hand|free_hand]
 //                        [--objectives pong,min_weight] [--seed 0] [--out synthesis.json]
+//                        [--time-limit 1] [--resamples 3] [--no-warm-start]
 // Prints one JSON document (per object and objective: feasible/starts, median and all per-grasp
-// seconds, L_fc, lbar*, mean |mean curvature| and max |kappa| at the contacts) and a summary table.
+// seconds (wall clock and CPU time of the solving thread), L_fc, lbar*, mean |mean curvature| and max
+// |kappa| at the contacts, and per start every attempt with the constraint classes violated at its end:
+// "ik" (no initial guess), "joint_limits", "surface", "lbar", "penetration", "collision", "table", "self")
+// and a summary table.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -51,6 +56,7 @@ int main(int argc, char** argv) {
   int starts = 8;
   uint64_t seed = 0;
   std::string mode = "arm_hand", out;
+  grasp::SynthesisOptions defaults;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -66,9 +72,13 @@ int main(int argc, char** argv) {
     else if (a == "--seed") seed = std::stoull(next());
     else if (a == "--mode") mode = next();
     else if (a == "--out") out = next();
+    else if (a == "--time-limit") defaults.solver.time_limit_s = std::stod(next());
+    else if (a == "--resamples") defaults.resamples = std::stoi(next());
+    else if (a == "--no-warm-start") defaults.min_weight_warm_start = false;
     else {
       std::fprintf(stderr, "usage: pong_bench_synthesis [--objects a,b] [--starts N] [--mode arm_hand|free_hand] "
-                           "[--objectives pong,min_weight] [--seed S] [--out file.json]\n");
+                           "[--objectives pong,min_weight] [--seed S] [--out file.json]\n"
+                           "       [--time-limit S] [--resamples N] [--no-warm-start]\n");
       return a == "--help" ? 0 : 2;
     }
   }
@@ -80,10 +90,11 @@ int main(int argc, char** argv) {
     Eigen::Isometry3d T = Eigen::Isometry3d(Eigen::Translation3d(0.5, 0, 0));
     if (rm == grasp::RobotMode::FreeHand) robot.set_nominal_palm_pose(T);
     Json results = Json::array();
-    std::vector<double> all_feasible_seconds;
-    int total_starts = 0, total_feasible = 0;
-    std::printf("%-15s %-11s %9s %10s %10s %10s %12s\n", "object", "objective", "feasible", "median s", "mean L_fc",
-                "mean lbar*", "|H| contacts");
+    std::map<std::string, std::vector<double>> all_seconds, all_cpu, all_L;
+    std::map<std::string, int> total_starts, total_feasible;
+    std::map<std::string, std::map<std::string, int>> failures, final_failures;
+    std::printf("%-15s %-11s %9s %10s %10s %10s %10s %12s\n", "object", "objective", "feasible", "median s",
+                "median cpu", "mean L_fc", "mean lbar*", "|H| contacts");
     for (const std::string& name : objects) {
       const auto t0 = std::chrono::steady_clock::now();
       const datasets::Object object = datasets::resolve_object(name);
@@ -105,19 +116,29 @@ int main(int argc, char** argv) {
         grasp::ProblemOptions po;
         po.objective = grasp::parse_objective(objective);
         grasp::GraspProblem problem(robot, *surface, world, T, po);
-        grasp::SynthesisOptions so;
+        grasp::SynthesisOptions so = defaults;
         so.grasps = starts;
         so.seed = seed;
         so.quiet = true;
         const grasp::SynthesisResult r = grasp::synthesize(problem, *surface, box, so);
-        std::vector<double> secs, L, lbar, H, kmax;
+        std::vector<double> secs, cpu, L, lbar, H, kmax;
         Json per = Json::array();
         for (const auto& g : r.grasps) {
+          Json history = Json::array();
+          for (const auto& a : g.history) history.push_back(a.to_json());
           per.push_back({{"start", g.index}, {"feasible", g.feasible}, {"attempts", g.attempts},
-                         {"seconds", g.solve_seconds}, {"status", g.solver_status}, {"L_fc", g.evaluation.L_fc},
-                         {"lbar_star", g.evaluation.lbar_star}});
-          if (!g.feasible) continue;
+                         {"seconds", g.solve_seconds}, {"cpu_seconds", g.cpu_seconds}, {"status", g.solver_status},
+                         {"L_fc", g.evaluation.L_fc}, {"lbar_star", g.evaluation.lbar_star},
+                         {"failure", g.failure_kind()}, {"warm_started", g.warm_started}, {"history", history}});
+          // Every failed attempt (also of grasps feasible on a later resample) by its first violated class.
+          for (const auto& a : g.history)
+            if (!a.feasible) ++failures[objective][a.kinds.empty() ? "unknown" : a.kinds.front()];
+          if (!g.feasible) {
+            ++final_failures[objective][g.failure_kind()];
+            continue;
+          }
           secs.push_back(g.solve_seconds);
+          cpu.push_back(g.cpu_seconds);
           L.push_back(g.evaluation.L_fc);
           lbar.push_back(g.evaluation.lbar_star);
           for (const auto& c : g.evaluation.contacts) {
@@ -130,32 +151,52 @@ int main(int argc, char** argv) {
           for (double x : v) s += x;
           return v.empty() ? -1.0 : s / v.size();
         };
-        if (objective == objectives.front()) {
-          total_starts += starts;
-          total_feasible += r.feasible;
-          all_feasible_seconds.insert(all_feasible_seconds.end(), secs.begin(), secs.end());
-        }
-        std::printf("%-15s %-11s %5d/%-3d %10.3f %10.4f %10.3f %12.1f\n", name.c_str(), objective.c_str(), r.feasible,
-                    starts, median(secs), mean(L), mean(lbar), mean(H));
+        total_starts[objective] += starts;
+        total_feasible[objective] += r.feasible;
+        all_seconds[objective].insert(all_seconds[objective].end(), secs.begin(), secs.end());
+        all_cpu[objective].insert(all_cpu[objective].end(), cpu.begin(), cpu.end());
+        all_L[objective].insert(all_L[objective].end(), L.begin(), L.end());
+        std::printf("%-15s %-11s %5d/%-3d %10.3f %10.3f %10.4f %10.3f %12.1f\n", name.c_str(), objective.c_str(),
+                    r.feasible, starts, median(secs), median(cpu), mean(L), mean(lbar), mean(H));
         std::fflush(stdout);
         results.push_back({{"object", name}, {"objective", objective}, {"mode", mode}, {"starts", starts},
                            {"feasible", r.feasible}, {"median_seconds_per_feasible", median(secs)},
+                           {"median_cpu_seconds_per_feasible", median(cpu)},
                            {"total_seconds", r.seconds}, {"setup_seconds", setup_s}, {"mean_L_fc", mean(L)},
                            {"mean_lbar_star", mean(lbar)}, {"mean_abs_mean_curvature_at_contacts", mean(H)},
                            {"mean_max_abs_kappa_at_contacts", mean(kmax)}, {"pieces", pieces.size()},
                            {"grasps", per}});
       }
     }
+    auto mean_of = [](const std::vector<double>& v) {
+      double sum = 0;
+      for (double x : v) sum += x;
+      return v.empty() ? -1.0 : sum / v.size();
+    };
+    Json summary = Json::object();
+    for (const std::string& objective : objectives) {
+      const int n = total_starts[objective], f = total_feasible[objective];
+      summary[objective] = {{"starts", n}, {"feasible", f}, {"feasible_fraction", n ? double(f) / n : 0.0},
+                            {"median_seconds_per_feasible", median(all_seconds[objective])},
+                            {"median_cpu_seconds_per_feasible", median(all_cpu[objective])},
+                            {"mean_L_fc", mean_of(all_L[objective])},
+                            {"failed_attempts_by_kind", failures[objective]},
+                            {"infeasible_starts_by_kind", final_failures[objective]}};
+      std::printf("summary %-11s: %d/%d starts feasible within %d resamples; median %.3f s (cpu %.3f s) per feasible "
+                  "grasp; mean L_fc %.4f; failed attempts:",
+                  objective.c_str(), f, n, defaults.resamples, median(all_seconds[objective]),
+                  median(all_cpu[objective]), mean_of(all_L[objective]));
+      for (const auto& [k, c] : failures[objective]) std::printf(" %s %d", k.c_str(), c);
+      std::printf("\n");
+    }
     const Json doc{{"benchmark", "pong_bench_synthesis"},
                    {"objectives", objectives},
                    {"seed", seed},
-                   {"summary", {{"starts", total_starts}, {"feasible", total_feasible},
-                                {"feasible_fraction", total_starts ? double(total_feasible) / total_starts : 0.0},
-                                {"median_seconds_per_feasible", median(all_feasible_seconds)}}},
+                   {"time_limit_s", defaults.solver.time_limit_s},
+                   {"resamples", defaults.resamples},
+                   {"min_weight_warm_start", defaults.min_weight_warm_start},
+                   {"summary", summary},
                    {"results", results}};
-    std::printf("summary (%s): %d/%d starts feasible within %d resamples; median %.3f s per feasible grasp\n",
-                objectives.front().c_str(), total_feasible, total_starts, grasp::SynthesisOptions{}.resamples,
-                median(all_feasible_seconds));
     if (!out.empty()) write_json_atomic(out, doc);
     else std::printf("%s\n", doc.dump(2).c_str());
   } catch (const std::exception& e) {
