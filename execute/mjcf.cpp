@@ -1,7 +1,10 @@
 #include "execute/mjcf.h"
 
 #include <cmath>
+#include <algorithm>
+#include <array>
 #include <functional>
+#include <optional>
 #include <limits>
 #include <map>
 #include <tuple>
@@ -62,25 +65,88 @@ struct Plane {
   double d;           // n . x <= d inside
 };
 
-// Vertices of the bounded intersection of half-spaces n . x <= d with `c` strictly inside, by polarity: the
-// planes' dual points n / (d - n . c) have a convex hull whose facets m . y = h are the primal vertices
-// c + m / h (coplanar dual triangles give the same vertex: merged at 1e-12 relative).
-std::vector<Eigen::Vector3d> halfspace_vertices(const std::vector<Plane>& planes, const Eigen::Vector3d& c) {
-  std::vector<Eigen::Vector3d> dual;
-  dual.reserve(planes.size());
-  for (const Plane& p : planes) dual.push_back(p.n / (p.d - p.n.dot(c)));
-  const TriangleMesh h = surface::convex_hull(dual).mesh;
-  std::vector<Eigen::Vector3d> out;
-  for (Eigen::Index f = 0; f < h.num_faces(); ++f) {
-    const Eigen::Vector3d a = h.vertices.row(h.faces(f, 0)).transpose(), b = h.vertices.row(h.faces(f, 1)).transpose(),
-                          e = h.vertices.row(h.faces(f, 2)).transpose();
-    const Eigen::Vector3d m = (b - a).cross(e - a).normalized();
-    const Eigen::Vector3d x = c + m / m.dot(a);
-    bool dup = false;
-    for (const auto& y : out) dup = dup || (x - y).norm() <= 1e-12 * std::max(1.0, x.norm());
-    if (!dup) out.push_back(x);
+// CGAL's hull lists vertices and faces in an order that differs between calls on the same input (it
+// depends on memory addresses): sort the vertices lexicographically, start every face at its smallest
+// index (orientation kept) and sort the faces, so that the MJCF text and everything computed from the
+// mesh are the same in every run (determinism: same grasp + seed = same sim.json).
+TriangleMesh canonical(const TriangleMesh& m) {
+  std::vector<int> order(m.num_vertices());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  auto row = [&](int i) { return std::make_tuple(m.vertices(i, 0), m.vertices(i, 1), m.vertices(i, 2)); };
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return row(a) < row(b); });
+  std::vector<int> where(order.size());
+  TriangleMesh out;
+  out.vertices.resize(m.num_vertices(), 3);
+  for (size_t k = 0; k < order.size(); ++k) {
+    out.vertices.row(static_cast<Eigen::Index>(k)) = m.vertices.row(order[k]);
+    where[order[k]] = static_cast<int>(k);
   }
+  std::vector<std::array<int, 3>> faces;
+  for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
+    std::array<int, 3> t{where[m.faces(f, 0)], where[m.faces(f, 1)], where[m.faces(f, 2)]};
+    std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());
+    faces.push_back(t);
+  }
+  std::sort(faces.begin(), faces.end());
+  out.faces.resize(static_cast<Eigen::Index>(faces.size()), 3);
+  for (size_t f = 0; f < faces.size(); ++f)
+    for (int k = 0; k < 3; ++k) out.faces(static_cast<Eigen::Index>(f), k) = faces[f][k];
   return out;
+}
+
+// The point where planes i < j < k meet (nullopt when they are nearly parallel).
+std::optional<Eigen::Vector3d> meet(const std::vector<Plane>& p, int i, int j, int k) {
+  Eigen::Matrix3d A;
+  A << p[i].n.transpose(), p[j].n.transpose(), p[k].n.transpose();
+  if (std::abs(A.determinant()) < 1e-9) return std::nullopt;
+  return Eigen::Vector3d(A.partialPivLu().solve(Eigen::Vector3d(p[i].d, p[j].d, p[k].d)));
+}
+
+// Vertices of the bounded intersection of half-spaces n . x <= d with `c` strictly inside, by polarity: the
+// planes' dual points n / (d - n . c) have a convex hull whose facets are the primal vertices. Each vertex
+// is then recomputed from the first (by index) non-degenerate triple of the planes tight at it, so that a
+// vertex where 4+ planes meet has the same bits whichever triangle of the dual hull found it. Sorted.
+std::vector<Eigen::Vector3d> halfspace_vertices(const std::vector<Plane>& planes, const Eigen::Vector3d& c, double scale) {
+  std::vector<Eigen::Vector3d> dual;
+  std::map<std::tuple<double, double, double>, int> index;
+  for (size_t i = 0; i < planes.size(); ++i) {
+    const double h = planes[i].d - planes[i].n.dot(c);
+    if (!(h > 0)) throw NumericalError("bounding hull: the piece's centroid is not strictly inside its hull (flat piece?)");
+    dual.push_back(planes[i].n / h);
+    index.emplace(std::make_tuple(dual.back().x(), dual.back().y(), dual.back().z()), static_cast<int>(i));
+  }
+  const TriangleMesh h = surface::convex_hull(dual).mesh;
+  std::vector<std::tuple<double, double, double>> out;
+  for (Eigen::Index f = 0; f < h.num_faces(); ++f) {
+    std::array<int, 3> t{};
+    for (int k = 0; k < 3; ++k) {
+      const auto it = index.find(std::make_tuple(h.vertices(h.faces(f, k), 0), h.vertices(h.faces(f, k), 1), h.vertices(h.faces(f, k), 2)));
+      if (it == index.end()) throw NumericalError("bounding hull: a dual hull vertex is not one of the planes");
+      t[k] = it->second;
+    }
+    std::sort(t.begin(), t.end());
+    const auto x0 = meet(planes, t[0], t[1], t[2]);
+    if (!x0) continue;
+    std::vector<int> tight;
+    for (size_t p = 0; p < planes.size(); ++p)
+      if (std::abs(planes[p].n.dot(*x0) - planes[p].d) <= 1e-9 * scale) tight.push_back(static_cast<int>(p));
+    std::optional<Eigen::Vector3d> x;
+    for (size_t a = 0; a < tight.size() && !x; ++a)
+      for (size_t b = a + 1; b < tight.size() && !x; ++b)
+        for (size_t e = b + 1; e < tight.size() && !x; ++e) x = meet(planes, tight[a], tight[b], tight[e]);
+    if (!x) x = x0;
+    out.emplace_back(x->x(), x->y(), x->z());
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  std::vector<Eigen::Vector3d> X;
+  for (const auto& [a, b, e] : out) {
+    const Eigen::Vector3d x(a, b, e);
+    bool dup = false;  // the same vertex from triples that were not tight at 1e-9 (numerically): merge
+    for (const auto& y : X) dup = dup || (x - y).norm() <= 1e-9 * scale;
+    if (!dup) X.push_back(x);
+  }
+  return X;
 }
 
 }  // namespace
@@ -88,8 +154,11 @@ std::vector<Eigen::Vector3d> halfspace_vertices(const std::vector<Plane>& planes
 TriangleMesh bounding_hull(const TriangleMesh& piece, int max_vertices, double tolerance_m, double* excess_m) {
   std::vector<Eigen::Vector3d> pts(piece.num_vertices());
   for (Eigen::Index v = 0; v < piece.num_vertices(); ++v) pts[v] = piece.vertices.row(v).transpose();
-  const TriangleMesh hull = surface::convex_hull(pts).mesh;
+  const TriangleMesh hull = canonical(surface::convex_hull(pts).mesh);
   if (excess_m) *excess_m = 0;
+  const double scale = (hull.bbox_max() - hull.bbox_min()).norm();
+  if (!(closed_mesh_volume(hull) > 1e-9 * scale * scale * scale))
+    throw NumericalError("bounding hull: the piece is flat (no volume)");
   if (max_vertices <= 0 || hull.num_vertices() <= max_vertices) return hull;
   // The hull's facet planes, coplanar triangles merged (same plane to 1e-9).
   std::vector<Plane> facets;
@@ -120,7 +189,7 @@ TriangleMesh bounding_hull(const TriangleMesh& piece, int max_vertices, double t
         for (Eigen::Index v = 0; v < hull.num_vertices(); ++v) d = std::max(d, n.dot(hull.vertices.row(v).transpose()));
         sel.push_back({n, d});
       }
-  std::vector<Eigen::Vector3d> X = halfspace_vertices(sel, c);
+  std::vector<Eigen::Vector3d> X = halfspace_vertices(sel, c, scale);
   double excess = 0;
   for (;;) {
     // The vertex farthest outside the hull's facet planes, and the facet that cuts it off most.
@@ -134,13 +203,13 @@ TriangleMesh bounding_hull(const TriangleMesh& piece, int max_vertices, double t
     if (worst < 0 || excess <= tolerance_m) break;
     std::vector<Plane> next = sel;
     next.push_back(facets[worst]);
-    std::vector<Eigen::Vector3d> Xn = halfspace_vertices(next, c);
+    std::vector<Eigen::Vector3d> Xn = halfspace_vertices(next, c, scale);
     if (static_cast<int>(Xn.size()) > max_vertices) break;
     sel = std::move(next);
     X = std::move(Xn);
   }
   if (excess_m) *excess_m = excess;
-  return surface::convex_hull(X).mesh;
+  return canonical(surface::convex_hull(X).mesh);
 }
 
 void SimModelOptions::check() const {

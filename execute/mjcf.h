@@ -56,7 +56,7 @@ struct SimModelOptions {
   // piece's hull (bounding_hull below). MuJoCo 2.2's mesh support function hill-climbs the hull's vertex
   // graph, so every libccd support query costs ~ the path length x vertex degree: decomposition pieces of
   // the dataset objects have 500-3600 hull vertices. 0 = never simplify, else >= 24.
-  int max_piece_vertices = 0;
+  int max_piece_vertices = 128;
   double piece_tolerance_m = 0.0005;  // stop adding facets once no vertex is more than this outside the hull
   int nconmax = 500, njmax = 2000;  // MuJoCo 2.2 sizes its arena ~ njmax^2: 8000 costs 0.5 GB per model
   void check() const;  // InputError naming the field

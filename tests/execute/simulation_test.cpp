@@ -2,9 +2,11 @@
 // determinism.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
+#include "datasets/core/error.h"
 #include "execute/grasp_input.h"
 #include "execute/simulation.h"
 #include "test_grasps.h"
@@ -104,7 +106,83 @@ TEST(ExecuteSimulation, SameGraspAndSeedGiveTheSameResult) {
   o.hold_duration_s = 0.5;
   const PickupResult a = simulate_pickup(l->prepared.scene, o), b = simulate_pickup(l->prepared.scene, o);
   EXPECT_EQ(a.to_json().dump(), b.to_json().dump());
+  // The generated model too (the 240-vertex sphere piece is simplified to <= 128 vertices: same text).
+  ASSERT_GT(l->prepared.scene.pieces[0].num_vertices(), o.model.max_piece_vertices);
+  EXPECT_EQ(pickup_mjcf(l->prepared.scene, o), pickup_mjcf(l->prepared.scene, o));
   o.seed = 4;  // another seed, other perturbation phases: another object trajectory
   const PickupResult c = simulate_pickup(l->prepared.scene, o);
   EXPECT_NE(a.to_json()["object_trajectory"].dump(), c.to_json()["object_trajectory"].dump());
+}
+
+namespace {
+// A dense convex piece: a Fibonacci sphere of n points (radius r) squashed along z, as a hull.
+pong::TriangleMesh dense_piece(int n, double r) {
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i < n; ++i) {
+    const double z = 1.0 - 2.0 * (i + 0.5) / n, rho = std::sqrt(1 - z * z), phi = i * M_PI * (3 - std::sqrt(5.0));
+    pts.emplace_back(r * rho * std::cos(phi), r * rho * std::sin(phi), 0.6 * r * z);
+  }
+  pts.emplace_back(0.0, 0.0, 0.8 * r);  // a cone tip: a vertex that must stay inside the simplification
+  pong::TriangleMesh m;
+  m.vertices.resize(static_cast<Eigen::Index>(pts.size()), 3);
+  for (size_t i = 0; i < pts.size(); ++i) m.vertices.row(static_cast<Eigen::Index>(i)) = pts[i].transpose();
+  m.faces.resize(0, 3);  // bounding_hull takes the hull of the vertices
+  return m;
+}
+
+// Largest offset of `points` outside the face planes of the closed convex mesh `hull` (<= 0: inside).
+double max_outside(const pong::TriangleMesh& hull, const pong::TriangleMesh& points) {
+  double worst = -1;
+  for (Eigen::Index f = 0; f < hull.num_faces(); ++f) {
+    const Eigen::Vector3d a = hull.vertices.row(hull.faces(f, 0)).transpose(), b = hull.vertices.row(hull.faces(f, 1)).transpose(),
+                          c = hull.vertices.row(hull.faces(f, 2)).transpose();
+    const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
+    for (Eigen::Index v = 0; v < points.num_vertices(); ++v) worst = std::max(worst, n.dot(points.vertices.row(v).transpose() - a));
+  }
+  return worst;
+}
+}  // namespace
+
+TEST(ExecuteMjcf, BoundingHullContainsThePieceWithFewerVertices) {
+  const pong::TriangleMesh piece = dense_piece(2000, 0.03);
+  for (int cap : {24, 64, 128}) {
+    double excess = -1;
+    const pong::TriangleMesh s = bounding_hull(piece, cap, 0.0005, &excess);
+    EXPECT_LE(s.num_vertices(), cap);
+    EXPECT_GE(s.num_vertices(), 8);
+    EXPECT_LE(max_outside(s, piece), 1e-9) << "cap " << cap;  // every piece vertex inside the simplification
+    EXPECT_GE(excess, 0);
+    // The reported excess, recomputed independently: the simplification's vertices against the hull's planes.
+    const pong::TriangleMesh hull = bounding_hull(piece, 0, 0);
+    EXPECT_NEAR(max_outside(hull, s), excess, 1e-9) << "cap " << cap;
+  }
+  // More vertices allowed: a tighter fit.
+  double e64 = 0, e128 = 0;
+  bounding_hull(piece, 64, 0.0, &e64);
+  bounding_hull(piece, 128, 0.0, &e128);
+  EXPECT_LT(e128, e64);
+  EXPECT_LT(e128, 0.002);  // under 2 mm on a 3 cm piece
+  // Under the cap: the piece's own hull, unchanged.
+  const pong::TriangleMesh small = dense_piece(60, 0.03);
+  const pong::TriangleMesh small_hull = bounding_hull(small, 0, 0), kept = bounding_hull(small, 128, 0.0005);
+  ASSERT_LE(small_hull.num_vertices(), 61);
+  EXPECT_TRUE(kept.vertices == small_hull.vertices);
+  // Deterministic.
+  const pong::TriangleMesh a = bounding_hull(piece, 64, 0.0005), b = bounding_hull(piece, 64, 0.0005);
+  EXPECT_TRUE(a.vertices == b.vertices);
+}
+
+TEST(ExecuteMjcf, BoundingHullRejectsFlatPiecesAndBadCaps) {
+  pong::TriangleMesh flat;
+  flat.vertices.resize(40, 3);
+  for (int i = 0; i < 40; ++i) flat.vertices.row(i) << std::cos(i * 0.3) * 0.01 * i, std::sin(i * 0.3) * 0.01, 0.0;
+  flat.faces.resize(0, 3);
+  EXPECT_THROW(bounding_hull(flat, 24, 0.0005), pong::NumericalError);
+  SimModelOptions o;
+  o.max_piece_vertices = 12;  // below the 24 of the starting polytope
+  EXPECT_THROW(o.check(), pong::InputError);
+  o.max_piece_vertices = 0;  // off
+  EXPECT_NO_THROW(o.check());
+  o.piece_tolerance_m = -1;
+  EXPECT_THROW(o.check(), pong::InputError);
 }
