@@ -191,15 +191,30 @@ TriangleMesh bounding_hull(const TriangleMesh& piece, int max_vertices, double t
       }
   std::vector<Eigen::Vector3d> X = halfspace_vertices(sel, c, scale);
   double excess = 0;
+  // Per vertex: its largest offset outside the hull's facet planes and the first facet giving it. Vertices
+  // that survive a cut keep their bits (halfspace_vertices recomputes them from the same plane triple), so
+  // only the few new ones are scanned against the thousands of facets.
+  std::map<std::tuple<double, double, double>, std::pair<double, int>> offsets;
+  auto offset_of = [&](const Eigen::Vector3d& x) {
+    const auto key = std::make_tuple(x.x(), x.y(), x.z());
+    auto it = offsets.find(key);
+    if (it != offsets.end()) return it->second;
+    std::pair<double, int> best{0.0, -1};
+    for (size_t f = 0; f < facets.size(); ++f) {
+      const double o = facets[f].n.dot(x) - facets[f].d;
+      if (o > best.first) best = {o, static_cast<int>(f)};
+    }
+    offsets.emplace(key, best);
+    return best;
+  };
   for (;;) {
     // The vertex farthest outside the hull's facet planes, and the facet that cuts it off most.
     excess = 0;
     int worst = -1;
-    for (const auto& x : X)
-      for (size_t f = 0; f < facets.size(); ++f) {
-        const double o = facets[f].n.dot(x) - facets[f].d;
-        if (o > excess) excess = o, worst = static_cast<int>(f);
-      }
+    for (const auto& x : X) {
+      const auto [o, f] = offset_of(x);
+      if (o > excess) excess = o, worst = f;
+    }
     if (worst < 0 || excess <= tolerance_m) break;
     std::vector<Plane> next = sel;
     next.push_back(facets[worst]);
