@@ -23,6 +23,7 @@ add_library(pong_surface
   convex_decomposition.cpp  # HACD baseline + metrics
   concavity_decomposition.cpp  # our decomposition: voxel cuts by Hausdorff-type concavity, merging
   extract.cpp               # the `surface extract` pipeline and surface loading
+  mesh_compare.cpp          # Chamfer / normal error / F-score of a mesh against ground truth
 )
 target_include_directories(pong_surface PUBLIC ${PONG_SOURCE_ROOT})
 target_link_libraries(pong_surface

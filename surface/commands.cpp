@@ -10,9 +10,11 @@
 #include "datasets/core/files.h"
 #include "datasets/mesh_check.h"
 #include "datasets/mesh_io.h"
+#include "datasets/object.h"
 #include "surface/concavity_decomposition.h"
 #include "surface/convex_decomposition.h"
 #include "surface/curvature_sigma.h"
+#include "surface/mesh_compare.h"
 #include "surface/extract.h"
 
 namespace pong::surface {
@@ -210,14 +212,53 @@ void add_query(CLI::App& group) {
   });
 }
 
+void add_compare(CLI::App& group) {
+  struct Args {
+    std::string mesh, reference, out;
+    MeshCompareOptions o;
+  };
+  auto a = std::make_shared<Args>();
+  auto* c = group.add_subcommand("compare",
+                                 "Accuracy of a mesh against ground truth: Chamfer distance (also as % of the "
+                                 "reference's bounding-box diagonal), Hausdorff, normal error, F-scores (mesh_compare.h)");
+  c->add_option("mesh", a->mesh, "the mesh to score (PLY, OBJ, STL, ...) or a surface folder (its mesh.ply)")->required();
+  c->add_option("--reference", a->reference, "ground truth: a builtin object name, an object folder or a mesh file")
+      ->required();
+  c->add_option("--samples", a->o.samples, "points sampled on each mesh")->capture_default_str();
+  c->add_option("--f-thresholds", a->o.f_thresholds_m, "F-score distance thresholds (m)")->capture_default_str();
+  c->add_option("--seed", a->o.seed, "sampling seed")->capture_default_str();
+  c->add_option("--out", a->out, "write the figures here (JSON); printed either way");
+  c->callback([a] {
+    fs::path mp = a->mesh;
+    if (fs::is_directory(mp)) mp /= "mesh.ply";
+    require_file(mp, "mesh");
+    const TriangleMesh mesh = datasets::read_mesh(mp);
+    const fs::path rp = a->reference;
+    const bool ref_is_file = fs::is_regular_file(rp);
+    const TriangleMesh reference = ref_is_file ? datasets::read_mesh(rp) : datasets::resolve_object(a->reference).mesh;
+    MeshComparison m;
+    try {
+      m = compare_meshes(mesh, reference, a->o);
+    } catch (const InputError& e) {
+      throw InputError(std::string("surface compare: ") + e.what());
+    }
+    Json j = m.to_json();
+    j["mesh"] = fs::absolute(mp).string();
+    j["reference"] = ref_is_file ? fs::absolute(rp).string() : a->reference;
+    if (!a->out.empty()) write_json_atomic(a->out, j);
+    std::printf("%s\n", j.dump(2).c_str());
+  });
+}
+
 }  // namespace
 
 void add_commands(CLI::App& app) {
-  auto* group = app.add_subcommand("surface", "Implicit surface, curvature, mesh and convex decomposition: extract, decompose, query");
+  auto* group = app.add_subcommand("surface", "Implicit surface, curvature, mesh and convex decomposition: extract, decompose, query, compare");
   group->require_subcommand(1);
   add_extract(*group);
   add_decompose(*group);
   add_query(*group);
+  add_compare(*group);
 }
 
 }  // namespace pong::surface

@@ -18,6 +18,7 @@
 #include "reconstruct/grid_io.h"
 #include "reconstruct/memory.h"
 #include "reconstruct/render.h"
+#include "surface/mesh_compare.h"
 #include "surface/convex_decomposition.h"
 #if __has_include("surface/concavity_decomposition.h")
 #include "surface/concavity_decomposition.h"
@@ -291,6 +292,7 @@ struct SurfaceSettings {
   surface::MetricsOptions metrics;
   std::string method = "hacd";  // "ours" (concavity_decomposition.h) or "hacd", as `pong surface decompose --method`
   int voxels = 48;
+  int ground_truth_samples = 50000;  // mesh vs the dataset object (mesh_compare.h); 0: not compared
 };
 
 Json surface_defaults_json() {
@@ -318,13 +320,15 @@ Json surface_defaults_json() {
           // The decomposition runs on a decimated copy of the mesh (HACD's cost grows quickly with the
           // face count; the surface benchmark times it at 1000 faces); mesh.ply keeps full resolution.
           {"decompose_faces", 3000},
-          {"metrics_samples", surface::MetricsOptions{}.volume_samples}};
+          {"metrics_samples", surface::MetricsOptions{}.volume_samples},
+          // A synthetic capture's object is known: the mesh's Chamfer / normal error / F-scores against it.
+          {"ground_truth_samples", SurfaceSettings{}.ground_truth_samples}};
 }
 
 SurfaceSettings surface_settings(const StageContext& c) {
   const JsonReader s = c.section("surface");
   refuse_unknown(s, {"level", "method", "voxels", "smoothing_m", "faces", "sigma_model", "k_curv_m", "sigma0", "decompose", "pieces",
-                     "hull_vertices", "concavity", "decompose_faces", "metrics_samples"});
+                     "hull_vertices", "concavity", "decompose_faces", "metrics_samples", "ground_truth_samples"});
   SurfaceSettings r;
   const JsonReader level = s.at("level");
   if (level.raw().is_string()) {
@@ -361,6 +365,8 @@ SurfaceSettings surface_settings(const StageContext& c) {
   if (r.decompose_faces < 0) s.at("decompose_faces").fail("must be >= 0 (0: the full mesh)");
   r.metrics.volume_samples = int(s.at("metrics_samples").integer());
   if (r.metrics.volume_samples < 8) s.at("metrics_samples").fail("must be at least 8");
+  r.ground_truth_samples = int(s.at("ground_truth_samples").integer());
+  if (r.ground_truth_samples < 0) s.at("ground_truth_samples").fail("must be >= 0 (0: no comparison)");
   return r;
 }
 
@@ -455,6 +461,21 @@ StageResult run_surface(const StageContext& c) {
                {"extract_seconds", extract_seconds}};
   if (sj["level"].contains("silhouette_iou")) r.figures["silhouette_iou"] = sj["level"]["silhouette_iou"];
   r.outputs = {(out / "surface.json").string(), (out / "mesh.ply").string(), (out / "curvature.ply").string()};
+  if (!c.external_capture && s.ground_truth_samples > 0 && c.config->contains("object") && (*c.config)["object"].is_string()) {
+    // The capture was rendered from this object in its own frame: the mesh compares with it directly.
+    surface::MeshCompareOptions o;
+    o.samples = s.ground_truth_samples;
+    o.seed = run_seed(c);
+    const TriangleMesh truth = datasets::resolve_object((*c.config)["object"].get<std::string>()).mesh;
+    const surface::MeshComparison q = surface::compare_meshes(datasets::read_mesh(out / "mesh.ply"), truth, o);
+    write_json_atomic(out / "ground_truth.json", q.to_json());
+    r.figures["chamfer_pct_diagonal"] = q.chamfer_pct_diagonal;
+    r.figures["chamfer_mm"] = 1e3 * q.chamfer_m;
+    r.figures["normal_error_median_deg"] = q.normal_error_median_deg;
+    for (const surface::FScore& f : q.f_scores)
+      r.figures["f_score_" + std::to_string(static_cast<int>(std::lround(1e3 * f.threshold_m))) + "mm"] = f.f;
+    r.outputs.push_back((out / "ground_truth.json").string());
+  }
   if (s.decompose) {
     double secs = 0;
     const TriangleMesh mesh = datasets::read_mesh(out / "mesh.ply");

@@ -9,6 +9,11 @@ if(TARGET pong)
   add_dependencies(surface_test pong)
 endif()
 
+# Chamfer / normal error / F-score of a mesh against ground truth.
+pong_add_test(mesh_compare_test
+  SOURCES mesh_compare_test.cpp ${PROJECT_SOURCE_DIR}/tests/capture/test_meshes.cpp
+  LIBS pong_surface)
+
 # The convex decompositions (ours and the HACD baseline); runs `pong surface decompose` (PONG_BINARY).
 pong_add_test(decomposition_test
   SOURCES decomposition_test.cpp

@@ -1,6 +1,8 @@
 // End to end through the `pong` binary: a density grid in a run folder -> surface extract (automatic
 // level, reported) -> query -> decompose; bad inputs give one-line errors and no output folder.
 #include <gtest/gtest.h>
+
+#include "datasets/mesh_io.h"
 #include <sys/wait.h>
 
 #include <cstdio>
@@ -60,6 +62,19 @@ TEST(SurfaceCli, ExtractQueryDecompose) {
   const JsonReader d = JsonReader::from_file(out / "hulls" / "decomposition.json");
   EXPECT_GE(d.at("pieces").integer(), 1);
   EXPECT_TRUE(fs::exists(out / "hulls" / "hull_00.obj"));
+
+  // The mesh against itself (a file) is exact; against the builtin sphere (same radius, but resting
+  // on the table: its centre 5 cm higher) it is about 5 cm off.
+  r = run_pong("surface compare " + out.string() + " --reference " + (out / "mesh.ply").string() +
+               " --samples 2000 --out " + (dir / "self.json").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_LT(JsonReader::from_file(dir / "self.json").at("chamfer_m").number(), 1e-9);
+  r = run_pong("surface compare " + out.string() + " --reference sphere --samples 2000");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const JsonReader cmp = JsonReader::from_string(r.out, "compare output");
+  EXPECT_GT(cmp.at("chamfer_m").number(), 0.02);
+  EXPECT_LT(cmp.at("chamfer_m").number(), 0.05);
+  EXPECT_EQ(cmp.at("f_scores").items().size(), 2u);
   fs::remove_all(dir);
 }
 
@@ -87,5 +102,24 @@ TEST(SurfaceCli, BadInputsFailWithOneLineAndNoOutput) {
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("--pieces"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(dir / "h"));
+  // compare: a missing mesh, an unknown reference, no samples.
+  r = run_pong("surface compare " + (dir / "nomesh.ply").string() + " --reference sphere");
+  EXPECT_EQ(r.code, 3) << r.out;  // IoError: the file is not there
+  EXPECT_NE(r.out.find("nomesh.ply"), std::string::npos) << r.out;
+  EXPECT_EQ(lines(r.out), 1) << r.out;
+  TriangleMesh tet;
+  tet.vertices.resize(4, 3);
+  tet.vertices << 0, 0, 0, 0.01, 0, 0, 0, 0.01, 0, 0, 0, 0.01;
+  tet.faces.resize(4, 3);
+  tet.faces << 0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3;
+  datasets::write_ply(tet, dir / "tet.ply");
+  r = run_pong("surface compare " + (dir / "tet.ply").string() + " --reference no_such_object");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("no_such_object"), std::string::npos) << r.out;
+  EXPECT_EQ(lines(r.out), 1) << r.out;
+  r = run_pong("surface compare " + (dir / "tet.ply").string() + " --reference " + (dir / "tet.ply").string() + " --samples 0");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("samples"), std::string::npos) << r.out;
+  EXPECT_EQ(lines(r.out), 1) << r.out;
   fs::remove_all(dir);
 }

@@ -64,10 +64,15 @@ TEST(Driver, RunsCaptureReconstructSurfaceAndResumes) {
     EXPECT_EQ(surf.at("level_method").string(), "silhouettes");
     EXPECT_GE(surf.at("pieces").integer(), 1);
     EXPECT_LE(surf.at("pieces").integer(), 4);
+    // Synthetic: the mesh against the true sphere (a 24^3 fit: centimetre-scale, not the benchmark's figures).
+    EXPECT_GT(surf.at("chamfer_pct_diagonal").number(), 0.0);
+    EXPECT_LT(surf.at("chamfer_pct_diagonal").number(), 10.0);
+    EXPECT_LT(surf.at("normal_error_median_deg").number(), 45.0);
+    EXPECT_TRUE(surf.has("f_score_2mm"));
   }
   for (const char* f : {"capture/transforms.json", "reconstruct/grid.npy", "reconstruct/grid.json", "reconstruct/metrics.json",
                         "reconstruct/renders/frame_0000.png", "reconstruct/renders/orbit_001.png", "surface/surface.json",
-                        "surface/mesh.ply", "surface/curvature.ply", "surface/hulls/decomposition.json",
+                        "surface/mesh.ply", "surface/curvature.ply", "surface/ground_truth.json", "surface/hulls/decomposition.json",
                         "surface/hulls/hull_00.obj", "report.html"})
     EXPECT_TRUE(fs::exists(run / f)) << f;
 
@@ -108,6 +113,7 @@ TEST(Driver, RunsFromAnExternalCaptureWithoutGroundTruth) {
   EXPECT_FALSE(rec.has("depth_error_median_mm"));
   EXPECT_FALSE(rec.has("heldout_psnr_object_db"));
   EXPECT_EQ(j.at("stages").at("surface").at("figures").at("level_method").string(), "gradient");
+  EXPECT_FALSE(j.at("stages").at("surface").at("figures").has("chamfer_pct_diagonal"));  // no ground truth
   EXPECT_FALSE(fs::exists(run / "capture"));
   fs::remove_all(d);
 }

@@ -1,0 +1,148 @@
+#include "surface/mesh_compare.h"
+
+#include <tbb/parallel_for.h>
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "datasets/core/error.h"
+#include "datasets/core/random.h"
+#include "datasets/object.h"
+
+namespace pong::surface {
+namespace {
+
+using Eigen::Vector3d;
+
+Vector3d vertex(const TriangleMesh& m, Eigen::Index f, int k) { return m.vertices.row(m.faces(f, k)).transpose(); }
+
+Vector3d face_normal(const TriangleMesh& m, Eigen::Index f) {
+  const Vector3d n = (vertex(m, f, 1) - vertex(m, f, 0)).cross(vertex(m, f, 2) - vertex(m, f, 0));
+  const double l = n.norm();
+  return l > 0 ? Vector3d(n / l) : Vector3d::Zero();
+}
+
+// Unsigned distances from every point to the mesh behind `surface`; normals of the closest feature.
+std::vector<double> distances(const datasets::GroundTruthSurface& surface, const std::vector<Vector3d>& points,
+                              std::vector<Vector3d>* normals) {
+  std::vector<double> d(points.size());
+  if (normals) normals->resize(points.size());
+  // Each index writes only its own slot: the result does not depend on the thread count.
+  tbb::parallel_for(size_t(0), points.size(), [&](size_t i) {
+    const auto q = surface.query(points[i]);
+    d[i] = (points[i] - q.closest_point).norm();
+    if (normals) (*normals)[i] = q.normal;
+  });
+  return d;
+}
+
+double mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? 0.0 : s / static_cast<double>(v.size());
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const size_t h = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(h), v.end());
+  if (v.size() % 2) return v[h];
+  const double hi = v[h];
+  return 0.5 * (hi + *std::max_element(v.begin(), v.begin() + static_cast<long>(h)));
+}
+
+double fraction_within(const std::vector<double>& d, double tau) {
+  return d.empty() ? 0.0 : static_cast<double>(std::count_if(d.begin(), d.end(), [&](double x) { return x <= tau; })) /
+                               static_cast<double>(d.size());
+}
+
+}  // namespace
+
+void MeshCompareOptions::validate() const {
+  if (samples < 1) throw InputError("samples: must be >= 1, got " + std::to_string(samples));
+  for (double t : f_thresholds_m)
+    if (!(t > 0) || !std::isfinite(t)) throw InputError("f_thresholds_m: every threshold must be finite and > 0");
+}
+
+std::vector<Vector3d> sample_mesh_surface(const TriangleMesh& mesh, int count, uint64_t seed, std::vector<int>* faces) {
+  std::vector<double> cumulative(static_cast<size_t>(mesh.num_faces()));
+  double total = 0;
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
+    total += 0.5 * (vertex(mesh, f, 1) - vertex(mesh, f, 0)).cross(vertex(mesh, f, 2) - vertex(mesh, f, 0)).norm();
+    cumulative[static_cast<size_t>(f)] = total;
+  }
+  if (!(total > 0)) throw InputError("mesh has no surface area to sample");
+  Rng rng(seed);
+  std::vector<Vector3d> out;
+  out.reserve(static_cast<size_t>(count));
+  if (faces) faces->clear();
+  for (int i = 0; i < count; ++i) {
+    const double u = rng.uniform() * total;
+    const auto it = std::lower_bound(cumulative.begin(), cumulative.end(), u);
+    const Eigen::Index f = std::min<Eigen::Index>(it - cumulative.begin(), mesh.num_faces() - 1);
+    // Uniform on the triangle: the square-root parametrisation (Osada et al. 2002).
+    const double r1 = std::sqrt(rng.uniform()), r2 = rng.uniform();
+    out.push_back((1 - r1) * vertex(mesh, f, 0) + r1 * (1 - r2) * vertex(mesh, f, 1) + r1 * r2 * vertex(mesh, f, 2));
+    if (faces) faces->push_back(static_cast<int>(f));
+  }
+  return out;
+}
+
+MeshComparison compare_meshes(const TriangleMesh& test, const TriangleMesh& reference, const MeshCompareOptions& o) {
+  o.validate();
+  if (test.num_faces() == 0) throw InputError("test mesh: has no triangles");
+  if (reference.num_faces() == 0) throw InputError("reference mesh: has no triangles");
+  std::vector<int> test_faces;
+  const std::vector<Vector3d> ts = sample_mesh_surface(test, o.samples, o.seed, &test_faces);
+  const std::vector<Vector3d> rs = sample_mesh_surface(reference, o.samples, o.seed ^ 0x5bd1e995ULL);
+  const datasets::GroundTruthSurface ref_surface(reference), test_surface(test);
+  std::vector<Vector3d> ref_normals;
+  const std::vector<double> d_tr = distances(ref_surface, ts, &ref_normals);
+  const std::vector<double> d_rt = distances(test_surface, rs, nullptr);
+
+  MeshComparison c;
+  c.samples = o.samples;
+  c.accuracy_m = mean(d_tr);
+  c.completeness_m = mean(d_rt);
+  c.chamfer_m = 0.5 * (c.accuracy_m + c.completeness_m);
+  c.hausdorff_m = std::max(*std::max_element(d_tr.begin(), d_tr.end()), *std::max_element(d_rt.begin(), d_rt.end()));
+  c.reference_diagonal_m = (reference.bbox_max() - reference.bbox_min()).norm();
+  c.chamfer_pct_diagonal = 100.0 * c.chamfer_m / c.reference_diagonal_m;
+  std::vector<double> angles(ts.size());
+  for (size_t i = 0; i < ts.size(); ++i) {
+    const double cosang = std::clamp(face_normal(test, test_faces[i]).dot(ref_normals[i]), -1.0, 1.0);
+    angles[i] = std::acos(cosang) * 180.0 / std::numbers::pi;
+  }
+  c.normal_error_median_deg = median(angles);
+  c.normal_error_mean_deg = mean(angles);
+  for (double tau : o.f_thresholds_m) {
+    FScore f;
+    f.threshold_m = tau;
+    f.precision = fraction_within(d_tr, tau);
+    f.recall = fraction_within(d_rt, tau);
+    f.f = f.precision + f.recall > 0 ? 2 * f.precision * f.recall / (f.precision + f.recall) : 0.0;
+    c.f_scores.push_back(f);
+  }
+  return c;
+}
+
+Json MeshComparison::to_json() const {
+  Json fs = Json::array();
+  for (const FScore& f : f_scores)
+    fs.push_back({{"threshold_m", f.threshold_m}, {"precision", f.precision}, {"recall", f.recall}, {"f_score", f.f}});
+  return {{"samples_per_mesh", samples},
+          {"accuracy_m", accuracy_m},
+          {"completeness_m", completeness_m},
+          {"chamfer_m", chamfer_m},
+          {"chamfer_pct_diagonal", chamfer_pct_diagonal},
+          {"reference_diagonal_m", reference_diagonal_m},
+          {"hausdorff_m", hausdorff_m},
+          {"normal_error_median_deg", normal_error_median_deg},
+          {"normal_error_mean_deg", normal_error_mean_deg},
+          {"f_scores", fs}};
+}
+
+}  // namespace pong::surface

@@ -1,0 +1,59 @@
+// Geometric accuracy of a surface mesh against a reference (ground truth): the quality
+// figures for reconstructed objects. Both meshes in the same frame and units (metres): a synthetic
+// capture's world frame is the object frame (capture/renderer.h), so a reconstructed mesh compares
+// directly with the dataset object's mesh.
+//
+// Definitions (n points sampled uniformly by area on each mesh, deterministic from `seed`):
+//   d(a, B)          distance from a sample a of one mesh to the other mesh B (exact point-to-triangle,
+//                    CGAL AABB tree through datasets::GroundTruthSurface)
+//   accuracy         mean d(test samples, reference)        (how far the reconstruction is from truth)
+//   completeness     mean d(reference samples, test)        (how much of the truth is missed)
+//   chamfer          (accuracy + completeness) / 2, the symmetric L1 Chamfer distance; also as a % of
+//                    the reference's bounding-box diagonal (the issue's <= 0.5% target)
+//   hausdorff        max over both directions (of the samples)
+//   normal error     at each test sample, the angle between the test face's outward normal and the
+//                    reference's outward (pseudo-)normal at the closest point; median and mean, degrees
+//                    (an inside-out patch counts as up to 180 degrees)
+//   F-score at tau   precision P = fraction of test samples with d <= tau, recall R = fraction of
+//                    reference samples with d <= tau, F = 2PR / (P + R) (Knapitsch et al., Tanks and
+//                    Temples, 2017); tau = 1 mm and 2 mm by default
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "datasets/core/json_io.h"
+#include "datasets/core/mesh.h"
+
+namespace pong::surface {
+
+struct MeshCompareOptions {
+  int samples = 100000;                     // per mesh
+  std::vector<double> f_thresholds_m = {0.001, 0.002};
+  uint64_t seed = 0;
+  void validate() const;                    // throws InputError naming the field
+};
+
+struct FScore {
+  double threshold_m = 0, precision = 0, recall = 0, f = 0;
+};
+
+struct MeshComparison {
+  double accuracy_m = 0, completeness_m = 0, chamfer_m = 0, hausdorff_m = 0;
+  double reference_diagonal_m = 0, chamfer_pct_diagonal = 0;
+  double normal_error_median_deg = 0, normal_error_mean_deg = 0;
+  std::vector<FScore> f_scores;
+  int samples = 0;
+  Json to_json() const;
+};
+
+// Points sampled uniformly by area on a mesh (with each point's face index), deterministic from seed.
+// Throws InputError for a mesh without area.
+std::vector<Eigen::Vector3d> sample_mesh_surface(const TriangleMesh& mesh, int count, uint64_t seed,
+                                                 std::vector<int>* faces = nullptr);
+
+// Throws InputError for an empty mesh (naming which) or bad options.
+MeshComparison compare_meshes(const TriangleMesh& test, const TriangleMesh& reference,
+                              const MeshCompareOptions& options = {});
+
+}  // namespace pong::surface
