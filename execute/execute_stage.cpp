@@ -48,7 +48,7 @@ Json simulate_grasp_file(const SimulateRequest& rq, const fs::path& out_dir, Pic
   if (rq.mass_kg) {
     if (!(*rq.mass_kg > 0) || !std::isfinite(*rq.mass_kg)) throw InputError("mass_kg: must be finite and > 0");
     mass = *rq.mass_kg;
-    mass_source = "given";
+    mass_source = rq.mass_source.empty() ? "given" : rq.mass_source;
   } else if (!rq.object.empty()) {
     mass = datasets::resolve_object(rq.object).mass_kg;
     mass_source = "object " + rq.object;
@@ -176,6 +176,11 @@ Json run_execute_stage(const fs::path& run_dir, const Json& config) {
     if (run.contains("config") && run["config"].contains("object") && run["config"]["object"].is_string() &&
         !run["config"].contains("capture_from"))
       rq.object = run["config"]["object"].get<std::string>();
+  }
+  if (!rq.object.empty() && !rq.mass_kg) {
+    // Resolved once for every simulation below (building a builtin's mesh takes seconds).
+    rq.mass_kg = datasets::resolve_object(rq.object).mass_kg;
+    rq.mass_source = "object " + rq.object;
   }
   const bool frames = st.frames;
   const int count = st.count;

@@ -32,6 +32,7 @@ struct SimulateRequest {
   std::string pieces_source = "given";  // recorded: "ground_truth" when the pieces are the true object's
   std::string object;              // builtin name or object folder: its mass (optional)
   std::optional<double> mass_kg;   // overrides the object's mass
+  std::string mass_source;         // recorded with a given mass_kg (empty: "given")
   double density_kg_m3 = 500;      // when neither: density x the pieces' summed volume
   PickupOptions options;
   bool frames = false;
