@@ -38,7 +38,11 @@ if [ "$retry" = 1 ] && [ -d "$out/objects" ]; then
       rm -f "$f"
     fi
   done
+  # Snakemake does not rebuild missing intermediate files behind up-to-date final ones: the tables go too.
+  rm -f "$out/table.csv" "$out/table.json" "$out/trials.csv" "$out/summary.json" "$out/summary.md" "$out/plots/index.json"
 fi
 # The reconstruct rule declares 2 threads (it runs alone); the other stages run --cores at a time.
+# --rerun-triggers mtime: a stage whose status file exists is not re-run when the settings change
+# (remove its status file, or use --retry-failed, to re-run it).
 exec snakemake --snakefile "$here/Snakefile" --directory "$out" --cores "$cores" --resources mem_gb=16 \
-  --config manifest="$manifest" pong="$pong" settings="$settings" --quiet --keep-going "$@"
+  --config manifest="$manifest" pong="$pong" settings="$settings" --rerun-triggers mtime --quiet --keep-going "$@"

@@ -104,14 +104,15 @@ def decompose_command(pong, odir, settings):
 #               grasp stage's own pieces of the true object for ground_truth) | "planned" (the pieces the grasp was
 #               planned with), "count": "all" | N (the N best feasible grasps), "perturbed": true, "frames": false,
 #               "trajectory": false, "config": {execute/execute_stage.h keys, e.g. "pickup": {...}}}
-#   "truth":   {"faces": 20000 (the exact surface's mesh simplified like the grasp stage's collision pieces),
+#   "truth":   {"faces": [20000, 40000, 0] (the exact surface's mesh simplified like the grasp stage's collision
+#               pieces; when simplification breaks the mesh the next count is tried, 0 = not simplified),
 #               "pieces": 16, "method": "ours"}
 _DEFAULTS = {
     "surface_source": "reconstructed",
     "grasp": {"objectives": ["pong"], "grasps": 20, "seed": None, "mode": "arm_hand", "time_limit_s": None, "config": {}},
     "execute": {"pieces": "ground_truth", "count": "all", "perturbed": True, "frames": False, "trajectory": False,
                 "config": {}},
-    "truth": {"faces": 20000, "pieces": 16, "method": "ours"},
+    "truth": {"faces": [20000, 40000, 0], "pieces": 16, "method": "ours"},
 }
 _STAGES = ("capture", "reconstruct", "surface", "decompose")
 OBJECTIVES = ("pong", "min_weight", "ferrari_canny")
@@ -160,11 +161,21 @@ def write_json(path, value):
 
 
 def truth_surface_command(pong, obj, odir, truth):
-    """The true object's surface (exact SDF, meshed) in the object frame, which is the synthetic capture's world frame."""
-    args = [pong, "surface", "extract", obj["source"], "--out", f"{odir}/truth", "--no-capture"]
-    if truth.get("faces"):
-        args += ["--faces", truth["faces"]]
-    return " ".join(_q(a) for a in args)
+    """The true object's surface (exact SDF, meshed) in the object frame, which is the synthetic capture's world frame.
+
+    truth.faces is a face count or a list of them tried in turn: simplification can break a mesh's
+    manifoldness (the teddy bear at 20,000 faces), which the decomposition refuses, so the next, finer
+    count is tried (0 = not simplified), as the grasp stage's collision pieces do."""
+    faces = truth.get("faces") or 0
+    tries = []
+    for n in faces if isinstance(faces, list) else [faces]:
+        args = [pong, "surface", "extract", obj["source"], "--out", f"{odir}/truth", "--no-capture"]
+        if n:
+            args += ["--faces", n]
+        tries.append(" ".join(_q(a) for a in args))
+    if len(tries) == 1:
+        return tries[0]
+    return "sh -c " + _q(" || ".join(tries))
 
 
 def truth_pieces_command(pong, odir, truth):
