@@ -111,17 +111,39 @@ struct SolveContext {
     return d < abs || d < rel * 0.5 * (std::abs(new_v) + std::abs(old_v));
   }
 
+  // SLSQP also gets caught in 2-cycles: a line search back to iterate A, a trial step to B, again
+  // (both feasible on the Rubik's cube), each a new gradient evaluation, so the consecutive-iterate
+  // tests never fire and the solve runs into the time limit. Hence a progress test over a window of
+  // accepted iterates: once a feasible point is known, stop when the best feasible objective has not
+  // improved by ftol_rel (relative) in `stall_iterations`. (The same test on the constraint violation
+  // before any feasible point, tried with a 40-iteration window, stopped slow but successful
+  // restorations: PONG 40/40 -> 36/40, min-weight 39/40 -> 30/40 feasible on the benchmark.)
+  int iteration = 0;
+  int progress_iteration = 0;
+  double progress_objective = -std::numeric_limits<double>::infinity();
+
+  void stop(const char* why) {
+    converged = why;
+    nlopt_force_stop(opt);
+  }
+
   void accepted_iterate(const Evaluation& e) {
+    ++iteration;
+    if (have_best && best_objective > progress_objective + options->ftol_rel * std::abs(best_objective)) {
+      progress_objective = best_objective;
+      progress_iteration = iteration;
+    }
+    if (have_best && iteration - progress_iteration >= options->stall_iterations) return stop("no progress");
     if (!feasible(e)) return;
+    if (options->stop_when_feasible) return stop("feasible");
     if (have_prev) {
       if (options->ftol_rel > 0 && relstop(prev_objective, e.objective, options->ftol_rel, 0.0)) {
-        converged = "ftol reached";
+        stop("ftol reached");
       } else {
         bool small = true;
         for (Eigen::Index j = 0; j < e.q.size() && small; ++j) small = relstop(prev_q[j], e.q[j], options->xtol, options->xtol);
-        if (small) converged = "xtol reached";
+        if (small) stop("xtol reached");
       }
-      if (!converged.empty()) nlopt_force_stop(opt);
     }
     have_prev = true;
     prev_objective = e.objective;
@@ -168,6 +190,7 @@ void equality_cb(unsigned m, double* result, unsigned n, const double* x, double
 void SolverOptions::check() const {
   if (!(time_limit_s > 0)) throw InputError("solver.time_limit_s: must be > 0");
   if (max_evaluations < 1) throw InputError("solver.max_evaluations: must be >= 1");
+  if (stall_iterations < 2) throw InputError("solver.stall_iterations: must be >= 2");
   if (!(xtol > 0)) throw InputError("solver.xtol: must be > 0");
   if (!(ftol_rel >= 0)) throw InputError("solver.ftol_rel: must be >= 0");
   if (!(surface_tol_m > 0 && collision_tol_m > 0 && lbar_tol > 0 && accept_surface_m > 0))
@@ -340,7 +363,9 @@ SynthesisResult synthesize(GraspProblem& problem, const surface::ImplicitSurface
       const int evals0 = cand.solver_evaluations;
       if (o.min_weight_warm_start && objective != Objective::MinWeight && problem.evaluate(start, false).objective <= 0) {
         problem.set_objective(Objective::MinWeight);
-        const SolveResult w = solve_slsqp(problem, start, o.solver);
+        SolverOptions warm = o.solver;
+        warm.stop_when_feasible = o.warm_start_until_feasible;
+        const SolveResult w = solve_slsqp(problem, start, warm);
         problem.set_objective(objective);
         cand.solver_evaluations += w.evaluations;
         cand.warm_started = true;

@@ -27,6 +27,10 @@ struct SolverOptions {
   int max_evaluations = 1000;
   double xtol = 1e-6;
   double ftol_rel = 1e-5;        // stop when the objective improves by less than this (relative)
+  // Stop when the best feasible objective gained less than ftol_rel (relative) in this many SLSQP
+  // iterations ("no progress"): SLSQP can 2-cycle between two iterates until the time limit.
+  int stall_iterations = 30;
+  bool stop_when_feasible = false;  // stop at the first iterate satisfying every constraint ("feasible")
   double surface_tol_m = 5e-4;
   double collision_tol_m = 1e-3;
   double lbar_tol = 1e-5;
@@ -45,6 +49,11 @@ struct SynthesisOptions {
   // solve maximises lbar* (FRoGGeR's objective, informative everywhere) under the same constraints,
   // and the requested objective is maximised from its result.
   bool min_weight_warm_start = true;
+  // The warm start stops at its first feasible iterate (lbar* >= lbar_min: force closure, so PONG is
+  // no longer flat) instead of maximising lbar*. Off by default: on the benchmark it cut the CPU time
+  // per feasible grasp by a third but also the mean L_fc (0.118 -> 0.087), the PONG solve then ending
+  // in poorer local optima.
+  bool warm_start_until_feasible = false;
   bool quiet = false;    // progress on stderr
   void check() const;
 };

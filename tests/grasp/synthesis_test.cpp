@@ -145,6 +145,31 @@ TEST(Synthesis, SolverReportsConvergenceOnlyAtFeasiblePoints) {
   EXPECT_GE(converged, 3);
 }
 
+// The warm start's early stop and the progress test end a solve at a feasible point (kept as the result).
+TEST(Synthesis, EarlyStopsEndAtFeasiblePoints) {
+  SphereScene scene;
+  const RobotModel robot = load_robot(RobotMode::ArmHand);
+  CollisionWorld world(robot);
+  world.set_object({scene.mesh}, scene.T_world_object);
+  world.set_default_table();
+  GraspProblem problem(robot, scene.surface, world, scene.T_world_object, ProblemOptions{});
+  Kinematics kin(robot);
+  Rng rng(3);
+  const InitialGuess guess = sample_initial_guess(robot, kin, scene.surface, object_box(scene.mesh), scene.T_world_object, {}, rng);
+  ASSERT_TRUE(guess.ok) << guess.reason;
+  SolverOptions so;
+  so.time_limit_s = 60;
+  so.stop_when_feasible = true;
+  const SolveResult first = solve_slsqp(problem, guess.q, so);
+  EXPECT_EQ(first.status, "feasible");
+  EXPECT_TRUE(check_constraints(problem, first.q, so).feasible);
+  so.stop_when_feasible = false;
+  so.stall_iterations = 2;  // stops at the first iterate that does not improve on the best feasible one
+  const SolveResult stalled = solve_slsqp(problem, first.q, so);
+  EXPECT_TRUE(check_constraints(problem, stalled.q, so).feasible) << stalled.status;
+  EXPECT_GE(problem.evaluate(stalled.q, false).objective, problem.evaluate(first.q, false).objective - 1e-12);
+}
+
 // Failed attempts say which constraint class is violated (bench and grasps.json failure analysis).
 TEST(Synthesis, CheckNamesTheViolatedConstraintClasses) {
   SphereScene scene;
@@ -233,6 +258,9 @@ TEST(Synthesis, BadOptionsAreNamed) {
   SynthesisOptions so;
   so.grasps = 0;
   EXPECT_THROW(so.check(), InputError);
+  SolverOptions stall;
+  stall.stall_iterations = 1;
+  EXPECT_THROW(stall.check(), InputError);
   ProblemOptions po;
   po.lbar_min = 1.5;
   EXPECT_THROW(po.check(), InputError);

@@ -4,7 +4,7 @@
 //
 //   pong_bench_synthesis [--objects camera,teacup,...] [--starts 8] [--mode arm_hand|free_hand]
 //                        [--objectives pong,min_weight] [--seed 0] [--out synthesis.json]
-//                        [--time-limit 1] [--resamples 3] [--no-warm-start]
+//                        [--time-limit 1] [--resamples 3] [--no-warm-start] [--warm-until-feasible]
 // Prints one JSON document (per object and objective: feasible/starts, median and all per-grasp
 // seconds (wall clock and CPU time of the solving thread), L_fc, lbar*, mean |mean curvature| and max
 // |kappa| at the contacts, and per start every attempt with the constraint classes violated at its end:
@@ -75,10 +75,11 @@ int main(int argc, char** argv) {
     else if (a == "--time-limit") defaults.solver.time_limit_s = std::stod(next());
     else if (a == "--resamples") defaults.resamples = std::stoi(next());
     else if (a == "--no-warm-start") defaults.min_weight_warm_start = false;
+    else if (a == "--warm-until-feasible") defaults.warm_start_until_feasible = true;
     else {
       std::fprintf(stderr, "usage: pong_bench_synthesis [--objects a,b] [--starts N] [--mode arm_hand|free_hand] "
                            "[--objectives pong,min_weight] [--seed S] [--out file.json]\n"
-                           "       [--time-limit S] [--resamples N] [--no-warm-start]\n");
+                           "       [--time-limit S] [--resamples N] [--no-warm-start] [--warm-until-feasible]\n");
       return a == "--help" ? 0 : 2;
     }
   }
@@ -195,6 +196,7 @@ int main(int argc, char** argv) {
                    {"time_limit_s", defaults.solver.time_limit_s},
                    {"resamples", defaults.resamples},
                    {"min_weight_warm_start", defaults.min_weight_warm_start},
+                   {"warm_start_until_feasible", defaults.warm_start_until_feasible},
                    {"summary", summary},
                    {"results", results}};
     if (!out.empty()) write_json_atomic(out, doc);
