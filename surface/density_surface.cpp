@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <mutex>
 
 #include "datasets/core/error.h"
+#include "datasets/object.h"
+#include "surface/marching_cubes.h"
 
 namespace pong::surface {
 
@@ -93,6 +96,7 @@ DensitySurface::DensitySurface(ScalarGrid smoothed, double level, double smoothi
         if (samples_.at(i, j, k) > level) b.extend(samples_.position(i, j, k));
   if (b.isEmpty()) b = samples_.box();
   bounds_ = Eigen::AlignedBox3d(b.min().array() - samples_.spacing, b.max().array() + samples_.spacing);
+  level_set_ = std::make_shared<LevelSetMesh>();
 }
 
 DensitySurface::DensitySurface(const reconstruct::Grid& grid, double mpu, double level, const DensitySurfaceOptions& o)
@@ -102,6 +106,22 @@ DensitySurface::DensitySurface(const reconstruct::Grid& grid, double mpu, double
             return gaussian_smoothed(s, resolve_smoothing(o.smoothing_m, s));
           }(),
           level, o.smoothing_m < 0 ? 1.5 * grid.voxel * mpu : o.smoothing_m, o.normalise) {}
+
+struct DensitySurface::LevelSetMesh {
+  std::once_flag built;
+  std::unique_ptr<datasets::GroundTruthSurface> distance;
+};
+
+Eigen::Vector3d DensitySurface::project(const Eigen::Vector3d& x, double tolerance_m, int max_iterations) const {
+  if (!x.allFinite()) throw NumericalError("surface projection: the point is not finite");
+  LevelSetMesh& m = *level_set_;
+  std::call_once(m.built, [&] {
+    MeshOptions o;
+    o.check = false;
+    m.distance = std::make_unique<datasets::GroundTruthSurface>(extract_mesh(samples_, level_, true, o, this));
+  });
+  return newton_project(m.distance->closest_point(x), tolerance_m, max_iterations);
+}
 
 void DensitySurface::evaluate(const Eigen::Vector3d& x, double* v, Eigen::Vector3d* g, Eigen::Matrix3d* h) const {
   double rho;

@@ -14,6 +14,7 @@
 // Positions are metres in the object frame: world (grid) units times metres_per_unit.
 #pragma once
 
+#include <memory>
 #include <string>
 
 #include "reconstruct/grid.h"
@@ -48,6 +49,10 @@ class DensitySurface : public ImplicitSurface {
 
   void evaluate(const Eigen::Vector3d& x, double* v, Eigen::Vector3d* g, Eigen::Matrix3d* h) const override;
   Eigen::AlignedBox3d bounds() const override { return bounds_; }
+  // Newton from the closest point of the level set's marching-cubes mesh (largest component), not
+  // from x: far from the object the density is flat and Newton from x has no direction (or jumps).
+  // The mesh is built on the first call (thread-safe) and kept.
+  Eigen::Vector3d project(const Eigen::Vector3d& x, double tolerance_m = 1e-9, int max_iterations = 50) const override;
   std::string description() const override;
 
   double level() const { return level_; }
@@ -57,10 +62,12 @@ class DensitySurface : public ImplicitSurface {
   const BSplineGrid& density_spline() const { return spline_; }
 
  private:
+  struct LevelSetMesh;  // the lazily built mesh and its distance queries (density_surface.cpp)
   ScalarGrid samples_;
   BSplineGrid spline_;
   double level_ = 0, g_ref_ = 1, smoothing_m_ = 0;
   Eigen::AlignedBox3d bounds_;
+  std::shared_ptr<LevelSetMesh> level_set_;
 };
 
 // Median |grad rho| (central differences) at grid points next to a crossing of `level`, and the

@@ -33,6 +33,10 @@ SurfacePoint ImplicitSurface::point(const Eigen::Vector3d& x, const CurvatureOpt
 }
 
 Eigen::Vector3d ImplicitSurface::project(const Eigen::Vector3d& x0, double tol, int max_iterations) const {
+  return newton_project(x0, tol, max_iterations);
+}
+
+Eigen::Vector3d ImplicitSurface::newton_project(const Eigen::Vector3d& x0, double tol, int max_iterations) const {
   Eigen::Vector3d x = x0;
   for (int it = 0; it < max_iterations; ++it) {
     double v;

@@ -58,8 +58,13 @@ class ImplicitSurface {
   SurfacePoint point(const Eigen::Vector3d& x, const CurvatureOptions& options = {}) const;
 
   // Newton projection onto s = 0: x <- x - s g / |g|^2 until |s / |g|| < tolerance_m. Returns the
-  // point reached; throws NumericalError if it does not converge in `max_iterations`.
-  Eigen::Vector3d project(const Eigen::Vector3d& x, double tolerance_m = 1e-9, int max_iterations = 50) const;
+  // point reached; throws NumericalError if it does not converge in `max_iterations`. Surfaces whose
+  // s is not distance-like far away (a density: flat, no gradient) override it with a better start.
+  virtual Eigen::Vector3d project(const Eigen::Vector3d& x, double tolerance_m = 1e-9, int max_iterations = 50) const;
+
+ protected:
+  // The Newton iteration itself, from x.
+  Eigen::Vector3d newton_project(const Eigen::Vector3d& x, double tolerance_m, int max_iterations) const;
 };
 
 // s = |x - c| - r. Gradient undefined at the centre (returns the +x direction there).

@@ -56,6 +56,31 @@ TEST(DensitySurface, RecoversTheSpheresRadiusNormalAndCurvature) {
   EXPECT_GT(v, 0);
 }
 
+// A fingertip several centimetres out sees a flat density (no gradient): the projection still lands
+// on the closest point of the surface (the initial grasp guesses depend on it).
+TEST(DensitySurface, ProjectsPointsFarFromTheObjectOntoTheClosestSurfacePoint) {
+  const double r = 0.03;
+  const reconstruct::Grid grid = density_grid([&](const Vector3d& x) { return sphere_sdf(x, r); }, 0.08, 48);
+  const DensitySurface s(grid, 1.0, 50.0);
+  double v;
+  Vector3d g;
+  s.evaluate(Vector3d(0.07, 0, 0), &v, &g, nullptr);
+  ASSERT_LT(g.norm(), 1e-3);  // the case at stake: Newton from here has no direction
+  // At 3.3 mm voxels the smoothed 3 cm sphere's level set sits ~0.85 mm inside r: compare with it.
+  const double radius = s.project(Vector3d(0, 0, r), 1e-10).norm();
+  EXPECT_NEAR(radius, r, 1.5e-3);
+  for (const Vector3d& d : directions(20, 5)) {
+    for (double dist : {0.0, 0.002, 0.02, 0.045}) {
+      const Vector3d x = s.project((r + dist) * d, 1e-9);
+      EXPECT_NEAR(x.norm(), radius, 1e-4) << dist;
+      // The closest point lies on the same ray, up to the start's facet error (under a voxel).
+      EXPECT_LT((x.normalized() - d).norm() * radius, grid.voxel) << dist;
+      EXPECT_LT(std::abs(s.value(x)), 1e-8);
+    }
+  }
+  EXPECT_THROW(s.project(Vector3d(NAN, 0, 0)), NumericalError);
+}
+
 TEST(DensitySurface, LevelWithoutSurfaceAndNaNsAreClearErrors) {
   const reconstruct::Grid grid = density_grid([](const Vector3d& x) { return sphere_sdf(x); }, 0.08, 16);
   try {
