@@ -18,6 +18,7 @@
 #include "surface/concavity_decomposition.h"
 #include "surface/convex_decomposition.h"
 #include "surface/extract.h"
+#include "surface/mesh_sdf_surface.h"
 
 namespace pong::grasp {
 
@@ -26,7 +27,7 @@ namespace {
 const std::set<std::string> kKeys = {
     "objective", "mode", "grasps", "resamples", "seed", "time_limit_s", "mu", "n_s", "K", "nodes", "lbar_min",
     "fingertip_penetration_m", "sigma", "object_position_m", "object_yaw_rad", "table", "urdf", "robot_config",
-    "hand_urdf", "pieces", "decomposition", "preview", "quiet"};
+    "hand_urdf", "pieces", "decomposition", "preview", "quiet", "surface_model"};
 
 const char* kFingerNames[] = {"index", "middle", "ring", "thumb"};
 
@@ -38,6 +39,14 @@ struct StageInput {
   fs::path hulls_dir;                         // where the pieces came from (empty: computed here)
   Json decomposition;                         // how they were computed (when computed here)
 };
+
+double mean_edge_length(const TriangleMesh& m) {
+  double total = 0;
+  for (Eigen::Index f = 0; f < m.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k)
+      total += (m.vertices.row(m.faces(f, k)) - m.vertices.row(m.faces(f, (k + 1) % 3))).norm();
+  return m.num_faces() ? total / (3.0 * static_cast<double>(m.num_faces())) : 0.0;
+}
 
 bool is_surface_folder(const fs::path& p) { return fs::is_directory(p) && fs::exists(p / "surface.json"); }
 
@@ -67,10 +76,20 @@ StageInput load_input(const std::string& input, const JsonReader& cfg) {
   const fs::path p = input;
   if (is_surface_folder(p)) {
     in.source = fs::absolute(p).string();
-    in.surface = surface::load_surface(p.string());
     const fs::path mesh = p / "mesh.ply";
     require_file(mesh, "surface mesh");
     in.mesh = datasets::read_mesh(mesh);
+    if (cfg.string_or("surface_model", "mesh_sdf") == "density") {
+      in.surface = surface::load_surface(p.string());
+    } else {
+      // The fingertip contact model evaluates s and its normal at the fingertip centre, a fingertip
+      // radius (12 mm) off the surface, where a reconstruction's density is flat (density_surface.h):
+      // grasp on the signed distance of the level set's mesh instead (the same surface, distance-like
+      // everywhere), smoothed over the mesh's own edge length so its facets do not show up as curvature.
+      surface::MeshSdfOptions o;
+      o.spacing_m = std::max((in.mesh.bbox_max() - in.mesh.bbox_min()).norm() / 160, mean_edge_length(in.mesh));
+      in.surface = std::make_unique<surface::MeshSdfSurface>(in.mesh, o);
+    }
     if (fs::exists(p / "hulls" / "decomposition.json")) {
       in.hulls_dir = p / "hulls";
       in.pieces = read_hulls(in.hulls_dir);
@@ -250,6 +269,8 @@ StageSettings parse_settings(const JsonReader& cfg) {
   if (cfg.has("pieces") && cfg.at("pieces").integer() < 1) cfg.at("pieces").fail("must be >= 1");
   const std::string method = cfg.string_or("decomposition", "ours");
   if (method != "ours" && method != "hacd") cfg.at("decomposition").fail("expected ours or hacd, got '" + method + "'");
+  const std::string model = cfg.string_or("surface_model", "mesh_sdf");
+  if (model != "mesh_sdf" && model != "density") cfg.at("surface_model").fail("expected mesh_sdf or density, got '" + model + "'");
   return st;
 }
 

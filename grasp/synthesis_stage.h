@@ -24,6 +24,8 @@
 //    "urdf": "<path>", "robot_config": "<path>",            default datasets/robots/fr3_allegro.*
 //    "hand_urdf": "<path>",                                  free_hand mode (default allegro_right.urdf)
 //    "pieces": 16, "decomposition": "ours" | "hacd",         when hulls/ must be computed
+//    "surface_model": "mesh_sdf" | "density",                a surface folder: grasp on the signed
+//        distance of its mesh.ply (default; distance-like at the fingertip centres) or on the density
 //    "preview": true, "quiet": false}
 #pragma once
 
