@@ -301,11 +301,57 @@ PickTrajectory plan_pick(const grasp::RobotModel& model, const Eigen::VectorXd& 
   for (const TriangleMesh& p : pieces)
     for (Eigen::Index v = 0; v < p.num_vertices(); ++v, ++nv) centroid += T_world_object * Eigen::Vector3d(p.vertices.row(v).transpose());
   centroid /= std::max(nv, 1L);
-  const Eigen::Vector3d approach = (centroid - palm.translation()).normalized();
-  Eigen::Isometry3d pre = palm;
-  pre.translation() -= o.backoff_m * approach;
-  const Eigen::VectorXd q_pre = with_hand(arm_ik_to_palm(model, q_star, pre), open);
-  const Eigen::VectorXd q_grasp_open = with_hand(q_star, open);
+  // The approach: candidates in order, the first whose approach and close motions pass the phase rules
+  // (sampled at check_resolution_rad) is taken. Directions: towards the pieces' centroid, then along the
+  // palm's x axis (its approach axis, grasp/initial_guess.h). Open hands: the preshape, then halfway from
+  // q* to it, then q* itself (a wide preshape can sweep the thumb through the object). When none passes,
+  // the first reachable one is used and check_trajectory reports the collision.
+  auto segment_ok = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b, TrajectoryPhase ph) {
+    const int steps = std::max(1, static_cast<int>(std::ceil((b - a).cwiseAbs().maxCoeff() / o.check_resolution_rad)));
+    for (int k = 0; k <= steps; ++k)
+      if (checker.slack(a + (b - a) * (static_cast<double>(k) / steps), ph) <= 0) return false;
+    return true;
+  };
+  const Eigen::Vector3d to_centroid = (centroid - palm.translation()).normalized();
+  Eigen::VectorXd q_pre, q_grasp_open;
+  bool found = false;
+  std::string last_ik_error;
+  std::string chosen_direction;
+  double chosen_fraction = 1.0;
+  for (int dir = 0; dir < 2 && !found; ++dir) {
+    const Eigen::Vector3d approach = dir == 0 ? to_centroid : Eigen::Vector3d(palm.linear().col(0));
+    Eigen::Isometry3d pre = palm;
+    pre.translation() -= o.backoff_m * approach;
+    Eigen::VectorXd arm_pre;
+    try {
+      arm_pre = arm_ik_to_palm(model, q_star, pre);
+    } catch (const NumericalError& e) {
+      last_ik_error = e.what();
+      continue;
+    }
+    // Hands: the preshape; q* with the fingers backed out of the squeeze (q* - q_new points the tips
+    // outward along the contact normals, 1 cm per unit: 2 and 4 cm); halfway from q* to the preshape.
+    const std::vector<std::pair<double, Eigen::VectorXd>> hands = {
+        {1.0, open},
+        {-2.0, model.clamp(q_star + 2.0 * (q_star - q_new))},
+        {-4.0, model.clamp(q_star + 4.0 * (q_star - q_new))},
+        {0.5, q_star + 0.5 * (open - q_star)}};
+    for (const auto& [open_fraction, hand_open] : hands) {
+      const Eigen::VectorXd pre_q = with_hand(arm_pre, hand_open), open_q = with_hand(q_star, hand_open);
+      if (q_pre.size() == 0) {  // the fallback: the first reachable
+        q_pre = pre_q, q_grasp_open = open_q;
+        chosen_direction = dir == 0 ? "centroid" : "palm_x", chosen_fraction = open_fraction;
+      }
+      if (checker.slack(pre_q, TrajectoryPhase::Transit) > 0 && segment_ok(pre_q, open_q, TrajectoryPhase::Approach) &&
+          segment_ok(open_q, q_star, TrajectoryPhase::Close)) {
+        q_pre = pre_q, q_grasp_open = open_q;
+        chosen_direction = dir == 0 ? "centroid" : "palm_x", chosen_fraction = open_fraction;
+        found = true;
+        break;
+      }
+    }
+  }
+  if (q_pre.size() == 0) throw NumericalError(last_ik_error.empty() ? "trajectory: no reachable pre-grasp" : last_ik_error);
   Eigen::Isometry3d up = palm;
   up.translation().z() += o.lift_m;
   const Eigen::VectorXd q_lift = with_hand(arm_ik_to_palm(model, q_new, up), q_new);
@@ -357,6 +403,9 @@ PickTrajectory plan_pick(const grasp::RobotModel& model, const Eigen::VectorXd& 
 
   PickTrajectory t;
   t.joint_names = model.joint_names();
+  t.approach_direction = chosen_direction;
+  t.approach_open_fraction = chosen_fraction;
+  t.approach_checked = found;
   auto add = [&](const Eigen::VectorXd& q, TrajectoryPhase ph) {
     t.waypoints.push_back(q);
     t.waypoint_phase.push_back(ph);
@@ -365,7 +414,8 @@ PickTrajectory plan_pick(const grasp::RobotModel& model, const Eigen::VectorXd& 
   add(home_open, TrajectoryPhase::Home);  // open the hand at home
   for (size_t i = 1; i < path.getStateCount(); ++i) add(to_q(path.getState(i)), TrajectoryPhase::Transit);
   t.planner_waypoints = static_cast<int>(path.getStateCount());
-  t.waypoints.back() = q_pre;  // exactly
+  t.waypoints.back() = with_hand(q_pre, open);  // exactly (the planner held the preshape)
+  if ((q_pre - t.waypoints.back()).cwiseAbs().maxCoeff() > 0) add(q_pre, TrajectoryPhase::Transit);  // shape the hand there
   add(q_grasp_open, TrajectoryPhase::Approach);
   add(q_star, TrajectoryPhase::Close);
   add(q_new, TrajectoryPhase::Squeeze);

@@ -8,7 +8,11 @@
 //  - home -> pre-grasp: OMPL 1.5 RRTConnect in the 7 arm joints (hand held open; the hand first opens at home),
 //    validity = grasp/collision.h distances (robot vs object pieces, table, itself) > 0 with the per-link margins;
 //    the path is shortcut-simplified by OMPL and re-checked densely.
-//  - approach: joint-space line from the pre-grasp to the grasp arm configuration, hand open.
+//  - approach: joint-space line from the pre-grasp to the grasp arm configuration, hand open. The approach
+//    direction (to the centroid, else the palm's x axis) and the open hand (the preshape; else q* with the
+//    tips backed 2 or 4 cm out along their contact normals, extrapolating q* - q_new; else halfway from q* to
+//    the preshape) are the first candidates whose approach and close motions pass the phase rules below;
+//    the hand takes that shape at the pre-grasp, after the transit.
 //  - close: the hand from open to q*; squeeze: q* -> q_new (eq. 14 + IK, squeeze.h); arm still.
 //  - lift: joint-space line from q_new's arm to the arm IK of the palm `lift_m` higher (hand at q_new); the
 //    largest deviation of the palm from the vertical line is reported.
@@ -70,6 +74,11 @@ struct PickTrajectory {
   double planning_s = 0;
   double lift_line_deviation_m = 0;
   int planner_waypoints = 0;
+  // The approach taken (see above): "centroid" or "palm_x", the open hand (the fraction of the way from
+  // q* to the preshape, or minus the backing-out distance in cm), and whether its approach and close motions passed the phase rules when planned.
+  std::string approach_direction;
+  double approach_open_fraction = 1.0;
+  bool approach_checked = false;
 };
 
 struct TrajectoryCheck {

@@ -94,6 +94,8 @@ Json trajectory_json(const grasp::RobotModel& model, const PickTrajectory& traj,
           {"phases", phases},
           {"planning_s", traj.planning_s},
           {"planner_waypoints", traj.planner_waypoints},
+          {"approach", {{"direction", traj.approach_direction}, {"open_fraction", traj.approach_open_fraction},
+                        {"passed_phase_rules", traj.approach_checked}}},
           {"lift_line_deviation_m", traj.lift_line_deviation_m},
           {"settings", o.to_json()},
           {"check", check.to_json()}};
