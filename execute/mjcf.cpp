@@ -302,9 +302,14 @@ std::string make_mjcf(const SimScene& scene, const SimModelOptions& o) {
   // Object pieces as inline-vertex meshes (MuJoCo takes their convex hull).
   x << "  <asset>\n";
   for (size_t i = 0; i < scene.pieces.size(); ++i) {
-    const TriangleMesh p = o.max_piece_vertices > 0 && scene.pieces[i].num_vertices() > o.max_piece_vertices
-                               ? bounding_hull(scene.pieces[i], o.max_piece_vertices, o.piece_tolerance_m)
-                               : scene.pieces[i];
+    TriangleMesh p = scene.pieces[i];
+    if (o.max_piece_vertices > 0 && p.num_vertices() > o.max_piece_vertices) {
+      try {
+        p = bounding_hull(scene.pieces[i], o.max_piece_vertices, o.piece_tolerance_m);
+      } catch (const NumericalError&) {
+        // A nearly flat sliver (its centroid not strictly inside its hull): simulated exactly, as before.
+      }
+    }
     x << "    <mesh name=\"piece_" << i << "\" vertex=\"";
     for (Eigen::Index v = 0; v < p.num_vertices(); ++v) x << (v ? " " : "") << v3(p.vertices.row(v).transpose());
     x << "\"/>\n";
