@@ -195,11 +195,17 @@ std::string summary_section(const Ctx& c) {
     for (auto it = j["versions"].begin(); it != j["versions"].end(); ++it)
       h << "<tr><th>" << escape(it.key()) << "</th><td>" << cell(it.value()) << "</td></tr>";
   h << "</table>\n<table class=stages><tr><th>stage</th><th>status</th><th>time (s)</th><th>figures</th></tr>\n";
-  if (j.contains("stages")) {
-    for (auto it = j["stages"].begin(); it != j["stages"].end(); ++it) {
-      const Json& s = it.value();
+  if (j.contains("stages") && j["stages"].is_object()) {
+    // Pipeline order (a JSON object's keys come back sorted), then any other stage names.
+    std::vector<std::string> order;
+    for (const char* k : {"capture", "reconstruct", "surface", "grasp", "execute"})
+      if (j["stages"].contains(k)) order.push_back(k);
+    for (auto it = j["stages"].begin(); it != j["stages"].end(); ++it)
+      if (std::find(order.begin(), order.end(), it.key()) == order.end()) order.push_back(it.key());
+    for (const std::string& name : order) {
+      const Json& s = j["stages"][name];
       const std::string status = s.value("status", "?");
-      h << "<tr class=\"" << escape(status) << "\"><td>" << escape(it.key()) << "</td><td>" << escape(status) << "</td><td>"
+      h << "<tr class=\"" << escape(status) << "\"><td>" << escape(name) << "</td><td>" << escape(status) << "</td><td>"
         << fmt(s.value("seconds", 0.0), 3) << "</td><td>";
       if (s.contains("figures") && s["figures"].is_object())
         for (auto f = s["figures"].begin(); f != s["figures"].end(); ++f)
@@ -425,7 +431,10 @@ std::string grasp_section(const Ctx& c) {
 cv::Mat trajectory_plot(const fs::path& csv) {
   std::ifstream in(csv);
   std::string line;
-  if (!std::getline(in, line)) return {};
+  // The exporter's header comments ("# units ...", trajectory_export.h) come before the column names.
+  do {
+    if (!std::getline(in, line)) return {};
+  } while (!line.empty() && line[0] == '#');
   std::vector<std::string> names;
   std::stringstream hs(line);
   for (std::string n; std::getline(hs, n, ',');) names.push_back(n);

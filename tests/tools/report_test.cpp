@@ -87,7 +87,7 @@ void check_fill_ins(const fs::path& dir) {
                     Json{{"objective", "pong"},
                          {"grasps", {{{"rank", 0}, {"L_fc", 0.41}, {"solver_status", "converged"}},
                                      {{"rank", 1}, {"L_fc", 0.27}, {"solver_status", "converged"}}}}});
-  std::string csv = "t,fr3_joint1,fr3_joint2\n";
+  std::string csv = "# pong pick trajectory\n# units: t in s; joint positions in rad\nt,fr3_joint1,fr3_joint2\n";  // as exported
   for (int i = 0; i <= 50; ++i) csv += std::to_string(0.02 * i) + "," + std::to_string(std::sin(0.1 * i)) + "," + std::to_string(0.01 * i) + "\n";
   write_file_atomic(run / "execute" / "trajectory.csv", csv);
   write_json_atomic(run / "execute" / "sim.json", Json{{"success", true}, {"lift_height_m", 0.1}});
@@ -95,7 +95,12 @@ void check_fill_ins(const fs::path& dir) {
   const std::string html = read_file(run / "report.html");
   EXPECT_EQ(html.find("The grasp stage has not run"), std::string::npos);
   EXPECT_EQ(html.find("The execute stage has not run"), std::string::npos);
-  for (const char* s : {"L_fc", "0.41", "converged", "Trajectory", "lift_height_m"}) EXPECT_NE(html.find(s), std::string::npos) << s;
+  for (const char* s : {"L_fc", "0.41", "converged", "Trajectory", "trajectory plot", "lift_height_m"})
+    EXPECT_NE(html.find(s), std::string::npos) << s;
+  EXPECT_EQ(html.find("too few rows"), std::string::npos);
+  // The summary lists the stages in pipeline order.
+  EXPECT_LT(html.find("<td>capture</td>"), html.find("<td>reconstruct</td>"));
+  EXPECT_LT(html.find("<td>reconstruct</td>"), html.find("<td>surface</td>"));
 }
 
 TEST(ReportInput, RefusesAFolderWithoutRunJson) {
