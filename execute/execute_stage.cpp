@@ -31,18 +31,17 @@ double pieces_volume(const std::vector<TriangleMesh>& pieces) {
   return total;
 }
 
-}  // namespace
+// The pieces folder of a request: the given one, else the grasp file's object.hulls.
+fs::path pieces_folder(const SimulateRequest& rq, const GraspsFile& file) {
+  if (!rq.pieces.empty()) return rq.pieces;
+  if (!file.hulls) throw InputError(rq.grasps.string() + ": object.hulls: null and no pieces folder given (--pieces)");
+  return *file.hulls;
+}
 
-Json simulate_grasp_file(const SimulateRequest& rq, const fs::path& out_dir, PickupResult* result_out) {
-  require_file(rq.grasps, "grasp file");
-  const GraspsFile file = read_grasps_file(rq.grasps);
+// One simulation of an already loaded grasp file and pieces (the stage loads them once for all its runs).
+Json simulate_loaded(const SimulateRequest& rq, const GraspsFile& file, std::vector<TriangleMesh> pieces,
+                     const fs::path& pieces_dir, const fs::path& out_dir, PickupResult* result_out) {
   const GraspRecord& g = grasp_by_rank(file, rq.rank);
-  fs::path pieces_dir = rq.pieces;
-  if (pieces_dir.empty()) {
-    if (!file.hulls) throw InputError(rq.grasps.string() + ": object.hulls: null and no pieces folder given (--pieces)");
-    pieces_dir = *file.hulls;
-  }
-  std::vector<TriangleMesh> pieces = load_convex_pieces(pieces_dir);
   double mass = 0;
   std::string mass_source;
   if (rq.mass_kg) {
@@ -100,6 +99,15 @@ Json simulate_grasp_file(const SimulateRequest& rq, const fs::path& out_dir, Pic
   write_json_atomic(out_dir / "sim.json", j);
   if (result_out) *result_out = r;
   return j;
+}
+
+}  // namespace
+
+Json simulate_grasp_file(const SimulateRequest& rq, const fs::path& out_dir, PickupResult* result_out) {
+  require_file(rq.grasps, "grasp file");
+  const GraspsFile file = read_grasps_file(rq.grasps);
+  const fs::path pieces_dir = pieces_folder(rq, file);
+  return simulate_loaded(rq, file, load_convex_pieces(pieces_dir), pieces_dir, out_dir, result_out);
 }
 
 }  // namespace pong::execute
@@ -202,6 +210,8 @@ Json run_execute_stage(const fs::path& run_dir, const Json& config) {
   }
 
   StagingDir stage(run_dir / "execute");
+  const fs::path pieces_dir = pieces_folder(rq, file);
+  const std::vector<TriangleMesh> pieces = load_convex_pieces(pieces_dir);
   Json runs = Json::array();
   int ok[2] = {0, 0}, n[2] = {0, 0};
   double sim_s = 0, wall_s = 0;
@@ -213,7 +223,7 @@ Json run_execute_stage(const fs::path& run_dir, const Json& config) {
       r.frames = frames && rank == ranks.front() && pert == 0;
       const std::string name = "rank_" + std::to_string(rank) + (pert ? "_perturbed" : "_unperturbed");
       PickupResult res;
-      const Json j = simulate_grasp_file(r, stage.path() / name, &res);
+      const Json j = simulate_loaded(r, file, pieces, pieces_dir, stage.path() / name, &res);
       runs.push_back({{"rank", rank}, {"perturbed", pert == 1}, {"folder", name}, {"success", res.success},
                       {"reason", j["result"]["reason"]}, {"failure_time_s", j["result"]["failure_time_s"]},
                       {"L_fc", j["L_fc"]}});
@@ -230,8 +240,6 @@ Json run_execute_stage(const fs::path& run_dir, const Json& config) {
                   {"success_rate_perturbed", n[1] ? Json(static_cast<double>(ok[1]) / n[1]) : Json(nullptr)},
                   {"pieces_source", rq.pieces_source},
                   {"realtime_factor", wall_s > 0 ? sim_s / wall_s : 0.0}};
-  write_json_atomic(stage.path() / "sim.json", {{"format", "pong.sim_summary"}, {"version", 1}, {"grasps", rq.grasps.string()},
-                                                {"pieces", rq.pieces.string()}, {"runs", runs}, {"figures", figures}});
   if (st.trajectory) {
     if (file.mode == grasp::RobotMode::ArmHand) {
       // The best grasp's pick trajectory; when its pre-grasp or lift pose is out of the arm's reach
@@ -264,10 +272,9 @@ Json run_execute_stage(const fs::path& run_dir, const Json& config) {
     } else {
       figures["trajectory"] = "skipped: free_hand grasps have no arm configuration";
     }
-    Json summary = JsonReader::from_file(stage.path() / "sim.json").raw();
-    summary["figures"] = figures;
-    write_json_atomic(stage.path() / "sim.json", summary);
   }
+  write_json_atomic(stage.path() / "sim.json", {{"format", "pong.sim_summary"}, {"version", 1}, {"grasps", rq.grasps.string()},
+                                                {"pieces", rq.pieces.string()}, {"runs", runs}, {"figures", figures}});
   stage.commit();
   return figures;
 }

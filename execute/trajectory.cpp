@@ -316,6 +316,13 @@ PickTrajectory plan_pick(const grasp::RobotModel& model, const Eigen::VectorXd& 
   Eigen::VectorXd q_pre, q_grasp_open;
   bool found = false;
   std::string last_ik_error;
+  // Hands: the preshape; q* with the fingers backed out of the squeeze (q* - q_new points the tips
+  // outward along the contact normals, 1 cm per unit: 2 and 4 cm); halfway from q* to the preshape.
+  const std::vector<std::pair<double, Eigen::VectorXd>> hands = {
+      {1.0, open},
+      {-2.0, model.clamp(q_star + 2.0 * (q_star - q_new))},
+      {-4.0, model.clamp(q_star + 4.0 * (q_star - q_new))},
+      {0.5, q_star + 0.5 * (open - q_star)}};
   std::string chosen_direction;
   double chosen_fraction = 1.0;
   for (int dir = 0; dir < 2 && !found; ++dir) {
@@ -329,26 +336,15 @@ PickTrajectory plan_pick(const grasp::RobotModel& model, const Eigen::VectorXd& 
       last_ik_error = e.what();
       continue;
     }
-    // Hands: the preshape; q* with the fingers backed out of the squeeze (q* - q_new points the tips
-    // outward along the contact normals, 1 cm per unit: 2 and 4 cm); halfway from q* to the preshape.
-    const std::vector<std::pair<double, Eigen::VectorXd>> hands = {
-        {1.0, open},
-        {-2.0, model.clamp(q_star + 2.0 * (q_star - q_new))},
-        {-4.0, model.clamp(q_star + 4.0 * (q_star - q_new))},
-        {0.5, q_star + 0.5 * (open - q_star)}};
     for (const auto& [open_fraction, hand_open] : hands) {
       const Eigen::VectorXd pre_q = with_hand(arm_pre, hand_open), open_q = with_hand(q_star, hand_open);
-      if (q_pre.size() == 0) {  // the fallback: the first reachable
+      found = checker.slack(pre_q, TrajectoryPhase::Transit) > 0 && segment_ok(pre_q, open_q, TrajectoryPhase::Approach) &&
+              segment_ok(open_q, q_star, TrajectoryPhase::Close);
+      if (found || q_pre.size() == 0) {  // the one that passes, else the fallback: the first reachable
         q_pre = pre_q, q_grasp_open = open_q;
         chosen_direction = dir == 0 ? "centroid" : "palm_x", chosen_fraction = open_fraction;
       }
-      if (checker.slack(pre_q, TrajectoryPhase::Transit) > 0 && segment_ok(pre_q, open_q, TrajectoryPhase::Approach) &&
-          segment_ok(open_q, q_star, TrajectoryPhase::Close)) {
-        q_pre = pre_q, q_grasp_open = open_q;
-        chosen_direction = dir == 0 ? "centroid" : "palm_x", chosen_fraction = open_fraction;
-        found = true;
-        break;
-      }
+      if (found) break;
     }
   }
   if (q_pre.size() == 0) throw NumericalError(last_ik_error.empty() ? "trajectory: no reachable pre-grasp" : last_ik_error);

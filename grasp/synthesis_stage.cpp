@@ -64,10 +64,9 @@ std::vector<TriangleMesh> read_hulls(const fs::path& dir) {
 }
 
 std::vector<TriangleMesh> decompose(const TriangleMesh& mesh, const JsonReader& cfg, Json& how) {
+  // Validated by parse_settings before anything is loaded.
   const int n = static_cast<int>(cfg.has("pieces") ? cfg.at("pieces").integer() : 16);
-  if (n < 1) cfg.at("pieces").fail("must be >= 1");
   const std::string method = cfg.string_or("decomposition", "ours");
-  if (method != "ours" && method != "hacd") cfg.at("decomposition").fail("expected ours or hacd, got '" + method + "'");
   return collision_pieces(mesh, n, method, method == "hacd" ? 4000 : 20000, &how);
 }
 

@@ -461,13 +461,14 @@ StageResult run_surface(const StageContext& c) {
                {"extract_seconds", extract_seconds}};
   if (sj["level"].contains("silhouette_iou")) r.figures["silhouette_iou"] = sj["level"]["silhouette_iou"];
   r.outputs = {(out / "surface.json").string(), (out / "mesh.ply").string(), (out / "curvature.ply").string()};
+  const TriangleMesh mesh = datasets::read_mesh(out / "mesh.ply");
   if (!c.external_capture && s.ground_truth_samples > 0 && c.config->contains("object") && (*c.config)["object"].is_string()) {
     // The capture was rendered from this object in its own frame: the mesh compares with it directly.
     surface::MeshCompareOptions o;
     o.samples = s.ground_truth_samples;
     o.seed = run_seed(c);
     const TriangleMesh truth = datasets::resolve_object((*c.config)["object"].get<std::string>()).mesh;
-    const surface::MeshComparison q = surface::compare_meshes(datasets::read_mesh(out / "mesh.ply"), truth, o);
+    const surface::MeshComparison q = surface::compare_meshes(mesh, truth, o);
     write_json_atomic(out / "ground_truth.json", q.to_json());
     r.figures["chamfer_pct_diagonal"] = q.chamfer_pct_diagonal;
     r.figures["chamfer_mm"] = 1e3 * q.chamfer_m;
@@ -478,7 +479,6 @@ StageResult run_surface(const StageContext& c) {
   }
   if (s.decompose) {
     double secs = 0;
-    const TriangleMesh mesh = datasets::read_mesh(out / "mesh.ply");
     const Json d = decompose_into(mesh, s, out / "hulls", &secs);
     r.figures["pieces"] = d["hulls"].size();
     for (const char* k : {"excess_volume_pct", "missing_volume_pct", "uncovered_pct_of_diagonal", "outside_pct_of_diagonal"})
