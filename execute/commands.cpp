@@ -14,10 +14,10 @@ namespace pong::execute {
 namespace {
 
 struct SimArgs {
-  std::string grasps, pieces, object, out, options_file, frequency;
+  std::string grasps, pieces, object, out, options_file, frequency, robot;
   int rank = 0;
   bool ground_truth = false, perturb = false, frames = false;
-  std::optional<double> mass_kg, density, amplitude, lift, kp;
+  std::optional<double> mass_kg, density, amplitude, lift, kp, squeeze_depth;
   uint64_t seed = 0;
   int width = 640, height = 480;
 };
@@ -42,6 +42,10 @@ void add_simulate(CLI::App& group) {
   c->add_option("--amplitude", a->amplitude, "perturbation amplitude in m (default 0.03)");
   c->add_option("--lift", a->lift, "lift height in m (default 0.2)");
   c->add_option("--kp", a->kp, "hand joint P gain in N m/rad (eq. 15 K_p, default 3)");
+  c->add_option("--squeeze-depth", a->squeeze_depth, "eq. 14 squeeze depth in m (default 0.01)");
+  c->add_option("--robot", a->robot,
+                "what is simulated: arm_hand (FR3 + Allegro, joint impedance), hand (the hand on a welded free palm) or "
+                "auto (arm_hand for arm_hand grasps; default)");
   c->add_option("--seed", a->seed, "seed of the perturbation phases (0 = the grasp's seed)")->capture_default_str();
   c->add_flag("--frames", a->frames, "render PNG frames of the pick (headless OSMesa)");
   c->add_option("--width", a->width, "frame width")->capture_default_str();
@@ -66,6 +70,8 @@ void add_simulate(CLI::App& group) {
     if (a->amplitude) rq.options.perturb_amplitude_m = *a->amplitude;
     if (a->lift) rq.options.lift_height_m = *a->lift;
     if (a->kp) rq.options.model.kp_hand = *a->kp;
+    if (a->squeeze_depth) rq.options.squeeze_depth_m = *a->squeeze_depth;
+    if (!a->robot.empty()) rq.options.robot = parse_sim_robot(a->robot);
     rq.options.seed = a->seed;
     rq.options.check();
     rq.frames = a->frames;
@@ -73,7 +79,7 @@ void add_simulate(CLI::App& group) {
     rq.frame_height = a->height;
     PickupResult r;
     simulate_grasp_file(rq, a->out, &r);
-    std::printf("rank %d %s: %s%s%s in %.2f simulated s (%.1fx real time) -> %s/sim.json\n", a->rank,
+    std::printf("rank %d %s %s: %s%s%s in %.2f simulated s (%.1fx real time) -> %s/sim.json\n", a->rank, r.robot.c_str(),
                 rq.options.perturb ? "perturbed" : "unperturbed", r.success ? "held, " : "FAILED: ",
                 r.success ? "" : (r.reason + " at t = " + std::to_string(r.failure_time_s) + " s, ").c_str(), r.detail.c_str(),
                 r.simulated_s, r.wall_s > 0 ? r.simulated_s / r.wall_s : 0.0, a->out.c_str());
@@ -128,10 +134,10 @@ void add_trajectory(CLI::App& group) {
 
 
 struct RunArgs {
-  std::string run_dir, grasps, pieces, pieces_source, object, config_file;
+  std::string run_dir, grasps, pieces, pieces_source, object, config_file, robot;
   int count = 1;
   bool all = false, ground_truth = false, no_perturbed = false, no_frames = false, no_trajectory = false;
-  std::optional<double> mass_kg;
+  std::optional<double> mass_kg, kp, squeeze_depth;
 };
 
 // The driver's execute stage (run_execute_stage) on a folder laid out like a run directory
@@ -156,6 +162,9 @@ void add_run(CLI::App& group) {
   c->add_flag("--no-perturbed", a->no_perturbed, "unperturbed simulations only");
   c->add_flag("--no-frames", a->no_frames, "no rendered frames");
   c->add_flag("--no-trajectory", a->no_trajectory, "no pick trajectory");
+  c->add_option("--kp", a->kp, "hand joint P gain in N m/rad (pickup.model.kp_hand)");
+  c->add_option("--squeeze-depth", a->squeeze_depth, "eq. 14 squeeze depth in m (pickup.squeeze_depth_m)");
+  c->add_option("--robot", a->robot, "auto | arm_hand | hand (pickup.robot)");
   c->add_option("--config", a->config_file, "JSON file of execute config keys (execute/execute_stage.h); flags override it");
   c->callback([a] {
     Json cfg = a->config_file.empty() ? Json::object() : JsonReader::from_file(a->config_file).raw();
@@ -172,6 +181,9 @@ void add_run(CLI::App& group) {
     if (a->no_perturbed) cfg["perturbed"] = false;
     if (a->no_frames) cfg["frames"] = false;
     if (a->no_trajectory) cfg["trajectory"] = false;
+    if (a->kp) cfg["pickup"]["model"]["kp_hand"] = *a->kp;
+    if (a->squeeze_depth) cfg["pickup"]["squeeze_depth_m"] = *a->squeeze_depth;
+    if (!a->robot.empty()) cfg["pickup"]["robot"] = a->robot;
     const Json f = run_execute_stage(a->run_dir, cfg);
     if (f.value("skipped", false)) {
       std::printf("execute: skipped: %s\n", f["reason"].get<std::string>().c_str());

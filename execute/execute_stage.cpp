@@ -59,7 +59,7 @@ Json simulate_loaded(const SimulateRequest& rq, const GraspsFile& file, std::vec
   PickupOptions options = rq.options;
   if (options.seed == 0) options.seed = g.seed;  // 0 = the grasp's own seed
   std::unique_ptr<grasp::RobotModel> hand;
-  const PreparedGrasp p = prepare_grasp(file, g, std::move(pieces), mass, options.squeeze_depth_m, hand);
+  const PreparedGrasp p = prepare_grasp(file, g, std::move(pieces), mass, options.squeeze_depth_m, hand, options.robot);
 
   fs::create_directories(out_dir);
   const std::string xml = pickup_mjcf(p.scene, options);

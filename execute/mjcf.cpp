@@ -46,10 +46,10 @@ double closed_mesh_volume(const TriangleMesh& m) {
   return std::abs(v);
 }
 
-std::string geom_for_shape(const grasp::CollisionShape& s, const std::string& name) {
+std::string geom_for_shape(const grasp::CollisionShape& s, const std::string& name, const char* cls) {
   std::ostringstream g;
   g.precision(12);
-  g << "<geom name=\"" << name << "\" class=\"robot\" " << pose_attrs(s.local) << ' ';
+  g << "<geom name=\"" << name << "\" class=\"" << cls << "\" " << pose_attrs(s.local) << ' ';
   switch (s.type) {
     case grasp::ShapeType::Box: g << "type=\"box\" size=\"" << v3(0.5 * s.size) << "\""; break;
     case grasp::ShapeType::Sphere: g << "type=\"sphere\" size=\"" << s.size(0) << "\""; break;
@@ -243,6 +243,11 @@ void SimModelOptions::check() const {
   if (!(armature >= 0) || !(extra_damping >= 0)) throw InputError("simulation option armature / extra_damping: must be >= 0");
   if (condim != 1 && condim != 3 && condim != 4 && condim != 6) throw InputError("simulation option condim: must be 1, 3, 4 or 6");
   for (double k : kp_per_joint) pos(k, "kp_per_joint");
+  for (double k : kp_arm) pos(k, "kp_arm");
+  for (double k : kd_arm)
+    if (!(k >= 0) || !std::isfinite(k)) throw InputError("simulation option kd_arm: must be finite and >= 0");
+  if (kp_arm.size() != kd_arm.size()) throw InputError("simulation option kd_arm: needs as many values as kp_arm");
+  if (!(arm_armature >= 0) || !std::isfinite(arm_armature)) throw InputError("simulation option arm_armature: must be finite and >= 0");
 }
 
 Json SimModelOptions::to_json() const {
@@ -258,25 +263,35 @@ Json SimModelOptions::to_json() const {
           {"extra_damping_Nms_per_rad", extra_damping},
           {"armature_kgm2", armature},
           {"weld_timeconst_s", weld_timeconst_s},
+          {"kp_arm_Nm_per_rad", kp_arm},
+          {"kd_arm_Nms_per_rad", kd_arm},
+          {"arm_armature_kgm2", arm_armature},
           {"table_size_m", {table_size_m.x(), table_size_m.y(), table_size_m.z()}},
           {"table", table_plane ? "plane at the table top" : "box"},
           {"max_piece_vertices", max_piece_vertices},
-          {"piece_tolerance_m", piece_tolerance_m},
-          {"wrist", "mocap weld (hand only, free palm joint), gravity compensated by m g at every hand body"}};
+          {"piece_tolerance_m", piece_tolerance_m}};
 }
 
 std::string make_mjcf(const SimScene& scene, const SimModelOptions& o) {
   o.check();
-  if (!scene.hand || scene.hand->mode() != grasp::RobotMode::FreeHand)
-    throw InputError("MJCF: the simulation needs the robot model in FreeHand mode");
+  if (!scene.hand) throw InputError("MJCF: no robot model");
   const grasp::RobotModel& model = *scene.hand;
-  if (scene.q_hand.size() != model.num_joints() || !scene.q_hand.allFinite())
+  const bool arm = model.mode() == grasp::RobotMode::ArmHand;
+  const std::vector<bool> is_hand_q = model.hand_joints();
+  int n_hand = 0, n_arm = 0;
+  for (int k = 0; k < model.num_joints(); ++k) (is_hand_q[model.free_dof() + k] ? n_hand : n_arm) += 1;
+  if (scene.q_hand.size() != n_hand || !scene.q_hand.allFinite())
     throw InputError("MJCF: q_hand has " + std::to_string(scene.q_hand.size()) + " values, the hand has " +
-                     std::to_string(model.num_joints()) + " joints (or non-finite values)");
+                     std::to_string(n_hand) + " joints (or non-finite values)");
+  if (arm && (scene.q_arm.size() != n_arm || !scene.q_arm.allFinite()))
+    throw InputError("MJCF: q_arm has " + std::to_string(scene.q_arm.size()) + " values, the arm has " +
+                     std::to_string(n_arm) + " joints (or non-finite values)");
+  if (arm && static_cast<int>(o.kp_arm.size()) != n_arm)
+    throw InputError("simulation option kp_arm: needs one value per arm joint (" + std::to_string(n_arm) + ")");
   if (!(scene.object_mass_kg > 0)) throw InputError("MJCF: object mass must be > 0");
   if (scene.pieces.empty()) throw InputError("MJCF: the object has no convex pieces");
-  if (!o.kp_per_joint.empty() && static_cast<int>(o.kp_per_joint.size()) != model.num_joints())
-    throw InputError("simulation option kp_per_joint: needs one value per hand joint (" + std::to_string(model.num_joints()) + ")");
+  if (!o.kp_per_joint.empty() && static_cast<int>(o.kp_per_joint.size()) != n_hand)
+    throw InputError("simulation option kp_per_joint: needs one value per hand joint (" + std::to_string(n_hand) + ")");
 
   const urdf::ModelInterfaceSharedPtr urdf = urdf::parseURDFFile(scene.urdf.string());
   if (!urdf) throw IoError(scene.urdf.string() + ": could not be read or parsed as URDF");
@@ -296,6 +311,8 @@ std::string make_mjcf(const SimScene& scene, const SimModelOptions& o) {
     // Collision filter: robot {1, 0}, object {2, 1|4}, table {4, 1|2}: robot-object, robot-table and
     // object-table collide; robot-robot does not.
     << "    <default class=\"robot\"><geom contype=\"1\" conaffinity=\"0\" density=\"0\" rgba=\"0.2 0.2 0.22 1\"/></default>\n"
+    // The arm links of config.table_excluded_links (the base on the table) collide with nothing.
+    << "    <default class=\"robot_base\"><geom contype=\"8\" conaffinity=\"0\" density=\"0\" rgba=\"0.85 0.85 0.85 1\"/></default>\n"
     << "    <default class=\"object\"><geom contype=\"2\" conaffinity=\"5\" rgba=\"0.85 0.55 0.2 1\"/></default>\n"
     << "  </default>\n";
 
@@ -339,19 +356,32 @@ std::string make_mjcf(const SimScene& scene, const SimModelOptions& o) {
       << std::max(scene.object_mass_kg * vol[i] / total, 1e-6) << "\"/>\n";
   x << "    </body>\n";
 
-  // The wrist target the palm is welded to.
-  x << "    <body name=\"wrist_target\" mocap=\"true\" " << pose_attrs(scene.palm_world) << "/>\n";
+  // Hand only: the wrist target the palm is welded to.
+  if (!arm) x << "    <body name=\"wrist_target\" mocap=\"true\" " << pose_attrs(scene.palm_world) << "/>\n";
 
-  // The hand: links in the RobotModel's tree; link 0 is the hand root (palm) with a free joint.
+  // The robot: links in the RobotModel's tree; link 0 is the hand root (palm) with a free joint (hand only)
+  // or the arm base, fixed at the world origin (arm + hand).
+  const auto& excluded = model.config().table_excluded_links;
+  // Position of q index j among the arm (resp. hand) joints.
+  auto arm_index = [&](int j) {
+    int n = 0;
+    for (int i = model.free_dof(); i < j; ++i) n += is_hand_q[i] ? 0 : 1;
+    return n;
+  };
+  auto hand_index = [&](int j) {
+    int n = 0;
+    for (int i = model.free_dof(); i < j; ++i) n += is_hand_q[i] ? 1 : 0;
+    return n;
+  };
   const auto& links = model.links();
   std::vector<std::vector<int>> children(links.size());
   for (size_t l = 1; l < links.size(); ++l) children[links[l].parent].push_back(static_cast<int>(l));
   std::function<void(int, int)> emit = [&](int l, int depth) {
     const grasp::RobotLink& link = links[l];
     const std::string ind(2 * depth, ' ');
-    const Eigen::Isometry3d pose = l == 0 ? scene.palm_world : link.origin;
+    const Eigen::Isometry3d pose = l == 0 ? (arm ? Eigen::Isometry3d::Identity() : scene.palm_world) : link.origin;
     x << ind << "<body name=\"" << link.name << "\" " << pose_attrs(pose) << ">\n";
-    if (l == 0) x << ind << "  <freejoint name=\"palm_free\"/>\n";
+    if (l == 0 && !arm) x << ind << "  <freejoint name=\"palm_free\"/>\n";
     const urdf::LinkConstSharedPtr ul = urdf->getLink(link.name);
     if (ul && ul->inertial && ul->inertial->mass > 0) {
       const auto& in = *ul->inertial;
@@ -364,37 +394,51 @@ std::string make_mjcf(const SimScene& scene, const SimModelOptions& o) {
       x << ind << "  <inertial pos=\"" << in.origin.position.x << ' ' << in.origin.position.y << ' ' << in.origin.position.z
         << "\" mass=\"" << in.mass << "\" fullinertia=\"" << Il(0, 0) << ' ' << Il(1, 1) << ' ' << Il(2, 2) << ' ' << Il(0, 1)
         << ' ' << Il(0, 2) << ' ' << Il(1, 2) << "\"/>\n";
-    } else if (link.joint >= 0 || l == 0) {
+    } else if (link.joint >= 0 || (l == 0 && !arm)) {
       throw InputError(scene.urdf.string() + ": link '" + link.name + "': a moving link needs an <inertial> with mass > 0");
     }
     if (link.joint >= 0) {
       const int j = link.joint;  // q index (FreeHand: >= 6)
       const urdf::JointConstSharedPtr uj = urdf->getJoint(link.joint_name);
-      const double damping = (uj && uj->dynamics ? uj->dynamics->damping : 0.0) + o.extra_damping;
+      const double urdf_damping = uj && uj->dynamics ? uj->dynamics->damping : 0.0;
+      // Arm joints: the impedance's D term as (implicit) joint damping; hand joints: the URDF's + extra.
+      const int arm_k = is_hand_q[j] ? -1 : arm_index(j);
+      const double damping = arm_k >= 0 ? o.kd_arm[arm_k] : urdf_damping + o.extra_damping;
       x << ind << "  <joint name=\"" << link.joint_name << "\" type=\""
         << (link.joint_type == grasp::JointType::Prismatic ? "slide" : "hinge") << "\" axis=\"" << v3(link.axis)
         << "\" range=\"" << model.lower()[j] << ' ' << model.upper()[j] << "\" damping=\"" << damping << "\" armature=\""
-        << o.armature << "\"/>\n";
+        << (arm_k >= 0 ? o.arm_armature : o.armature) << "\"/>\n";
     }
+    const bool base = std::find(excluded.begin(), excluded.end(), link.name) != excluded.end();
     for (size_t k = 0; k < link.shapes.size(); ++k)
-      x << ind << "  " << geom_for_shape(model.shapes()[link.shapes[k]], link.name + "_geom" + std::to_string(k)) << "\n";
+      x << ind << "  " << geom_for_shape(model.shapes()[link.shapes[k]], link.name + "_geom" + std::to_string(k), base ? "robot_base" : "robot")
+        << "\n";
     for (int c : children[l]) emit(c, depth + 1);
     x << ind << "</body>\n";
   };
   emit(0, 2);
   x << "  </worldbody>\n";
 
-  x << "  <equality>\n    <weld name=\"wrist\" body1=\"" << links[0].name << "\" body2=\"wrist_target\" solref=\""
-    << o.weld_timeconst_s << " 1\"/>\n  </equality>\n";
+  if (!arm)
+    x << "  <equality>\n    <weld name=\"wrist\" body1=\"" << links[0].name << "\" body2=\"wrist_target\" solref=\""
+      << o.weld_timeconst_s << " 1\"/>\n  </equality>\n";
 
+  // Actuators in joint order (ArmHand: the 7 arm joints first, then the hand's 16).
   x << "  <actuator>\n";
   for (int k = 0; k < model.num_joints(); ++k) {
     const int j = model.free_dof() + k;
-    const double kp = o.kp_per_joint.empty() ? o.kp_hand : o.kp_per_joint[k];
+    const int arm_k = is_hand_q[j] ? -1 : arm_index(j);
+    double kp = 0;
+    if (arm_k >= 0) kp = o.kp_arm[arm_k];
+    else kp = o.kp_per_joint.empty() ? o.kp_hand : o.kp_per_joint[hand_index(j)];
     const double eff = model.effort()[j];
-    x << "    <position name=\"act_" << model.joint_names()[k] << "\" joint=\"" << model.joint_names()[k] << "\" kp=\"" << kp
-      << "\" ctrlrange=\"" << model.lower()[j] << ' ' << model.upper()[j] << "\"";
-    if (std::isfinite(eff) && eff > 0) x << " forcelimited=\"true\" forcerange=\"" << -eff << ' ' << eff << "\"";
+    x << "    <position name=\"act_" << model.joint_names()[k] << "\" joint=\"" << model.joint_names()[k] << "\" kp=\"" << kp << "\"";
+    // Hand set-points stay in the joint range; the arm's include a velocity feed-forward (simulation.cpp).
+    if (arm_k < 0) x << " ctrlrange=\"" << model.lower()[j] << ' ' << model.upper()[j] << "\"";
+    // Hand: eq. 15 limited to the URDF effort. Arm: not limited here, because the actuator's share
+    // kp (q_d - q) + kd qd_d includes the velocity feed-forward that cancels the joint damping -kd qd: only
+    // their sum is the motor torque (simulation.cpp records its peak against the URDF effort).
+    if (arm_k < 0 && std::isfinite(eff) && eff > 0) x << " forcelimited=\"true\" forcerange=\"" << -eff << ' ' << eff << "\"";
     x << "/>\n";
   }
   x << "  </actuator>\n</mujoco>\n";

@@ -2,18 +2,26 @@
 // (links, joint origins / axes / limits, primitive collision shapes) plus the URDF's inertials and joint
 // damping (urdfdom; RobotModel does not carry them), the object's convex pieces and the table.
 //
-// What the generated model is (simulation.md's verified settings are the defaults):
-//  - The hand only (RobotModel in FreeHand mode): the palm body has a free joint and is held by a weld
-//    equality to a mocap body "wrist_target" that follows the commanded wrist path. The arm is not
-//    simulated (the FR3 tracks a wrist path far more stiffly than the grasp needs; its trajectory is
-//    checked kinematically by trajectory.h). Gravity on the hand is compensated by a constant upward force
-//    m g at every hand body's centre of mass (mjData::xfrc_applied, set by simulation.cpp), as FRoGGeR's
-//    gravity-compensated arm + hand.
+// What the generated model is (simulation.md's verified settings are the defaults), in one of two modes chosen
+// by the RobotModel's mode:
+//  - hand only (RobotMode::FreeHand): the palm body has a free joint and is held by a weld equality to a
+//    mocap body "wrist_target" that follows the commanded wrist path. The arm is not simulated (its
+//    trajectory is checked kinematically by trajectory.h).
+//  - arm + hand (RobotMode::ArmHand): every link of the same RobotModel from fr3_link0 (fixed at the world
+//    origin = the grasp file's world frame) to the fingertips. The 7 arm joints are position actuators
+//    tau = kp_arm (ctrl - q) with the joint damping kd_arm (MuJoCo integrates joint damping implicitly, so
+//    stiff D terms stay stable at 1 ms) and the rotor armature arm_armature: Franka's joint impedance control
+//    (franka_ros joint_impedance_example_controller gains). simulation.cpp turns the commanded wrist path
+//    into the joint targets (differential IK per control step). The links in config.table_excluded_links
+//    (the arm base) collide with nothing.
+//  In both modes gravity on the robot is compensated by a constant upward force m g at every moving robot
+//  body's centre of mass (mjData::xfrc_applied, set by simulation.cpp), as FRoGGeR's gravity-compensated
+//  arm + hand (Franka's controller compensates gravity too).
 //  - One MuJoCo position actuator per hand joint: tau = kp (ctrl - q), i.e. eq. 15 tau = -K_p (q - q_new)
 //    with ctrl = q_new, force limited to the URDF effort (0.7 N m), plus the URDF joint damping.
 //  - The object: a free body with one mesh geom per convex piece (vertices inline, MuJoCo collides their
 //    convex hulls), mass split over the pieces by volume; inertia from the meshes.
-//  - The table: a box whose top is at `table_top_z` (where the object rests).
+//  - The table: a plane (or box) whose top is at `table_top_z` (where the object rests).
 //  - Contacts: robot-object, robot-table, object-table; no robot self-contacts (the grasp synthesis checked
 //    them; the P control keeps the fingers near q_new).
 #pragma once
@@ -43,7 +51,15 @@ struct SimModelOptions {
   std::vector<double> kp_per_joint;  // optional, one per hand joint (config order)
   double extra_damping = 0.0;     // N m s / rad added to the URDF damping of every hand joint
   double armature = 0.001;        // kg m^2 per hand joint (rotor inertia; keeps the light finger links stable at 1 ms)
-  double weld_timeconst_s = 0.01; // wrist weld stiffness (solref time constant)
+  double weld_timeconst_s = 0.01; // wrist weld stiffness (solref time constant; hand-only mode)
+  // Arm + hand mode: Franka joint impedance per arm joint (franka_ros joint_impedance_example_controller:
+  // k_gains 600 600 600 600 250 150 50 N m/rad, d_gains 50 50 50 20 20 20 10 N m s/rad) and the reflected
+  // rotor inertia (0.1 kg m^2, MuJoCo Menagerie's panda). Not force limited in MuJoCo (the actuator's share
+  // includes the velocity feed-forward that cancels the damping); simulation.cpp records the peak motor
+  // torque kp (q_d - q) + kd (qd_d - qd) + feed-forward against the URDF effort (87 / 12 N m).
+  std::vector<double> kp_arm{600, 600, 600, 600, 250, 150, 50};
+  std::vector<double> kd_arm{50, 50, 50, 20, 20, 20, 10};
+  double arm_armature = 0.1;
   Eigen::Vector3d table_size_m{1.0, 2.0, 0.1};
   // The table as a plane geom at the table top instead of a box of table_size_m. Same contact surface
   // wherever the object and hand are above the table's footprint (they are: the object rests at its centre
@@ -64,10 +80,11 @@ struct SimModelOptions {
 };
 
 struct SimScene {
-  const grasp::RobotModel* hand = nullptr;  // FreeHand mode
+  const grasp::RobotModel* hand = nullptr;  // FreeHand: the hand only; ArmHand: FR3 + hand (see above)
   std::filesystem::path urdf;               // the URDF `hand` was loaded from (inertials, damping)
   Eigen::Isometry3d palm_world = Eigen::Isometry3d::Identity();
-  Eigen::VectorXd q_hand;                   // initial hand joint values (joint_names() order)
+  Eigen::VectorXd q_hand;                   // initial hand joint values (joint_names() order, hand joints)
+  Eigen::VectorXd q_arm;                    // ArmHand: initial arm joint values (joint_names() order, arm joints)
   std::vector<TriangleMesh> pieces;         // object frame
   Eigen::Isometry3d T_world_object = Eigen::Isometry3d::Identity();
   double object_mass_kg = 0.1;
@@ -85,9 +102,10 @@ struct SimScene {
 // Throws NumericalError for a degenerate (flat) piece.
 TriangleMesh bounding_hull(const TriangleMesh& piece, int max_vertices, double tolerance_m, double* excess_m = nullptr);
 
-// The MJCF text. Names: bodies = link names, joints = URDF joint names, actuators "act_<joint>", object body
-// "object" with geoms "piece_<i>", table geom "table", mocap body "wrist_target". Throws InputError for a
-// non-FreeHand model, a q_hand of the wrong size, a mass <= 0 or no pieces; IoError if the URDF is unreadable.
+// The MJCF text. Names: bodies = link names, joints = URDF joint names, actuators "act_<joint>" (arm joints
+// first in ArmHand mode), object body "object" with geoms "piece_<i>", table geom "table", mocap body
+// "wrist_target" (hand-only mode). Throws InputError for a q_hand / q_arm of the wrong size, arm gains of the
+// wrong count, a mass <= 0 or no pieces; IoError if the URDF is unreadable.
 std::string make_mjcf(const SimScene& scene, const SimModelOptions& options);
 
 }  // namespace pong::execute

@@ -59,6 +59,85 @@ struct WristPath {
     w.translation() += offset(t);
     return w;
   }
+  // d offset / dt by a central difference (the path is C1; h = 1 us keeps rounding below 1e-10 m/s).
+  Eigen::Vector3d velocity(double t) const {
+    constexpr double h = 1e-6;
+    return (offset(t + h) - offset(t - h)) / (2 * h);
+  }
+};
+
+// Arm + hand mode: the arm joint targets for the commanded wrist path (differential IK at every control
+// step, see simulation.h) and the actuator / feed-forward commands.
+class ArmServo {
+ public:
+  ArmServo(const grasp::RobotModel& model, const Eigen::VectorXd& q_full) : model_(model), kin_(model), q_(q_full) {
+    const std::vector<bool> hand = model.hand_joints();
+    for (int i = 0; i < model.dof(); ++i)
+      if (!hand[i]) cols_.push_back(i);
+    qd_prev_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(cols_.size()));
+  }
+  int size() const { return static_cast<int>(cols_.size()); }
+  int q_index(int k) const { return cols_[k]; }
+  // Targets at time t for the palm pose W and its linear velocity v (the path does not rotate). Gauss-Newton
+  // from the previous target: 1-2 iterations per 1 ms step; minimum-norm steps, so the redundant (null-space)
+  // motion stays where it is. Returns the largest palm pose residual (m + rad) of q_d.
+  double update(const Eigen::Isometry3d& W, const Eigen::Vector3d& v, double dt) {
+    double res = 0;
+    for (int it = 0; it < 6; ++it) {
+      res = error(W);
+      if (res < 1e-11) break;
+      step(e_);
+    }
+    Eigen::Matrix<double, 6, 1> V;
+    V << v, Eigen::Vector3d::Zero();
+    jacobian();
+    Eigen::VectorXd qd = solve(V);
+    qdd_ = have_prev_ ? Eigen::VectorXd((qd - qd_prev_) / dt) : Eigen::VectorXd::Zero(qd.size());
+    qd_prev_ = qd;
+    have_prev_ = true;
+    return res;
+  }
+  double q_d(int k) const { return q_[cols_[k]]; }
+  double qd_d(int k) const { return qd_prev_[k]; }
+  double qdd_d(int k) const { return qdd_[k]; }
+
+ private:
+  double error(const Eigen::Isometry3d& W) {
+    kin_.update(q_);
+    const Eigen::Isometry3d& P = kin_.palm_pose();
+    e_.head<3>() = W.translation() - P.translation();
+    e_.tail<3>() = grasp::so3_log(W.linear() * P.linear().transpose());
+    return e_.head<3>().norm() + e_.tail<3>().norm();
+  }
+  void jacobian() {  // at the last kin_.update
+    const int palm = model_.hand_root();
+    kin_.point_jacobian(palm, kin_.palm_pose().translation(), Jp_);
+    kin_.angular_jacobian(palm, Jw_);
+    J_.resize(6, size());
+    for (int k = 0; k < size(); ++k) {
+      J_.block<3, 1>(0, k) = Jp_.col(cols_[k]);
+      J_.block<3, 1>(3, k) = Jw_.col(cols_[k]);
+    }
+  }
+  Eigen::VectorXd solve(const Eigen::Matrix<double, 6, 1>& rhs) const {  // J^T (J J^T + lambda^2 I)^-1 rhs
+    Eigen::Matrix<double, 6, 6> A = J_ * J_.transpose();
+    A.diagonal().array() += 1e-10;
+    return J_.transpose() * A.ldlt().solve(rhs);
+  }
+  void step(const Eigen::Matrix<double, 6, 1>& e) {
+    jacobian();
+    const Eigen::VectorXd dq = solve(e);
+    for (int k = 0; k < size(); ++k) q_[cols_[k]] += dq[k];
+  }
+  const grasp::RobotModel& model_;
+  grasp::Kinematics kin_;
+  Eigen::VectorXd q_;
+  std::vector<int> cols_;
+  Eigen::Matrix<double, 6, 1> e_;
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J_;
+  Eigen::Matrix3Xd Jp_, Jw_;
+  Eigen::VectorXd qd_prev_, qdd_;
+  bool have_prev_ = false;
 };
 
 // ---- MuJoCo helpers ---------------------------------------------------------------------------------------
@@ -117,6 +196,22 @@ double thread_cpu_s() {
 
 // ---- PickupOptions ------------------------------------------------------------------------------------------
 
+const char* sim_robot_name(SimRobot r) {
+  switch (r) {
+    case SimRobot::Auto: return "auto";
+    case SimRobot::Hand: return "hand";
+    case SimRobot::ArmHand: return "arm_hand";
+  }
+  return "auto";
+}
+
+SimRobot parse_sim_robot(const std::string& name) {
+  if (name == "auto") return SimRobot::Auto;
+  if (name == "hand") return SimRobot::Hand;
+  if (name == "arm_hand") return SimRobot::ArmHand;
+  throw InputError("pickup option robot: '" + name + "' is not auto, hand or arm_hand");
+}
+
 void PickupOptions::check() const {
   require_nonneg(squeeze_depth_m, "squeeze_depth_m");
   require_nonneg(squeeze_duration_s, "squeeze_duration_s");
@@ -135,7 +230,8 @@ void PickupOptions::check() const {
 }
 
 Json PickupOptions::to_json() const {
-  return {{"squeeze_depth_m", squeeze_depth_m},
+  return {{"robot", sim_robot_name(robot)},
+          {"squeeze_depth_m", squeeze_depth_m},
           {"squeeze_duration_s", squeeze_duration_s},
           {"lift_height_m", lift_height_m},
           {"lift_duration_s", lift_duration_s},
@@ -167,6 +263,10 @@ PickupOptions PickupOptions::from_json(const Json& j, PickupOptions o) {
     if (!j[k].is_boolean()) throw InputError(std::string("pickup option ") + k + ": expected true or false");
     v = j[k].get<bool>();
   };
+  if (j.contains("robot")) {
+    if (!j["robot"].is_string()) throw InputError("pickup option robot: expected \"auto\", \"hand\" or \"arm_hand\"");
+    o.robot = parse_sim_robot(j["robot"].get<std::string>());
+  }
   num("squeeze_depth_m", o.squeeze_depth_m);
   num("squeeze_duration_s", o.squeeze_duration_s);
   num("lift_height_m", o.lift_height_m);
@@ -218,6 +318,19 @@ PickupOptions PickupOptions::from_json(const Json& j, PickupOptions o) {
       o.model.max_piece_vertices = m["max_piece_vertices"].get<int>();
     }
     mnum("piece_tolerance_m", o.model.piece_tolerance_m);
+    mnum("arm_armature", o.model.arm_armature);
+    auto mlist = [&](const char* k, std::vector<double>& v) {
+      if (!m.contains(k)) return;
+      if (!m[k].is_array()) throw InputError(std::string("pickup option model.") + k + ": expected an array of numbers");
+      v.clear();
+      for (const Json& x : m[k]) {
+        if (!x.is_number()) throw InputError(std::string("pickup option model.") + k + ": expected an array of numbers");
+        v.push_back(x.get<double>());
+      }
+    };
+    mlist("kp_per_joint", o.model.kp_per_joint);
+    mlist("kp_arm", o.model.kp_arm);
+    mlist("kd_arm", o.model.kd_arm);
   }
   o.check();
   return o;
@@ -235,7 +348,16 @@ Json PickupResult::to_json() const {
   }
   Json fr = Json::array();
   for (const auto& f : frames) fr.push_back(f.filename().string());
-  return {{"success", success},
+  Json grip = {{"tips", tip_names},
+               {"tip_normal_force_N", tip_normal_force_N},
+               {"other_normal_force_N", other_normal_force_N},
+               {"tip_slip_m", tip_slip_m},
+               {"hand_joints", hand_joint_names},
+               {"max_hand_torque_Nm", max_hand_torque_Nm},
+               {"hand_torque_limit_Nm", hand_torque_limit_Nm},
+               {"hand_saturated_fraction_after_lift", hand_saturated_fraction}};
+  return {{"robot", robot},
+          {"success", success},
           {"reason", success ? Json(nullptr) : Json(reason)},
           {"detail", detail},
           {"failure_time_s", std::isfinite(failure_time_s) ? Json(failure_time_s) : Json(nullptr)},
@@ -244,7 +366,14 @@ Json PickupResult::to_json() const {
           {"max_rigid_carry_angle_error_deg", max_angle_error_deg},
           {"max_penetration_m", max_penetration_m},
           {"simulated_s", simulated_s},
+          {"wrist_tracking",
+           {{"max_position_error_m", max_wrist_position_error_m},
+            {"max_angle_error_deg", max_wrist_angle_error_deg},
+            {"rms_position_error_m", rms_wrist_position_error_m},
+            {"position_error_m", wrist_position_error_m}}},
+          {"arm", {{"joints", arm_joint_names}, {"max_torque_Nm", max_arm_torque_Nm}, {"effort_Nm", arm_effort_Nm}}},
           {"object_trajectory", traj},
+          {"grip", grip},
           {"frames", fr}};
 }
 
@@ -256,6 +385,7 @@ std::string pickup_mjcf(const PickupScene& scene, const PickupOptions& options) 
   s.urdf = scene.urdf;
   s.palm_world = scene.palm_world;
   s.q_hand = scene.q_hand_star;
+  s.q_arm = scene.q_arm_star;
   s.pieces = scene.pieces;
   s.T_world_object = scene.T_world_object;
   s.object_mass_kg = scene.object_mass_kg;
@@ -275,10 +405,13 @@ std::string pickup_mjcf(const PickupScene& scene, const PickupOptions& options) 
 
 PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, const FrameRequest* frames) {
   o.check();
-  if (!scene.hand) throw InputError("simulation: no hand model");
-  const grasp::RobotModel& hand = *scene.hand;
-  const int nj = hand.num_joints();
-  if (scene.q_hand_new.size() != nj || !scene.q_hand_new.allFinite())
+  if (!scene.hand) throw InputError("simulation: no robot model");
+  const grasp::RobotModel& robot = *scene.hand;
+  const bool arm = robot.mode() == grasp::RobotMode::ArmHand;
+  const std::vector<bool> is_hand_q = robot.hand_joints();
+  int n_hand = 0;
+  for (int k = 0; k < robot.num_joints(); ++k) n_hand += is_hand_q[robot.free_dof() + k] ? 1 : 0;
+  if (scene.q_hand_new.size() != n_hand || !scene.q_hand_new.allFinite())
     throw InputError("simulation: q_new has the wrong size or non-finite values");
   const auto model = load_model(pickup_mjcf(scene, o));
   mjModel* m = model.get();
@@ -286,25 +419,53 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
   mjData* d = data.get();
 
   const int object_body = mj_name2id(m, mjOBJ_BODY, "object");
-  const int palm_body = mj_name2id(m, mjOBJ_BODY, hand.links()[0].name.c_str());
-  const int wrist_body = mj_name2id(m, mjOBJ_BODY, "wrist_target");
-  const int mocap = m->body_mocapid[wrist_body];
-  if (object_body < 0 || palm_body < 0 || mocap < 0) throw NumericalError("simulation: generated model lacks its bodies");
-  // Hand bodies: the palm and its descendants (body_parentid precedes children in MuJoCo's order).
-  std::vector<bool> is_hand(m->nbody, false);
-  for (int b = 0; b < m->nbody; ++b) is_hand[b] = b == palm_body || (b > 0 && is_hand[m->body_parentid[b]]);
-  // Initial hand joints and set-points (eq. 15: ctrl = q_new).
-  for (int k = 0; k < nj; ++k) {
-    const std::string& jn = hand.joint_names()[k];
+  const int palm_body = mj_name2id(m, mjOBJ_BODY, robot.links()[robot.hand_root()].name.c_str());
+  const int root_body = mj_name2id(m, mjOBJ_BODY, robot.links()[0].name.c_str());
+  const int wrist_body = arm ? -1 : mj_name2id(m, mjOBJ_BODY, "wrist_target");
+  const int mocap = arm ? -1 : (wrist_body >= 0 ? m->body_mocapid[wrist_body] : -1);
+  if (object_body < 0 || palm_body < 0 || root_body < 0 || (!arm && mocap < 0))
+    throw NumericalError("simulation: generated model lacks its bodies");
+  // Robot bodies: the root link and its descendants (body_parentid precedes children in MuJoCo's order);
+  // hand bodies: the palm and its descendants.
+  std::vector<bool> is_robot(m->nbody, false), is_hand(m->nbody, false);
+  for (int b = 0; b < m->nbody; ++b) {
+    is_robot[b] = b == root_body || (b > 0 && is_robot[m->body_parentid[b]]);
+    is_hand[b] = b == palm_body || (b > 0 && is_hand[m->body_parentid[b]]);
+  }
+  // Initial joints and set-points (eq. 15: hand ctrl = q_new; arm: the grasp's joints until the servo runs).
+  struct Servoed {
+    int qadr, dof, act;
+    double kp, kd;
+  };
+  std::vector<Servoed> arm_joints;
+  PickupResult res;
+  res.robot = arm ? "arm_hand" : "hand";
+  std::vector<int> hand_acts;
+  for (int k = 0, h = 0, a = 0; k < robot.num_joints(); ++k) {
+    const std::string& jn = robot.joint_names()[k];
     const int jid = mj_name2id(m, mjOBJ_JOINT, jn.c_str());
     const int aid = mj_name2id(m, mjOBJ_ACTUATOR, ("act_" + jn).c_str());
     if (jid < 0 || aid < 0) throw NumericalError("simulation: generated model lacks joint " + jn);
-    d->qpos[m->jnt_qposadr[jid]] = scene.q_hand_star[k];
-    d->ctrl[aid] = scene.q_hand_new[k];
+    if (is_hand_q[robot.free_dof() + k]) {
+      d->qpos[m->jnt_qposadr[jid]] = scene.q_hand_star[h];
+      d->ctrl[aid] = scene.q_hand_new[h];
+      hand_acts.push_back(aid);
+      res.hand_joint_names.push_back(jn);
+      res.hand_torque_limit_Nm.push_back(m->actuator_forcelimited[aid] ? m->actuator_forcerange[2 * aid + 1] : 0.0);
+      ++h;
+    } else {
+      d->qpos[m->jnt_qposadr[jid]] = scene.q_arm_star[a];
+      d->ctrl[aid] = scene.q_arm_star[a];
+      arm_joints.push_back({m->jnt_qposadr[jid], m->jnt_dofadr[jid], aid, m->actuator_gainprm[aid * mjNGAIN], m->dof_damping[m->jnt_dofadr[jid]]});
+      res.arm_joint_names.push_back(jn);
+      res.arm_effort_Nm.push_back(robot.effort()[robot.free_dof() + k]);
+      res.max_arm_torque_Nm.push_back(0.0);
+      ++a;
+    }
   }
-  // Gravity compensation of the hand: +m g at every hand body's centre of mass (xfrc_applied acts at the COM).
+  // Gravity compensation of the robot: +m g at every robot body's centre of mass (xfrc_applied acts at the COM).
   for (int b = 0; b < m->nbody; ++b)
-    if (is_hand[b])
+    if (is_robot[b] && m->body_weldid[b] != 0)
       for (int k = 0; k < 3; ++k) d->xfrc_applied[6 * b + k] = -m->body_mass[b] * m->opt.gravity[k];
 
   WristPath path{scene.palm_world, o, Eigen::Vector3d::Zero()};
@@ -321,8 +482,50 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
     d->mocap_quat[4 * mocap + 2] = q.y();
     d->mocap_quat[4 * mocap + 3] = q.z();
   };
-  set_mocap(0);
+  // Arm: the servo's full configuration (hand joints at q*: they do not move the palm).
+  std::unique_ptr<ArmServo> servo;
+  std::vector<mjtNum> qdd_vec, ff_vec;
+  if (arm) {
+    Eigen::VectorXd q_full(robot.dof());
+    for (int k = 0, h = 0, a = 0; k < robot.num_joints(); ++k)
+      q_full[k] = is_hand_q[k] ? scene.q_hand_star[h++] : scene.q_arm_star[a++];
+    servo = std::make_unique<ArmServo>(robot, q_full);
+    qdd_vec.assign(m->nv, 0.0);
+    ff_vec.assign(m->nv, 0.0);
+  }
+  // Commands for the end of the step starting now (time t = the end of the step).
+  auto command = [&](double t) {
+    if (!arm) {
+      set_mocap(t);
+      return;
+    }
+    servo->update(path.pose(t), path.velocity(t), m->opt.timestep);
+    for (int k = 0; k < servo->size(); ++k) {
+      const Servoed& s = arm_joints[k];
+      // kp (ctrl - q) - kd qd = kp (q_d - q) + kd (qd_d - qd): the impedance around the moving target.
+      d->ctrl[s.act] = servo->q_d(k) + (s.kp > 0 ? s.kd / s.kp : 0.0) * servo->qd_d(k);
+      qdd_vec[s.dof] = servo->qdd_d(k);
+    }
+    // Inertial feed-forward M(q) qdd_d on the arm dofs (qM of the last forward pass).
+    mj_mulM(m, d, ff_vec.data(), qdd_vec.data());
+    for (const Servoed& s : arm_joints) d->qfrc_applied[s.dof] = ff_vec[s.dof];
+  };
+  if (arm) {
+    // Start the servo at rest on the grasp: no feed-forward at t = 0.
+    servo->update(path.pose(0), Eigen::Vector3d::Zero(), m->opt.timestep);
+  } else {
+    set_mocap(0);
+  }
   mj_forward(m, d);
+
+  // Fingertip bodies (the tip spheres' links), in config order.
+  std::vector<int> tip_body;
+  for (int l : robot.fingertip_links()) {
+    tip_body.push_back(mj_name2id(m, mjOBJ_BODY, robot.links()[l].name.c_str()));
+    res.tip_names.push_back(robot.links()[l].name);
+    if (tip_body.back() < 0) throw NumericalError("simulation: generated model lacks fingertip body " + robot.links()[l].name);
+  }
+  const int ntips = static_cast<int>(tip_body.size());
 
   auto hand_object_contacts = [&]() {
     int n = 0;
@@ -343,7 +546,6 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
   }
   size_t next_frame = 0;
 
-  PickupResult res;
   const auto wall0 = std::chrono::steady_clock::now();
   const double cpu0 = thread_cpu_s();
   const double dt = m->opt.timestep;
@@ -351,7 +553,12 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
   const long lift_step = std::lround(o.squeeze_duration_s / dt);
   const long record_every = std::max(1L, std::lround(1.0 / (o.record_rate_hz * dt)));
   Eigen::Isometry3d carry = Eigen::Isometry3d::Identity();  // T_obj(t_lift) relative to W(t_lift)
-  double pos_err = 0, ang_err = 0;
+  std::vector<Eigen::Vector3d> tip_at_lift(ntips, Eigen::Vector3d::Zero());  // tip centres, object frame
+  bool lifted = false;
+  double pos_err = 0, ang_err = 0, wrist_err = 0, wrist_sq = 0;
+  std::vector<long> saturated(hand_acts.size(), 0);
+  res.max_hand_torque_Nm.assign(hand_acts.size(), 0.0);
+  long after_lift = 0;
   auto fail = [&](const std::string& reason, const std::string& detail) {
     if (!res.reason.empty()) return;
     res.reason = reason;
@@ -367,6 +574,29 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
     res.position_error_m.push_back(pos_err);
     res.angle_error_deg.push_back(ang_err);
     res.hand_contacts.push_back(hand_object_contacts());
+    res.wrist_position_error_m.push_back(wrist_err);
+    // Normal forces on the object per fingertip and from the rest of the hand.
+    std::vector<double> tips(ntips, 0.0);
+    double other = 0;
+    for (int c = 0; c < d->ncon; ++c) {
+      const int b1 = m->geom_bodyid[d->contact[c].geom1], b2 = m->geom_bodyid[d->contact[c].geom2];
+      const int rb = b1 == object_body ? b2 : (b2 == object_body ? b1 : -1);
+      if (rb < 0 || !is_robot[rb]) continue;
+      mjtNum f[6];
+      mj_contactForce(m, d, c, f);
+      const auto it = std::find(tip_body.begin(), tip_body.end(), rb);
+      if (it != tip_body.end()) tips[it - tip_body.begin()] += f[0];
+      else other += f[0];
+    }
+    res.tip_normal_force_N.push_back(tips);
+    res.other_normal_force_N.push_back(other);
+    std::vector<double> slip(ntips, 0.0);
+    if (lifted)
+      for (int f = 0; f < ntips; ++f) {
+        const Eigen::Vector3d x = T.inverse() * Eigen::Vector3d(d->xpos[3 * tip_body[f]], d->xpos[3 * tip_body[f] + 1], d->xpos[3 * tip_body[f] + 2]);
+        slip[f] = (x - tip_at_lift[f]).norm();
+      }
+    res.tip_slip_m.push_back(slip);
   };
   auto render_due = [&]() {
     while (renderer && next_frame < frame_times.size() && d->time + 0.5 * dt >= frame_times[next_frame]) {
@@ -384,8 +614,13 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
   double sum_contacts = 0, sum_rows = 0, sum_iterations = 0;
   long stepped = 0;
   for (long step = 1; step <= steps; ++step) {
-    set_mocap(step * dt);  // the target at the end of this step
+    command(step * dt);  // the targets at the end of this step
     mj_step(m, d);
+    for (size_t k = 0; k < arm_joints.size(); ++k) {  // the motor torque: actuator + damping + feed-forward
+      const Servoed& sj = arm_joints[k];
+      const double tau = d->actuator_force[sj.act] - sj.kd * d->qvel[sj.dof] + d->qfrc_applied[sj.dof];
+      res.max_arm_torque_Nm[k] = std::max(res.max_arm_torque_Nm[k], std::abs(tau));
+    }
     ++stepped;
     sum_contacts += d->ncon;
     sum_rows += d->nefc;
@@ -398,6 +633,14 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
       fail("nan_state", "non-finite simulation state (MuJoCo bad-acceleration reset) at t = " + std::to_string(d->time) + " s");
       break;
     }
+    // Wrist tracking: the simulated palm against the commanded path.
+    {
+      const Eigen::Isometry3d P = body_pose(d, palm_body), W = path.pose(d->time);
+      wrist_err = (P.translation() - W.translation()).norm();
+      wrist_sq += wrist_err * wrist_err;
+      res.max_wrist_position_error_m = std::max(res.max_wrist_position_error_m, wrist_err);
+      res.max_wrist_angle_error_deg = std::max(res.max_wrist_angle_error_deg, rotation_angle_deg(W.linear().transpose() * P.linear()));
+    }
     double pen = 0;
     for (int c = 0; c < d->ncon; ++c) pen = std::max(pen, -d->contact[c].dist);
     res.max_penetration_m = std::max(res.max_penetration_m, pen);
@@ -408,10 +651,21 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
       if (o.stop_on_failure) break;
     }
     if (step == lift_step) {
-      carry = path.pose(d->time).inverse() * body_pose(d, object_body);
+      const Eigen::Isometry3d T = body_pose(d, object_body);
+      carry = path.pose(d->time).inverse() * T;
       res.hand_object_contacts_at_lift = hand_object_contacts();
+      for (int f = 0; f < ntips; ++f)
+        tip_at_lift[f] = T.inverse() * Eigen::Vector3d(d->xpos[3 * tip_body[f]], d->xpos[3 * tip_body[f] + 1], d->xpos[3 * tip_body[f] + 2]);
+      lifted = true;
     }
     if (step >= lift_step) {
+      // Hand actuator torques: the largest, and how often each sits at its force limit.
+      ++after_lift;
+      for (size_t a = 0; a < hand_acts.size(); ++a) {
+        const double f = std::abs(d->actuator_force[hand_acts[a]]);
+        res.max_hand_torque_Nm[a] = std::max(res.max_hand_torque_Nm[a], f);
+        if (res.hand_torque_limit_Nm[a] > 0 && f >= 0.999 * res.hand_torque_limit_Nm[a]) ++saturated[a];
+      }
       // FRoGGeR's test against the rigid carry along the commanded wrist path.
       const Eigen::Isometry3d pred = path.pose(d->time) * carry;
       const Eigen::Isometry3d T = body_pose(d, object_body);
@@ -441,7 +695,10 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
     res.mean_contacts = sum_contacts / stepped;
     res.mean_constraint_rows = sum_rows / stepped;
     res.mean_solver_iterations = sum_iterations / stepped;
+    res.rms_wrist_position_error_m = std::sqrt(wrist_sq / stepped);
   }
+  for (size_t a = 0; a < hand_acts.size(); ++a)
+    res.hand_saturated_fraction.push_back(after_lift > 0 ? static_cast<double>(saturated[a]) / after_lift : 0.0);
   if (mjcb_time) {
     static const char* const kTimerNames[mjNTIMER] = {
         "step", "forward", "inverse", "position", "velocity", "actuation", "acceleration", "constraint",
@@ -463,7 +720,8 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
 // ---- from a grasp file ------------------------------------------------------------------------------------
 
 PreparedGrasp prepare_grasp(const GraspsFile& file, const GraspRecord& g, std::vector<TriangleMesh> pieces,
-                            double object_mass_kg, double squeeze_depth_m, std::unique_ptr<grasp::RobotModel>& hand_model) {
+                            double object_mass_kg, double squeeze_depth_m, std::unique_ptr<grasp::RobotModel>& hand_model,
+                            SimRobot robot) {
   const std::string where = file.path.string() + ": grasps[rank " + std::to_string(g.rank) + "]";
   grasp::RobotModel planned = load_grasp_robot(file);
   grasp::Kinematics kin(planned);
@@ -496,10 +754,11 @@ PreparedGrasp prepare_grasp(const GraspsFile& file, const GraspRecord& g, std::v
                          " mm from the FK of q (another robot, or a different nominal palm pose?)");
     }
   }
-  hand_model = std::make_unique<grasp::RobotModel>(
-      grasp::RobotModel::load(file.urdf, grasp::RobotConfig::from_file(file.config), grasp::RobotMode::FreeHand));
-  const grasp::RobotModel& hand = *hand_model;
-  // Hand joints by name from the planned configuration.
+  const bool arm = robot == SimRobot::ArmHand || (robot == SimRobot::Auto && planned.mode() == grasp::RobotMode::ArmHand);
+  if (arm && planned.mode() != grasp::RobotMode::ArmHand)
+    throw InputError(where + ": pickup option robot arm_hand: a free_hand grasp has no arm configuration (use robot hand)");
+  // The squeeze (eq. 14 + IK) on the hand joints, with the FreeHand model at the grasp's palm pose.
+  const grasp::RobotModel hand = grasp::RobotModel::load(file.urdf, grasp::RobotConfig::from_file(file.config), grasp::RobotMode::FreeHand);
   Eigen::VectorXd qh(hand.num_joints());
   for (int k = 0; k < hand.num_joints(); ++k) qh[k] = g.q[planned.joint_index(hand.joint_names()[k])];
   Eigen::VectorXd q_free(hand.dof());
@@ -507,11 +766,30 @@ PreparedGrasp prepare_grasp(const GraspsFile& file, const GraspRecord& g, std::v
   q_free.tail(hand.num_joints()) = qh;
   PreparedGrasp p;
   p.squeeze = squeeze_targets(hand, q_free, g.contacts, file.T_world_object, squeeze_depth_m);
-  p.scene.hand = &hand;
+  const Eigen::VectorXd qh_new = p.squeeze.ik.q.tail(hand.num_joints());
+  // The simulated model: the same robot, hand only or arm + hand; its hand joints mapped by name.
+  hand_model = std::make_unique<grasp::RobotModel>(
+      arm ? std::move(planned)
+          : grasp::RobotModel::load(file.urdf, grasp::RobotConfig::from_file(file.config), grasp::RobotMode::FreeHand));
+  const grasp::RobotModel& sim = *hand_model;
+  const std::vector<bool> is_hand_q = sim.hand_joints();
+  std::vector<double> star, fresh, arm_q;
+  for (int k = 0; k < sim.num_joints(); ++k) {
+    const std::string& jn = sim.joint_names()[k];
+    if (is_hand_q[sim.free_dof() + k]) {
+      const int h = hand.joint_index(jn) - hand.free_dof();
+      star.push_back(qh[h]);
+      fresh.push_back(qh_new[h]);
+    } else {
+      arm_q.push_back(g.q[sim.joint_index(jn)]);
+    }
+  }
+  p.scene.hand = &sim;
   p.scene.urdf = file.urdf;
   p.scene.palm_world = palm;
-  p.scene.q_hand_star = qh;
-  p.scene.q_hand_new = p.squeeze.ik.q.tail(hand.num_joints());
+  p.scene.q_hand_star = Eigen::Map<const Eigen::VectorXd>(star.data(), static_cast<Eigen::Index>(star.size()));
+  p.scene.q_hand_new = Eigen::Map<const Eigen::VectorXd>(fresh.data(), static_cast<Eigen::Index>(fresh.size()));
+  p.scene.q_arm_star = Eigen::Map<const Eigen::VectorXd>(arm_q.data(), static_cast<Eigen::Index>(arm_q.size()));
   p.scene.pieces = std::move(pieces);
   p.scene.T_world_object = file.T_world_object;
   p.scene.object_mass_kg = object_mass_kg;

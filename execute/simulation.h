@@ -18,6 +18,19 @@
 //     Failure when the position differs by >= fail_position_m (7.5 cm) or the orientation by >= fail_angle_deg
 //     (30 deg). Also failures: a non-finite state or MuJoCo's bad-acceleration reset ("nan_state"), and any
 //     contact penetrating deeper than penetration_bound_m ("penetration").
+// Robot (PickupOptions::robot): "arm_hand" simulates the FR3 + Allegro (mjcf.h): the arm joints are Franka
+// joint-impedance position servos whose targets come from the commanded wrist path by differential IK at every
+// control step (1 ms): q_d(t) from Gauss-Newton steps on the palm pose error started at q_d(t - dt) (6 x 7 damped
+// least squares, the project's Kinematics), qd_d = J^+ V(t), qdd_d by differencing qd_d; the actuators get
+// ctrl = q_d + (kd / kp) qd_d (so that kp (ctrl - q) - kd qd = kp (q_d - q) + kd (qd_d - qd)) and the arm dofs
+// get the inertial feed-forward M(q) qdd_d (qfrc_applied); gravity is compensated on every robot body. "hand"
+// simulates the hand only on a free palm welded to a mocap body on the commanded path. "auto" = arm_hand for
+// arm_hand grasp files, hand for free_hand ones. Both modes record the wrist tracking error (simulated palm vs
+// the commanded path) and the success test stays relative to the COMMANDED path.
+// Grip diagnostics (sim.json "grip"): per record sample the normal force of each fingertip sphere on the
+// object (mj_contactForce, N), the other hand-object contact force, the fingertip centres' slip on the object
+// (displacement in the object frame since t_lift), and per hand joint the largest actuator torque and the
+// fraction of post-lift steps at its force limit.
 // Determinism: MuJoCo is single-threaded and deterministic; the seed only sets the perturbation phases, so the
 // same grasp + options + seed give bit-identical results.
 #pragma once
@@ -38,7 +51,12 @@
 
 namespace pong::execute {
 
+enum class SimRobot { Auto, Hand, ArmHand };
+const char* sim_robot_name(SimRobot r);           // "auto", "hand", "arm_hand"
+SimRobot parse_sim_robot(const std::string& name);  // InputError naming the value
+
 struct PickupOptions {
+  SimRobot robot = SimRobot::Auto;
   double squeeze_depth_m = 0.01;      // eq. 14
   double squeeze_duration_s = 0.5;    // t_lift
   double lift_height_m = 0.2;
@@ -73,6 +91,7 @@ struct FrameRequest {
 };
 
 struct PickupResult {
+  std::string robot;           // what was simulated: "hand" or "arm_hand"
   bool success = false;
   std::string reason;          // "" on success; "object_position", "object_orientation", "nan_state", "penetration"
   std::string detail;          // one line for people
@@ -86,6 +105,19 @@ struct PickupResult {
   std::vector<Eigen::Vector3d> position_m, rotvec_rad;
   std::vector<double> position_error_m, angle_error_deg;
   std::vector<int> hand_contacts;
+  // Wrist tracking: the simulated palm against the commanded wrist path, every step from t = 0.
+  double max_wrist_position_error_m = 0, max_wrist_angle_error_deg = 0, rms_wrist_position_error_m = 0;
+  std::vector<double> wrist_position_error_m;       // per record sample
+  // Arm + hand: per arm joint the peak motor torque kp (q_d - q) + kd (qd_d - qd) + feed-forward, and the URDF effort.
+  std::vector<std::string> arm_joint_names;
+  std::vector<double> max_arm_torque_Nm, arm_effort_Nm;
+  // Grip diagnostics per record sample (fingertip order of the RobotModel config: index, middle, ring, thumb).
+  std::vector<std::string> tip_names;
+  std::vector<std::vector<double>> tip_normal_force_N;  // [sample][tip]
+  std::vector<double> other_normal_force_N;             // palm / link contacts with the object
+  std::vector<std::vector<double>> tip_slip_m;          // [sample][tip], 0 before t_lift
+  std::vector<std::string> hand_joint_names;
+  std::vector<double> max_hand_torque_Nm, hand_torque_limit_Nm, hand_saturated_fraction;  // per hand joint, after t_lift
   std::vector<std::filesystem::path> frames;
   // Where the time went (not in to_json(): not deterministic): per-step means of the contact count and the
   // constraint rows (these ARE deterministic), and MuJoCo's cumulative timers (mjData::timer, seconds) by
@@ -95,12 +127,14 @@ struct PickupResult {
   Json to_json() const;        // everything above except wall time and the profile
 };
 
-// Everything the simulation needs, in the simulation's own terms (a hand on a free palm).
+// Everything the simulation needs, in the simulation's own terms.
 struct PickupScene {
-  const grasp::RobotModel* hand = nullptr;  // FreeHand mode, nominal palm pose = identity
+  // FreeHand mode (nominal palm pose = identity): the hand only; ArmHand mode: the FR3 + hand.
+  const grasp::RobotModel* hand = nullptr;
   std::filesystem::path urdf;
   Eigen::Isometry3d palm_world = Eigen::Isometry3d::Identity();
-  Eigen::VectorXd q_hand_star, q_hand_new;  // hand joint values (joint_names() order)
+  Eigen::VectorXd q_hand_star, q_hand_new;  // hand joint values (joint_names() order, hand joints only)
+  Eigen::VectorXd q_arm_star;               // ArmHand: the arm joints of the grasp (palm at palm_world)
   std::vector<TriangleMesh> pieces;
   Eigen::Isometry3d T_world_object = Eigen::Isometry3d::Identity();
   double object_mass_kg = 0.1;
@@ -114,17 +148,19 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& opti
 // The generated MJCF for a scene (what simulate_pickup loads), e.g. to save beside sim.json.
 std::string pickup_mjcf(const PickupScene& scene, const PickupOptions& options);
 
-// From a grasp file record to a PickupScene: loads the FreeHand model of the same robot, converts the
-// grasp's palm pose (ArmHand: FK of the arm joints) and hand joints, checks fingertip_centres_world_m against
-// FK (1 mm; InputError naming the grasp), and computes q_new (eq. 14 + IK). `hand_model` receives the model
-// and must outlive the scene.
+// From a grasp file record to a PickupScene: checks fingertip_centres_world_m against FK (1 mm; InputError
+// naming the grasp), computes q_new (eq. 14 + IK, on the hand joints), and loads the simulated model of the
+// same robot: robot Hand (or Auto with a free_hand file) the FreeHand model with the grasp's palm pose (ArmHand
+// file: FK of the arm joints); ArmHand (or Auto with an arm_hand file) the ArmHand model with the grasp's arm
+// joints (InputError for a free_hand file: it has no arm configuration). `hand_model` receives the model and
+// must outlive the scene.
 struct PreparedGrasp {
   PickupScene scene;
   SqueezeTargets squeeze;
 };
 PreparedGrasp prepare_grasp(const GraspsFile& file, const GraspRecord& grasp, std::vector<TriangleMesh> pieces,
                             double object_mass_kg, double squeeze_depth_m,
-                            std::unique_ptr<grasp::RobotModel>& hand_model);
+                            std::unique_ptr<grasp::RobotModel>& hand_model, SimRobot robot = SimRobot::Auto);
 
 }  // namespace pong::execute
 

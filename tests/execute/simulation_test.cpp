@@ -186,3 +186,87 @@ TEST(ExecuteMjcf, BoundingHullRejectsFlatPiecesAndBadCaps) {
   o.piece_tolerance_m = -1;
   EXPECT_THROW(o.check(), pong::InputError);
 }
+
+// ---- arm + hand mode ---------------------------------------------------------------------------------------
+
+namespace {
+std::unique_ptr<Loaded> load_arm(const test_support::TestGrasp& tg, SimRobot robot = SimRobot::Auto) {
+  auto l = std::make_unique<Loaded>();
+  l->file = read_grasps_file(tg.grasps_json);
+  l->prepared = prepare_grasp(l->file, grasp_by_rank(l->file, 0), load_convex_pieces(tg.hulls), tg.mass_kg, 0.01, l->hand, robot);
+  return l;
+}
+}  // namespace
+
+TEST(ExecuteMjcf, ArmModeHasTheFixedArmAndItsActuatorsFirst) {
+  const auto tg = test_support::make_arm_sphere_grasp(temp_dir("arm_mjcf"));
+  const auto l = load_arm(tg);
+  ASSERT_EQ(l->hand->mode(), pong::grasp::RobotMode::ArmHand);
+  const auto info = inspect_mjcf(pickup_mjcf(l->prepared.scene, PickupOptions{}));
+  const auto& names = l->hand->joint_names();  // fr3_joint1..7, then the 16 hand joints
+  ASSERT_EQ(info.joints.size(), names.size() + 1);  // + the object's free joint; no free palm
+  EXPECT_EQ(info.joints[0], "object_free");
+  for (size_t k = 0; k < names.size(); ++k) {
+    EXPECT_EQ(info.joints[k + 1], names[k]);
+    EXPECT_EQ(info.actuators[k], "act_" + names[k]);
+  }
+  EXPECT_EQ(info.actuators[0], "act_fr3_joint1");
+  EXPECT_EQ(info.nq, 7 + static_cast<int>(names.size()));
+  EXPECT_EQ(l->prepared.scene.q_arm_star.size(), 7);
+  EXPECT_EQ(l->prepared.scene.q_hand_star.size(), 16);
+  // The same grasp as a hand-only simulation when asked.
+  const auto h = load_arm(tg, SimRobot::Hand);
+  EXPECT_EQ(h->hand->mode(), pong::grasp::RobotMode::FreeHand);
+  EXPECT_TRUE(h->prepared.scene.q_hand_new.isApprox(l->prepared.scene.q_hand_new, 1e-12));
+}
+
+TEST(ExecuteSimulation, ArmSphereGraspHoldsAndTheWristTracksThePath) {
+  const auto tg = test_support::make_arm_sphere_grasp(temp_dir("arm_hold"));
+  const auto l = load_arm(tg);
+  PickupOptions o;
+  o.perturb = true;
+  o.seed = 5;
+  o.hold_duration_s = 0.5;
+  const PickupResult r = simulate_pickup(l->prepared.scene, o);
+  std::printf("arm hold: %s %s (wrist max %.2f mm / %.3f deg, rms %.2f mm; %.1fx real time wall)\n",
+              r.success ? "success" : r.reason.c_str(), r.detail.c_str(), 1e3 * r.max_wrist_position_error_m,
+              r.max_wrist_angle_error_deg, 1e3 * r.rms_wrist_position_error_m, r.simulated_s / r.wall_s);
+  EXPECT_EQ(r.robot, "arm_hand");
+  EXPECT_TRUE(r.success) << r.reason << ": " << r.detail;
+  EXPECT_NEAR(r.simulated_s, o.total_duration_s(), 1e-6);
+  ASSERT_FALSE(r.position_m.empty());
+  EXPECT_GT(r.position_m.back().z() - r.position_m.front().z(), 0.8 * o.lift_height_m);
+  // The arm's joint servos follow the shaken wrist path (peak 7.4 m/s^2) within a centimetre and a degree
+  // (measured 4.5 mm / 0.5 deg; the force-limited impedance without the feed-forward lagged 5 cm / 11 deg).
+  EXPECT_LT(r.max_wrist_position_error_m, 0.01);
+  EXPECT_LT(r.max_wrist_angle_error_deg, 1.0);
+  EXPECT_GT(r.max_wrist_position_error_m, 0.0);
+  // Grip diagnostics: the fingertips press on the object while it is carried.
+  ASSERT_EQ(r.tip_normal_force_N.size(), r.t_s.size());
+  double carried = 0;
+  for (double f : r.tip_normal_force_N.back()) carried += f;
+  EXPECT_GT(carried, 0.5);
+  // Same grasp + seed: the same result (and the same recorded wrist errors).
+  EXPECT_EQ(r.to_json().dump(), simulate_pickup(l->prepared.scene, o).to_json().dump());
+}
+
+TEST(ExecuteSimulation, ArmModeBadInputs) {
+  // A free_hand grasp has no arm configuration.
+  const auto free = test_support::make_sphere_grasp(temp_dir("arm_bad"));
+  EXPECT_THROW(load_arm(free, SimRobot::ArmHand), pong::InputError);
+  EXPECT_THROW(parse_sim_robot("arm"), pong::InputError);
+  EXPECT_THROW(PickupOptions::from_json(pong::Json{{"robot", 3}}), pong::InputError);
+  EXPECT_EQ(PickupOptions::from_json(pong::Json{{"robot", "hand"}}).robot, SimRobot::Hand);
+  // Arm gains: one per arm joint, positive; damping >= 0.
+  const auto tg = test_support::make_arm_sphere_grasp(temp_dir("arm_bad_gains"));
+  const auto l = load_arm(tg);
+  PickupOptions o;
+  o.model.kp_arm = {600, 600, 600};
+  o.model.kd_arm = {50, 50, 50};
+  EXPECT_THROW(pickup_mjcf(l->prepared.scene, o), pong::InputError);
+  EXPECT_THROW(PickupOptions::from_json(pong::Json{{"model", {{"kp_arm", {600, 600, 600, 600, 250, 150, -1}}}}}), pong::InputError);
+  EXPECT_THROW(PickupOptions::from_json(pong::Json{{"model", {{"kd_arm", "stiff"}}}}), pong::InputError);
+  PickupScene s = l->prepared.scene;
+  s.q_arm_star.resize(3);
+  EXPECT_THROW(simulate_pickup(s, PickupOptions{}), pong::InputError);
+}
