@@ -230,6 +230,24 @@ void accumulate_finger_wrench_gradient(const ContactSet& c, const PyramidOptions
   out.t2.col(i) += dt2;
 }
 
+void accumulate_column_wrench_gradient(const ContactSet& c, const PyramidOptions& o, const GeneratorTrig& trig,
+                                       int column, const Vector6d& gw, ContactGradient& out) {
+  const int i = column / o.n_s, j = column % o.n_s;
+  const double mu = o.mu, cj = trig.c[j], sj = trig.s[j];
+  const Eigen::Vector3d r = torque_arm(c.points.col(i), o);
+  const Eigen::Vector3d n = c.normals.col(i);
+  const Eigen::Vector3d g = cj * c.t1.col(i) + sj * c.t2.col(i);
+  const Eigen::Vector3d f = n + mu * g.cross(n);
+  const Eigen::Vector3d gf = gw.head<3>(), gt = gw.tail<3>();
+  // As in accumulate_finger_wrench_gradient, for the one column.
+  out.x.col(i) += f.cross(gt) / o.torque_scale;
+  const Eigen::Vector3d h = gf + gt.cross(r);
+  out.n.col(i) += h + mu * h.cross(g);
+  const Eigen::Vector3d dg = mu * n.cross(h);
+  out.t1.col(i) += cj * dg;
+  out.t2.col(i) += sj * dg;
+}
+
 void accumulate_wrench_gradient(const ContactSet& c, const PyramidOptions& o, const Matrix6Xd& G,
                                 ContactGradient& out) {
   const GeneratorTrig trig(o);

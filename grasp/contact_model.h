@@ -134,6 +134,10 @@ void accumulate_wrench_gradient(const ContactSet& c, const PyramidOptions& o, co
 // The same for finger i only (columns i n_s .. i n_s + n_s - 1 of G), with the generators' trig table.
 void accumulate_finger_wrench_gradient(const ContactSet& c, const PyramidOptions& o, const GeneratorTrig& trig,
                                        const Matrix6Xd& G, int i, ContactGradient& out);
+// The same for one column of W (finger column / n_s, edge column % n_s) with dM/dw = gw: for a G
+// that is zero outside a few columns (the support of one LP solution), cheaper than whole fingers.
+void accumulate_column_wrench_gradient(const ContactSet& c, const PyramidOptions& o, const GeneratorTrig& trig,
+                                       int column, const Vector6d& gw, ContactGradient& out);
 
 // ---- inline definitions ----
 inline Eigen::Vector3d frame_direction(const Eigen::Vector3d& t1, const Eigen::Vector3d& t2, int j, int n) {

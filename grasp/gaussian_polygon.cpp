@@ -88,47 +88,64 @@ void analytic_piece(double a2, double b2, double s2, double ra, double rb, doubl
   acc.ds2 += 0.25 * sign * kTwoOverSqrtPi * (-eb * zb + ea * za) / s2;
 }
 
-// Gauss-Legendre on [q0, q1] split into `panels` panels.
+// Per-node values of one panel, in fixed-capacity arrays (no allocation: nodes <= kMaxQuadratureNodes).
+using NodeArray = Eigen::Array<double, Eigen::Dynamic, 1, 0, kMaxQuadratureNodes, 1>;
+
+// Gauss-Legendre on [q0, q1] split into `panels` panels. The transcendental functions are evaluated node
+// by node (glibc's scalar exp/erf are faster than Eigen's SSE2 exp on generic x86-64); the sums over the
+// nodes are array reductions. With A = exp(-y2^2 / (2 s2^2)), B = erf(y1 / (sqrt2 s1)) and
+// E = exp(-y1^2 / (2 s1^2)) (so dB/dy1 = 2/sqrt(pi) E / (sqrt2 s1)):
+//   dS/da2 = -1/s2^2 sum w A B y2 (1-r),  dS/db2 = -1/s2^2 sum w A B y2 r,  dS/ds2 = 1/s2^3 sum w A B y2^2,
+//   dS/da1 = c sum w A E (1-r),  dS/db1 = c sum w A E r,  dS/ds1 = -c/s1 sum w A E y1,  c = 2/sqrt(pi)/(sqrt2 s1).
 void quadrature_piece(double a1, double a2, double b1, double b2, double s1, double s2, double q0, double q1,
                       int panels, const GaussLegendreRule& rule, bool want_grad, Accum& acc) {
-  const double D = b2 - a2;
+  const double D = b2 - a2, D1 = b1 - a1;
   const double kappa = 1.0 / (s2 * std::sqrt(8.0 * kPi));
   const double inv2s1 = 1.0 / (kSqrt2 * s1);
   const double inv_s2sq = 1.0 / (s2 * s2);
-  double S = 0, Sa1 = 0, Sb1 = 0, Sa2 = 0, Sb2 = 0, Ss1 = 0, Ss2 = 0;
   const int n = static_cast<int>(rule.nodes.size());
+  const Eigen::Map<const Eigen::ArrayXd> node(rule.nodes.data(), n), weight(rule.weights.data(), n);
   const double h = (q1 - q0) / panels;
+  double S = 0, Sa1 = 0, Sb1 = 0, Sa2 = 0, Sb2 = 0, Ss1 = 0, Ss2 = 0;
+  NodeArray r(n), y1(n), y2(n), A(n), B(n), E(n), wAB(n), wAE(n);
   for (int p = 0; p < panels; ++p) {
-    const double u0 = q0 + p * h;
+    r = (q0 + p * h) + h * node;
+    y1 = a1 + r * D1;
+    y2 = a2 + r * D;
     for (int q = 0; q < n; ++q) {
-      const double r = u0 + h * rule.nodes[q];
-      const double w = h * rule.weights[q];
-      const double y1 = a1 + r * (b1 - a1);
-      const double y2 = a2 + r * (b2 - a2);
-      const double A = std::exp(-0.5 * y2 * y2 * inv_s2sq);
-      const double z1 = y1 * inv2s1;
-      const double B = std::erf(z1);
-      S += w * A * B;
-      if (want_grad) {
-        const double dA_dy2 = -A * y2 * inv_s2sq;
-        const double dB_dy1 = kTwoOverSqrtPi * std::exp(-z1 * z1) * inv2s1;
-        Sa2 += w * dA_dy2 * (1.0 - r) * B;
-        Sb2 += w * dA_dy2 * r * B;
-        Sa1 += w * A * dB_dy1 * (1.0 - r);
-        Sb1 += w * A * dB_dy1 * r;
-        Ss2 += w * A * y2 * y2 * inv_s2sq / s2 * B;
-        Ss1 += w * A * (-dB_dy1 * y1 / s1);
-      }
+      A[q] = std::exp(-0.5 * y2[q] * y2[q] * inv_s2sq);
+      B[q] = std::erf(y1[q] * inv2s1);
     }
+    wAB = (h * weight) * A * B;
+    S += wAB.sum();
+    if (!want_grad) continue;
+    for (int q = 0; q < n; ++q) {
+      const double z1 = y1[q] * inv2s1;
+      E[q] = std::exp(-z1 * z1);
+    }
+    wAE = (h * weight) * A * E;
+    Sa2 += (wAB * y2 * (1.0 - r)).sum();
+    Sb2 += (wAB * y2 * r).sum();
+    Ss2 += (wAB * y2 * y2).sum();
+    Sa1 += (wAE * (1.0 - r)).sum();
+    Sb1 += (wAE * r).sum();
+    Ss1 += (wAE * y1).sum();
   }
-  const double E = kappa * D * S;
-  acc.P += E;
+  const double E0 = kappa * D * S;
+  acc.P += E0;
   if (!want_grad) return;
+  const double c1 = kTwoOverSqrtPi * inv2s1;
+  Sa2 *= -inv_s2sq;
+  Sb2 *= -inv_s2sq;
+  Ss2 *= inv_s2sq / s2;
+  Sa1 *= c1;
+  Sb1 *= c1;
+  Ss1 *= -c1 / s1;
   acc.da2 += kappa * (-S + D * Sa2);
   acc.db2 += kappa * (S + D * Sb2);
   acc.da1 += kappa * D * Sa1;
   acc.db1 += kappa * D * Sb1;
-  acc.ds2 += -E / s2 + kappa * D * Ss2;
+  acc.ds2 += -E0 / s2 + kappa * D * Ss2;
   acc.ds1 += kappa * D * Ss1;
 }
 

@@ -66,12 +66,11 @@ double max_abs(const ContactGradient& g) {
                    g.t2.cwiseAbs().maxCoeff()});
 }
 
-// Adds scale * (d theta_ik / d parameters) for one VLP entry with sensitivity vector nu: the ray terms
-// go to g (x_i, t1_i, t2_i), the wrench-matrix terms to GW (chained by accumulate_wrench_gradient).
-// d theta = nu . (theta dv + dW alpha)   (envelope theorem on eq. 27)
-void accumulate_entry(const ContactSet& c, const PyramidOptions& po, const Trig& t, int i, int k, const VlpEntry& e,
-                      const Vector6d& nu, double scale, ContactGradient& g, Matrix6Xd& GW) {
-  for (int s = 0; s < e.support; ++s) GW.col(e.idx[s]) += (scale * e.alpha[s]) * nu;
+// Adds the ray terms of scale * (d theta_ik / d parameters) for one VLP entry with sensitivity vector
+// nu to g (x_i, t1_i, t2_i); the wrench-matrix terms are scale alpha_s nu on the support columns of W
+// (added by the callers). d theta = nu . (theta dv + dW alpha)   (envelope theorem on eq. 27)
+void accumulate_entry_ray(const ContactSet& c, const PyramidOptions& po, const Trig& t, int i, int k,
+                          const VlpEntry& e, const Vector6d& nu, double scale, ContactGradient& g) {
   const Vector6d gv = (scale * e.theta) * nu;  // d/dv
   const int j = e.edge;
   const double mu = po.mu;
@@ -152,7 +151,10 @@ void pong_from_vlps(const ContactSet& c, const Eigen::Matrix2Xd& sigmas, const P
   for (int i = 0; i < nf; ++i) {
     for (int k = 0; k < K; ++k) {
       const double gth = others[i] * dP_dtheta(k, i);
-      if (gth != 0.0) accumulate_entry(c, po, trig, i, k, batch.at(i, k), batch.at(i, k).nu, gth, out.gradient, GW);
+      if (gth == 0.0) continue;
+      const VlpEntry& e = batch.at(i, k);
+      for (int s = 0; s < e.support; ++s) GW.col(e.idx[s]) += (gth * e.alpha[s]) * e.nu;
+      accumulate_entry_ray(c, po, trig, i, k, e, e.nu, gth, out.gradient);
     }
     out.gradient.sigma.col(i) = others[i] * dP_dsigma.col(i);
   }
@@ -164,7 +166,6 @@ void pong_from_vlps(const ContactSet& c, const Eigen::Matrix2Xd& sigmas, const P
   if (batch.dual_nonunique_count > 0) {
     thread_local Matrix6Xd W_local;
     thread_local ContactGradient g_real, g_free;
-    thread_local Matrix6Xd GW2;
     if (W == nullptr) {
       wrench_matrix(c, po, W_local);
       W = &W_local;
@@ -178,23 +179,13 @@ void pong_from_vlps(const ContactSet& c, const Eigen::Matrix2Xd& sigmas, const P
         Eigen::FullPivLU<Eigen::Matrix<double, Eigen::Dynamic, 6, 0, 7, 6>> lu(P);
         lu.setThreshold(1e-10);
         const Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6> ker = lu.kernel();
-        // The entry's derivative touches finger i (the ray) and the fingers of its support columns
-        // (through W): chain only those; the other fingers' partials are exactly zero.
-        std::array<char, 64> touched_small{};
-        std::vector<char> touched_large;
-        char* touched = touched_small.data();
-        if (nf > 64) {
-          touched_large.assign(nf, 0);
-          touched = touched_large.data();
-        }
-        touched[i] = 1;
-        for (int s = 0; s < e.support; ++s) touched[e.idx[s] / ns] = 1;
+        // The entry's derivative touches finger i (the ray) and its support columns (through W): chain
+        // only those columns; the other partials are exactly zero.
         auto derivative = [&](const Vector6d& nu, ContactGradient& g) {
           g.resize_zero(nf);
-          GW2.setZero(6, W->cols());
-          accumulate_entry(c, po, trig, i, k, e, nu, 1.0, g, GW2);
-          for (int f = 0; f < nf; ++f)
-            if (touched[f]) accumulate_finger_wrench_gradient(c, po, gen, GW2, f, g);
+          accumulate_entry_ray(c, po, trig, i, k, e, nu, 1.0, g);
+          for (int s = 0; s < e.support; ++s)
+            accumulate_column_wrench_gradient(c, po, gen, e.idx[s], e.alpha[s] * nu, g);
         };
         derivative(e.nu, g_real);
         const double ref = max_abs(g_real);
