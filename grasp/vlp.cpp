@@ -8,6 +8,10 @@
 
 #include "datasets/core/error.h"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace pong::grasp {
 
 const DirectionTrig& direction_trig(int K) {
@@ -32,12 +36,14 @@ void RayShooter::reset(const Matrix6Xd& W, int n_s, double degeneracy_tol) {
   n_ = static_cast<int>(W.cols());
   n_s_ = std::max(1, n_s);
   wmax_ = std::max(W.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
-  face_.reserve(n_);
+  face_.reserve(static_cast<size_t>(n_) + 6);
+  basic_.assign(n_, 0);
   deg_tol_ = degeneracy_tol;
   have_basis_ = false;
   y_checked_ = false;
   d_.resize(n_);
   row_.resize(n_);
+  ratio_.resize(n_);
   total_pivots_ = cold_starts_ = repairs_ = 0;
   since_refactor_ = 0;
 }
@@ -91,6 +97,77 @@ void RayShooter::pivot(int r, int q, const Vector6d& u) {
   ++since_refactor_;
 }
 
+// The entering column for row_ (row r of B^-1 W): the smallest ratio max(d_j, 0) / -row_j over the entries
+// -row_j > piv_tol, ties (within 1e-15) to the larger |entry|, scanning columns in order; -1 if none.
+// Which entries qualify and win is unpredictable, so the scan in order (a branch per column) is replaced by
+// branch-free passes: all ratios (packed divisions; +inf where the entry may not pivot or the ratio is
+// NaN), their minimum, and the cluster of ratios chained to the minimum by gaps <= 1e-15. The in-order
+// rule is then run on the cluster only (usually one column). It selects the same column as on all
+// columns: a column outside the cluster exceeds every cluster ratio by more than 1e-15, so it can win only
+// before the first cluster column is scanned, and that column then replaces it as it would replace +inf.
+int RayShooter::ratio_test(double piv_tol) {
+  const double inf = std::numeric_limits<double>::infinity();
+  const double* row = row_.data();
+  const double* dj = d_.data();
+  double* ratio = ratio_.data();
+  const int n = n_;
+  double rmin = inf;
+  int j = 0;
+#if defined(__SSE2__)
+  // Two columns at a time. max(0, d) with the zero first is std::max(d, 0.0) (maxpd returns its second
+  // operand when one is NaN, and d for d = -0.0).
+  const __m128d vzero = _mm_setzero_pd(), vtol = _mm_set1_pd(piv_tol), vinf = _mm_set1_pd(inf);
+  __m128d vmin = vinf;
+  for (; j + 2 <= n; j += 2) {
+    const __m128d a = _mm_sub_pd(vzero, _mm_loadu_pd(row + j));
+    const __m128d t = _mm_div_pd(_mm_max_pd(vzero, _mm_loadu_pd(dj + j)), a);
+    const __m128d ok = _mm_and_pd(_mm_cmpgt_pd(a, vtol), _mm_cmpord_pd(t, t));
+    const __m128d r = _mm_or_pd(_mm_and_pd(ok, t), _mm_andnot_pd(ok, vinf));
+    _mm_storeu_pd(ratio + j, r);
+    vmin = _mm_min_pd(vmin, r);
+  }
+  rmin = std::min(_mm_cvtsd_f64(vmin), _mm_cvtsd_f64(_mm_unpackhi_pd(vmin, vmin)));
+#endif
+  for (; j < n; ++j) {
+    const double a = -row[j], t = std::max(dj[j], 0.0) / a;
+    ratio[j] = (a > piv_tol && t == t) ? t : inf;
+    rmin = std::min(rmin, ratio[j]);
+  }
+  if (rmin == inf) {
+    // No finite ratio: the in-order rule on every column (it may select an entry whose ratio overflowed).
+    int q = -1;
+    double best_a = 0.0;
+    for (int c = 0; c < n; ++c)
+      if (-row[c] > piv_tol && std::max(dj[c], 0.0) / -row[c] == inf && -row[c] > best_a) {
+        best_a = -row[c];
+        q = c;
+      }
+    return q;
+  }
+  // The top of the cluster (ties are rare: usually one pass).
+  double top = rmin;
+  for (;;) {
+    const double reach = top + 1e-15;
+    double t = top;
+    for (int c = 0; c < n; ++c)
+      if (ratio[c] <= reach) t = std::max(t, ratio[c]);
+    if (t == top) break;
+    top = t;
+  }
+  int q = -1;
+  double best = inf, best_a = 0.0;
+  for (int c = 0; c < n; ++c) {
+    if (!(ratio[c] <= top)) continue;
+    const double a = -row[c];
+    if (ratio[c] < best - 1e-15 || (ratio[c] <= best + 1e-15 && a > best_a)) {
+      best = ratio[c];
+      best_a = a;
+      q = c;
+    }
+  }
+  return q;
+}
+
 // Dual simplex iterations from the current (dual feasible) basis until x_B = B^-1 z >= 0.
 RayShooter::Phase RayShooter::dual_simplex(const Vector6d& z) {
   for (int iter = 0;; ++iter) {
@@ -111,19 +188,7 @@ RayShooter::Phase RayShooter::dual_simplex(const Vector6d& z) {
     const Eigen::Matrix<double, 1, 6> br = Binv_.row(r);  // fixed-size dots: faster than a gemv at n ~ 16
     for (int j = 0; j < n_; ++j) row_[j] = br.dot(W_.col(j).transpose());
     const double piv_tol = pivot_tol_ * br.cwiseAbs().sum() * wmax_;
-    const double *row = row_.data(), *dj = d_.data();
-    int q = -1;
-    double best = std::numeric_limits<double>::infinity(), best_a = 0.0;
-    for (int j = 0; j < n_; ++j) {
-      const double a = row[j];
-      if (a >= -piv_tol) continue;
-      const double ratio = std::max(dj[j], 0.0) / -a;
-      if (ratio < best - 1e-15 || (ratio <= best + 1e-15 && -a > best_a)) {
-        best = ratio;
-        best_a = -a;
-        q = j;
-      }
-    }
+    const int q = ratio_test(piv_tol);
     // No column: z is not in cone(W) (impossible when 0 is interior) or rounding.
     if (q < 0) return Phase::NoEnteringColumn;
     const Vector6d u = Binv_ * W_.col(q);
@@ -211,10 +276,24 @@ void RayShooter::classify(const std::array<int, 6>& basis, const Vector6d& xB, c
   degeneracy_ = "";
   const double gauge = xB.sum();
   // The wrenches on the facet hyperplane y.w = 1: the basis and the non-basic ones with ~0 reduced cost.
-  face_.assign(basis.begin(), basis.end());
-  for (int j = 0; j < n_; ++j)
-    if (d[j] <= deg_tol_ && std::find(basis.begin(), basis.end(), j) == basis.end()) face_.push_back(j);
-  const int nf = static_cast<int>(face_.size());
+  // Branch-free scan (which columns have ~0 reduced cost is unpredictable): every column is written and
+  // the count advances only for face columns; basic_ marks the basis columns during the scan.
+  face_.resize(static_cast<size_t>(n_) + 6);
+  int* face = face_.data();
+  for (int r = 0; r < 6; ++r) {
+    face[r] = basis[r];
+    basic_[basis[r]] = 1;
+  }
+  const double* dj = d.data();
+  const unsigned char* basic = basic_.data();
+  const double tol = deg_tol_;
+  int nf = 6;
+  for (int j = 0; j < n_; ++j) {
+    face[nf] = j;
+    nf += static_cast<int>(dj[j] <= tol) & static_cast<int>(basic[j] == 0);
+  }
+  for (int r = 0; r < 6; ++r) basic_[basis[r]] = 0;
+  face_.resize(nf);
   if (nf > 6 && nf - 6 > structural_dependencies(face_.data(), nf, n_s_)) {
     degenerate_ = true;
     degeneracy_ = "more than 6 independent wrenches on the facet hit by the ray (non-unique weights)";

@@ -101,6 +101,7 @@ class RayShooter {
   void refactor();
   void pivot(int r, int q, const Vector6d& u);
   Phase dual_simplex(const Vector6d& z);
+  int ratio_test(double piv_tol);
   bool certified(const Vector6d& z);
   double dual_tolerance(double ynorm) const;
 
@@ -110,6 +111,7 @@ class RayShooter {
   double wmax_ = 1.0;      // max |W_ij| (scale of the rounding errors)
   double pivot_tol_ = kPivotTol;
   std::vector<int> face_;  // columns on the facet hit by the ray
+  std::vector<unsigned char> basic_;  // 1 on the columns of the basis being classified (all 0 between calls)
   bool have_basis_ = false;
   bool y_checked_ = false;  // y_ was checked dual feasible (and d_ recomputed from W) since it last changed
   std::array<int, 6> basis_{};
@@ -119,6 +121,7 @@ class RayShooter {
   Vector6d dB_ = Vector6d::Zero();  // 1 - W_B^T y from the last check of y (~0; rounding and drift)
   Eigen::VectorXd d_;  // reduced costs 1 - W_j . y
   Eigen::VectorXd row_;
+  Eigen::ArrayXd ratio_;  // the ratio test's ratios (+inf: the column may not enter)
   double theta_ = 0.0;
   bool degenerate_ = false, dual_nonunique_ = false;
   const char* degeneracy_ = "";
