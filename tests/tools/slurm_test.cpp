@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <future>
 #include <map>
 #include <regex>
 #include <set>
@@ -157,8 +158,13 @@ class SlurmLocalhost : public ::testing::Test {
 
 TEST_F(SlurmLocalhost, RunsEveryRuleAsAJobWithTheLocalRunsOutputsAndResumes) {
   const long before = submitted();
+  // The local run (the reference for (b)) alongside the Slurm run: the Slurm run mostly waits (job
+  // start-up, polling), so together they take little more than the Slurm run alone.
+  auto local = std::async(std::launch::async, [this] { return run_shell(eval_cmd("local", "")); });
   auto r = run_shell(eval_cmd("slurm", "--slurm --jobs 4 --fast-poll"));
+  const auto local_run = local.get();
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  ASSERT_EQ(local_run.exit_code, 0) << local_run.output;
   const fs::path out = dir_ / "slurm";
 
   // (a) One Slurm job per rule job: 6 stages x 2 objects, execute_config, table, plots.
@@ -169,7 +175,10 @@ TEST_F(SlurmLocalhost, RunsEveryRuleAsAJobWithTheLocalRunsOutputsAndResumes) {
                                                {"grasp", 2},   {"execute", 2},     {"execute_config", 1},
                                                {"table", 1},   {"plots", 1}};
   EXPECT_EQ(per_rule, expected) << r.output;
-  EXPECT_EQ(submitted() - before, static_cast<long>(jobs.size()));
+  // Every job the controller was given is one of these (the local run submitted nothing).
+  const long after_slurm = submitted();
+  EXPECT_EQ(after_slurm - before, static_cast<long>(jobs.size()));
+  EXPECT_FALSE(fs::exists(dir_ / "local" / "slurm"));
   const std::string ctld_log = read_file(state_ / "slurmctld.log");
   for (const auto& [id, rule] : jobs) {
     const std::string info = job_info(id);
@@ -189,12 +198,7 @@ TEST_F(SlurmLocalhost, RunsEveryRuleAsAJobWithTheLocalRunsOutputsAndResumes) {
     EXPECT_NE(log.find("rule " + rule + ":"), std::string::npos) << log;
   }
 
-  // (b) The same outputs as the local run (which submits nothing).
-  const long after_slurm = submitted();
-  r = run_shell(eval_cmd("local", ""));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_EQ(submitted(), after_slurm);
-  EXPECT_FALSE(fs::exists(dir_ / "local" / "slurm"));
+  // (b) The same outputs as the local run.
   const auto slurm_rows = table_without_times(out / "table.csv");
   const auto local_rows = table_without_times(dir_ / "local" / "table.csv");
   ASSERT_EQ(slurm_rows.size(), 2u);
@@ -207,7 +211,8 @@ TEST_F(SlurmLocalhost, RunsEveryRuleAsAJobWithTheLocalRunsOutputsAndResumes) {
   EXPECT_EQ(st.size(), 12u);
   EXPECT_EQ(st, statuses(dir_ / "local"));
   EXPECT_EQ(st.at("sphere/execute_pong").rfind("done", 0), 0u);
-  EXPECT_EQ(st.at("no_such_object/surface"), "skipped: upstream capture failed");
+  EXPECT_EQ(st.at("no_such_object/surface").rfind("skipped: upstream capture failed", 0), 0u) << st.at("no_such_object/surface");
+  EXPECT_NE(st.at("no_such_object/capture").find("no_such_object' is neither"), std::string::npos);
   for (const char* f : {"trials.csv", "summary.md", "plots/index.json"}) EXPECT_TRUE(fs::exists(out / f)) << f;
 
   // (c) Resume: nothing submitted, nothing rewritten.
@@ -234,9 +239,11 @@ TEST_F(SlurmLocalhost, RefusedSubmissionsAndBadOptionsAreReported) {
   EXPECT_NE(r.output.find("--jobs 0: expected a positive integer"), std::string::npos) << r.output;
 
   // The status command: a job id the controller never had is a failure (one line, as Snakemake wants).
-  r = run_shell(kRoot + "/tools/eval/slurm/status.py 987654 2>/dev/null");
+  r = run_shell("{ " + kRoot + "/tools/eval/slurm/status.py 987654 2>/dev/null; }");  // stdout only
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(r.output, "failed\n");
+  r = run_shell("{ " + kRoot + "/tools/eval/slurm/status.py 987654 2>&1 >/dev/null; }");  // stderr only: why
+  EXPECT_NE(r.output.find("job 987654: unknown to scontrol and sacct"), std::string::npos) << r.output;
   r = run_shell(kRoot + "/tools/eval/slurm/status.py not_a_job");
   EXPECT_NE(r.exit_code, 0);
   // And a job that ran: success.
