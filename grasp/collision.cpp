@@ -57,6 +57,66 @@ fcl::DistanceRequestd make_request(fcl::GJKSolverType solver) {
   return r;
 }
 
+// Support function of a robot primitive: max over the shape of u . x (world), for a unit u. Exact,
+// so the separating-axis gaps below are lower bounds on the distance.
+double shape_support(const CollisionShape& s, const Eigen::Isometry3d& pose, const Eigen::Vector3d& u) {
+  const Eigen::Vector3d ul = pose.linear().transpose() * u;
+  const double c = pose.translation().dot(u);
+  switch (s.type) {
+    case ShapeType::Box: return c + 0.5 * (ul.cwiseAbs().dot(s.size));
+    case ShapeType::Sphere: return c + s.size[0];
+    case ShapeType::Cylinder:
+      return c + 0.5 * s.size[1] * std::abs(ul.z()) + s.size[0] * std::sqrt(std::max(0.0, 1 - ul.z() * ul.z()));
+    case ShapeType::Capsule: return c + 0.5 * s.size[1] * std::abs(ul.z()) + s.size[0];
+  }
+  return c;
+}
+
+// An axis-aligned box in the frame of `pose` (an object piece's vertex box, the table): its support
+// is >= that of what it contains.
+struct FrameBox {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero(), half = Eigen::Vector3d::Zero();  // local
+  double support(const Eigen::Isometry3d& pose, const Eigen::Vector3d& u) const {
+    const Eigen::Vector3d ul = pose.linear().transpose() * u;
+    return (pose * centre).dot(u) + ul.cwiseAbs().dot(half);
+  }
+};
+
+// Lower bound on the distance of two convex sets from their support functions along one axis u
+// (unit): the gap between their projections, on the side where it is larger (any separating axis
+// gives |x - y| >= gap; <= 0 when the projections overlap).
+template <class SupportA, class SupportB>
+double axis_gap(const SupportA& sa, const SupportB& sb, const Eigen::Vector3d& u) {
+  return std::max(-sb(-u) - sa(u), -sa(-u) - sb(u));
+}
+
+// The shape's own axes that can separate it (a box's three, the axis of a cylinder or capsule).
+int shape_axes(const CollisionShape& s, const Eigen::Isometry3d& ts, Eigen::Vector3d* out) {
+  switch (s.type) {
+    case ShapeType::Box:
+      for (int k = 0; k < 3; ++k) out[k] = ts.linear().col(k);
+      return 3;
+    case ShapeType::Cylinder:
+    case ShapeType::Capsule: out[0] = ts.linear().col(2); return 1;
+    case ShapeType::Sphere: return 0;
+  }
+  return 0;
+}
+
+// The best separating-axis gap over candidate axes: the centre line and the faces' axes of both
+// bodies (the separating axes of two boxes but the 9 edge-edge ones). Cheap (tens of flops an axis),
+// it keeps most far pairs from the narrow phase (on the synthesis benchmark the table's nearly all:
+// its bounding sphere is a metre wide).
+template <class SupportA, class SupportB>
+double best_gap(const SupportA& sa, const SupportB& sb, const Eigen::Vector3d& centre_a, const Eigen::Vector3d& centre_b,
+                const Eigen::Vector3d* axes, int n_axes) {
+  double gap = -std::numeric_limits<double>::infinity();
+  const Eigen::Vector3d line = centre_b - centre_a;
+  if (line.norm() > 1e-12) gap = axis_gap(sa, sb, line.normalized());
+  for (int k = 0; k < n_axes; ++k) gap = std::max(gap, axis_gap(sa, sb, axes[k]));
+  return gap;
+}
+
 struct Raw {
   double distance;
   Eigen::Vector3d pa, pb;  // witnesses on a and b (world)
@@ -243,6 +303,7 @@ struct CollisionWorld::Impl {
     std::vector<double> offsets;                     // per normal: max over vertices of n . v
     Eigen::Vector3d centre_local;  // bounding sphere, object frame
     double radius;
+    FrameBox box;                  // vertex box, object frame
   };
   std::vector<Piece> pieces;
   Eigen::Isometry3d object_pose = Eigen::Isometry3d::Identity();
@@ -250,7 +311,28 @@ struct CollisionWorld::Impl {
   std::vector<Eigen::Vector3d> table_vertices, table_normals;
   std::vector<double> table_offsets;
   Eigen::Isometry3d table_pose = Eigen::Isometry3d::Identity();
-  double table_radius = 0;
+  FrameBox table_box;
+
+  // Lower bounds on distances (before margins): robot shape s at ts vs a box at `pose`, and two robot
+  // shapes.
+  double box_lower_bound(int s, const Eigen::Isometry3d& ts, const FrameBox& box, const Eigen::Isometry3d& pose) const {
+    const CollisionShape& sh = model.shapes()[s];
+    const auto sa = [&](const Eigen::Vector3d& u) { return shape_support(sh, ts, u); };
+    const auto sb = [&](const Eigen::Vector3d& u) { return box.support(pose, u); };
+    Eigen::Vector3d axes[6];
+    for (int k = 0; k < 3; ++k) axes[k] = pose.linear().col(k);
+    const int n = 3 + shape_axes(sh, ts, axes + 3);
+    return best_gap(sa, sb, ts.translation(), pose * box.centre, axes, n);
+  }
+  double pair_lower_bound(int a, const Eigen::Isometry3d& ta, int b, const Eigen::Isometry3d& tb) const {
+    const CollisionShape &sha = model.shapes()[a], &shb = model.shapes()[b];
+    const auto sa = [&](const Eigen::Vector3d& u) { return shape_support(sha, ta, u); };
+    const auto sb = [&](const Eigen::Vector3d& u) { return shape_support(shb, tb, u); };
+    Eigen::Vector3d axes[6];
+    const int na = shape_axes(sha, ta, axes);
+    const int n = na + shape_axes(shb, tb, axes + na);
+    return best_gap(sa, sb, ta.translation(), tb.translation(), axes, n);
+  }
 
   explicit Impl(const RobotModel& m) : model(m) {
     for (const auto& s : m.shapes()) {
@@ -311,7 +393,9 @@ struct CollisionWorld::Impl {
     int count = 0;
     for (size_t p = 0; p < pieces.size(); ++p) {
       const Eigen::Vector3d pc = object_pose * pieces[p].centre_local;
-      const double lower = (c - pc).norm() - robot_radius[s] - pieces[p].radius - margin;
+      double lower = (c - pc).norm() - robot_radius[s] - pieces[p].radius - margin;
+      if (lower > o.cutoff) continue;
+      if (o.box_bounds) lower = std::max(lower, box_lower_bound(s, ts, pieces[p].box, object_pose) - margin);
       if (lower <= o.cutoff) order[count++] = {lower, static_cast<int>(p)};
     }
     std::sort(order, order + count);
@@ -336,7 +420,9 @@ struct CollisionWorld::Impl {
                 BodyDistance& d) const {
     reset(d, s, -1, o);
     const double margin = model.shapes()[s].margin;
-    const double lower = (ts.translation() - table_pose.translation()).norm() - robot_radius[s] - table_radius - margin;
+    const double lower = o.box_bounds ? box_lower_bound(s, ts, table_box, table_pose) - margin
+                                      : (ts.translation() - table_pose.translation()).norm() - robot_radius[s] -
+                                            table_box.half.norm() - margin;
     if (lower > o.cutoff) return;
     const Raw raw = fcl_distance(robot[s].get(), ts, table.get(), table_pose, Body{&model.shapes()[s], nullptr, nullptr, nullptr, ts},
                                  Body{nullptr, &table_vertices, &table_normals, &table_offsets, table_pose});
@@ -349,6 +435,7 @@ struct CollisionWorld::Impl {
     const Eigen::Isometry3d ta = kin.shape_pose(a), tb = kin.shape_pose(b);
     const double lower = (ta.translation() - tb.translation()).norm() - robot_radius[a] - robot_radius[b] - o.self_margin;
     if (lower > o.cutoff) return;
+    if (o.box_bounds && pair_lower_bound(a, ta, b, tb) - o.self_margin > o.cutoff) return;
     const Raw raw = fcl_distance(robot[a].get(), ta, robot[b].get(), tb, Body{&model.shapes()[a], nullptr, nullptr, nullptr, ta},
                                  Body{&model.shapes()[b], nullptr, nullptr, nullptr, tb});
     if (raw.distance - o.self_margin > o.cutoff) return;
@@ -381,6 +468,8 @@ void CollisionWorld::set_object(const std::vector<TriangleMesh>& pieces, const E
     piece.centre_local = 0.5 * (m.vertices.colwise().minCoeff() + m.vertices.colwise().maxCoeff()).transpose();
     piece.radius = 0;
     for (const auto& v : *verts) piece.radius = std::max(piece.radius, (v - piece.centre_local).norm());
+    piece.box.centre = piece.centre_local;
+    piece.box.half = 0.5 * (m.vertices.colwise().maxCoeff() - m.vertices.colwise().minCoeff()).transpose();
     piece.geometry = std::make_shared<fcl::Convexd>(verts, static_cast<int>(m.num_faces()), faces);
     piece.vertices = *verts;
     for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
@@ -419,7 +508,8 @@ void CollisionWorld::set_table(const Eigen::Vector3d& size, const Eigen::Isometr
   impl_->table_offsets.clear();
   for (int k = 0; k < 6; ++k) impl_->table_offsets.push_back(0.5 * size[k / 2]);
   impl_->table_pose = pose;
-  impl_->table_radius = 0.5 * size.norm();
+  impl_->table_box.centre.setZero();
+  impl_->table_box.half = 0.5 * size;
 }
 void CollisionWorld::clear_table() { impl_->table.reset(); }
 bool CollisionWorld::has_table() const { return impl_->table != nullptr; }

@@ -3,7 +3,8 @@
 // Narrow phase: FCL 0.7 with the libccd GJK solver (distance, nearest points) for separated pairs; in
 // contact, a separating-axis penetration depth over the bodies' face normals (an upper bound on the depth,
 // so a conservative signed distance; FCL's EPA aborts on Debian's assert-enabled build); broad phase:
-// bounding spheres, pairs farther than the cutoff are not evaluated.
+// bounding spheres and separating-axis gaps against the pieces' vertex boxes and the table box; pairs
+// surely farther than the cutoff (or than a nearer piece) are not evaluated.
 //
 // Conventions:
 //  - World frame = the Kinematics world frame. Object pieces are given in the object frame and placed by
@@ -58,6 +59,10 @@ struct DistanceOptions {
   double self_margin = 0.002;  // m, robot-robot pairs
   bool object = true, fingertips = true, table = true, self = true;
   bool gradients = true;
+  // Broad phase: separating-axis lower bounds (robot primitive vs a piece's vertex box or the table
+  // box) on top of the bounding spheres. Off: spheres only (the benchmark's comparison); the
+  // distances are the same either way, only fewer pairs reach the narrow phase.
+  bool box_bounds = true;
 };
 
 class CollisionWorld {

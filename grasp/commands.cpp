@@ -59,6 +59,7 @@ static void add_synthesize(CLI::App& group) {
     std::optional<int> grasps;
     std::optional<int64_t> seed;
     std::optional<double> time_limit;
+    std::optional<int> max_evaluations;
     bool quiet = false;
   };
   auto a = std::make_shared<Args>();
@@ -76,7 +77,9 @@ static void add_synthesize(CLI::App& group) {
       ->check(CLI::IsMember({"arm_hand", "free_hand"}));
   c->add_option("--grasps", a->grasps, "independent starts (default 4)");
   c->add_option("--seed", a->seed, "sampler seed (default 0)");
-  c->add_option("--time-limit", a->time_limit, "wall-clock limit per SLSQP solve, s (default 1)");
+  c->add_option("--max-evaluations", a->max_evaluations,
+                "evaluation budget per SLSQP solve (default 1000; deterministic, unlike the time limit)");
+  c->add_option("--time-limit", a->time_limit, "wall-clock safety limit per SLSQP solve, s (default 5)");
   c->add_flag("--quiet", a->quiet, "no progress output");
   c->callback([a] {
     Json cfg = Json::object();
@@ -86,6 +89,7 @@ static void add_synthesize(CLI::App& group) {
     if (a->grasps) cfg["grasps"] = *a->grasps;
     if (a->seed) cfg["seed"] = *a->seed;
     if (a->time_limit) cfg["time_limit_s"] = *a->time_limit;
+    if (a->max_evaluations) cfg["max_evaluations"] = *a->max_evaluations;
     if (a->quiet) cfg["quiet"] = true;
     const Json s = run_grasp_stage(a->input, a->out, cfg);
     std::printf("%s\n", s.dump(2).c_str());

@@ -1,6 +1,6 @@
 // Grasp synthesis: problem (13) (grasp/synthesis_problem.h) solved with NLopt's SLSQP from sampled
-// initial guesses (grasp/initial_guess.h), each solve under a wall-clock limit enforced here (NLopt's
-// own maxtime was reported flaky, pong-math.md), resampled on failure, every result re-checked
+// initial guesses (grasp/initial_guess.h), each solve under an evaluation budget and a wall-clock
+// safety limit enforced here (NLopt's own maxtime was reported flaky, pong-math.md), resampled on failure, every result re-checked
 // against the constraints after the solver returns (the solver's own verdict is not trusted).
 //
 // Settings (pong-math.md, FRoGGeR): minimise -M(q); xtol_rel = xtol_abs = 1e-6, maxeval 1000, and
@@ -23,7 +23,12 @@
 namespace pong::grasp {
 
 struct SolverOptions {
-  double time_limit_s = 1.0;     // per solve (wall clock)
+  // Budgets per solve. The evaluation budget is the one that binds (deterministic: the same inputs
+  // and seed give the same grasps on any machine, at any load); the wall-clock limit is a safety net
+  // against a pathologically slow solve, reported as status "time limit", the one stop that depends
+  // on the machine. Before, a 1 s wall-clock limit was the main stop and runs of the same inputs
+  // differed with the machine's load.
+  double time_limit_s = 5.0;
   int max_evaluations = 1000;
   double xtol = 1e-6;
   double ftol_rel = 1e-5;        // stop when the objective improves by less than this (relative)

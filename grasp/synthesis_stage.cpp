@@ -25,7 +25,7 @@ namespace pong::grasp {
 namespace {
 
 const std::set<std::string> kKeys = {
-    "objective", "mode", "grasps", "resamples", "seed", "time_limit_s", "mu", "n_s", "K", "nodes", "lbar_min",
+    "objective", "mode", "grasps", "resamples", "seed", "time_limit_s", "max_evaluations", "mu", "n_s", "K", "nodes", "lbar_min",
     "fingertip_penetration_m", "sigma", "object_position_m", "object_yaw_rad", "table", "urdf", "robot_config",
     "hand_urdf", "pieces", "decomposition", "preview", "quiet", "surface_model"};
 
@@ -251,6 +251,7 @@ StageSettings parse_settings(const JsonReader& cfg) {
   so.resamples = static_cast<int>(cfg.number_or("resamples", so.resamples));
   so.seed = static_cast<uint64_t>(cfg.number_or("seed", 0));
   so.solver.time_limit_s = cfg.number_or("time_limit_s", so.solver.time_limit_s);
+  so.solver.max_evaluations = static_cast<int>(cfg.number_or("max_evaluations", so.solver.max_evaluations));
   so.quiet = cfg.has("quiet") && cfg.at("quiet").boolean();
   try {
     so.check();
@@ -358,7 +359,8 @@ Json run_grasp_stage(const std::string& input, const fs::path& out_dir, const Js
                                    {"k_curv_m", po.contact.sigma.k_curv_m}, {"sigma0", po.contact.sigma.sigma0},
                                    {"epsilon", po.contact.sigma.epsilon}}},
                         {"grasps", so.grasps}, {"resamples", so.resamples}, {"seed", so.seed},
-                        {"time_limit_s", so.solver.time_limit_s}}},
+                        {"time_limit_s", so.solver.time_limit_s},
+                        {"max_evaluations", so.solver.max_evaluations}}},
            {"summary", summary},
            {"grasps", grasps}};
   write_json_atomic(stage.path() / "grasps.json", doc);

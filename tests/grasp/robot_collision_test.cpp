@@ -185,6 +185,65 @@ TEST(RobotCollision, GradientsMatchFiniteDifferences) {
   EXPECT_GT(checked, 10);
 }
 
+// The separating-axis broad phase (DistanceOptions::box_bounds) only keeps pairs from the narrow
+// phase whose distance is surely above the cutoff or a nearer piece's: the distances are those of the
+// bounding-sphere broad phase, on random hand configurations around a 4-piece object and the table.
+TEST(RobotCollision, BoxBoundsKeepTheDistances) {
+  Scene s;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> noise(-0.3, 0.3), unit(-1, 1);
+  s.kin.update(s.model.preshape());
+  Eigen::Isometry3d obj = Eigen::Isometry3d::Identity();
+  obj.linear() = so3_exp(Eigen::Vector3d(0.2, -0.3, 0.5));
+  obj.translation() = s.kin.palm_pose() * Eigen::Vector3d(0.05, 0.0, 0.08);
+  s.world.set_object({cube_mesh(Eigen::Vector3d::Zero(), 0.02), cube_mesh(Eigen::Vector3d(0.045, 0, 0), 0.02),
+                      cube_mesh(Eigen::Vector3d(0, 0.05, 0.01), 0.015), cube_mesh(Eigen::Vector3d(0, 0, 0.06), 0.025)},
+                     obj);
+  s.world.set_table({1, 2, 0.1}, Eigen::Isometry3d(Eigen::Translation3d(0, 0, s.kin.palm_pose().translation().z() - 0.15)));
+  DistanceOptions box, sphere;
+  sphere.box_bounds = false;
+  int near = 0, compared = 0, penetrating = 0, differ = 0;
+  // The distances are signed distance minus margin; in contact when signed distance < 0.
+  auto margin_of = [&](const BodyDistance& d, const char* group) {
+    return std::string(group) == "self" ? sphere.self_margin : s.model.shapes()[d.shape].margin;
+  };
+  for (int trial = 0; trial < 200; ++trial) {
+    Eigen::VectorXd q = s.model.preshape();
+    for (int k = 6; k < s.model.dof(); ++k) q[k] += noise(rng);
+    q.segment<3>(0) += 0.3 * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+    q.segment<3>(3) += 0.04 * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+    s.kin.update(s.model.clamp(q));
+    const DistanceReport a = s.world.distances(s.kin, box), b = s.world.distances(s.kin, sphere);
+    auto same = [&](const std::vector<BodyDistance>& x, const std::vector<BodyDistance>& y, const char* group) {
+      ASSERT_EQ(x.size(), y.size()) << group;
+      for (size_t i = 0; i < x.size(); ++i) {
+        ++compared;
+        near += y[i].near;
+        EXPECT_EQ(x[i].near, y[i].near) << group << " " << i << " trial " << trial;
+        if (y[i].distance + margin_of(y[i], group) >= 0) {
+          // Separated: the narrow phase's distances are exact, so are the minima.
+          EXPECT_NEAR(x[i].distance, y[i].distance, 1e-9) << group << " " << i << " trial " << trial;
+        } else {
+          // In contact the narrow phase is a conservative estimate (a separating-axis depth), and a piece
+          // the separating-axis bound proves to be truly farther than the nearest estimate is skipped:
+          // the minimum over fewer pieces is >= the spheres' one and stays a penetration.
+          ++penetrating;
+          differ += x[i].distance != y[i].distance;
+          EXPECT_GE(x[i].distance, y[i].distance - 1e-12) << group << " " << i << " trial " << trial;
+          EXPECT_LT(x[i].distance + margin_of(x[i], group), 0.0) << group << " " << i << " trial " << trial;
+        }
+      }
+    };
+    same(a.object, b.object, "object");
+    same(a.fingertip, b.fingertip, "fingertip");
+    same(a.table, b.table, "table");
+    same(a.self, b.self, "self");
+  }
+  EXPECT_GT(near, compared / 20);  // the configurations do bring bodies within the cutoff
+  EXPECT_GT(penetrating, 100);   // and into contact (1199 of 45400 pairs, 1 estimate differing, when written)
+  EXPECT_LT(differ, penetrating / 20);
+}
+
 TEST(RobotCollision, NoSelfCollisionAtHomeAndPreshape) {
   const RobotModel m = RobotModel::load(default_urdf(), RobotConfig::defaults());
   Kinematics kin(m);

@@ -214,13 +214,16 @@ TEST(Synthesis, IsDeterministicForASeed) {
   SynthesisOptions so;
   so.grasps = 2;
   so.quiet = true;
-  so.solver.time_limit_s = 60;  // the wall-clock limit is the one non-deterministic stop: keep it out of reach
+  // The default options: the evaluation budget, not the wall-clock safety limit, ends the solves.
   Eigen::MatrixXd qs[2];
   for (int run = 0; run < 2; ++run) {
     GraspProblem problem(robot, scene.surface, world, scene.T_world_object, ProblemOptions{});
     const SynthesisResult r = synthesize(problem, scene.surface, object_box(scene.mesh), so);
     qs[run].resize(robot.dof(), 2);
-    for (int g = 0; g < 2; ++g) qs[run].col(g) = r.grasps[g].q;
+    for (int g = 0; g < 2; ++g) {
+      qs[run].col(g) = r.grasps[g].q;
+      for (const AttemptRecord& a : r.grasps[g].history) EXPECT_NE(a.status, "time limit");
+    }
   }
   EXPECT_EQ(qs[0], qs[1]);
 }

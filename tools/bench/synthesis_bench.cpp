@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "datasets/core/error.h"
 #include "datasets/core/json_io.h"
 #include "datasets/mesher.h"
 #include "datasets/object.h"
@@ -56,6 +57,11 @@ int main(int argc, char** argv) {
   int starts = 8;
   uint64_t seed = 0;
   std::string mode = "arm_hand", out;
+  // Collision broad phase variants (grasp/collision.h DistanceOptions::box_bounds): "box" (default,
+  // separating-axis bounds), "sphere" (bounding spheres only); several are run one after the other per
+  // object and objective, on the same starts, and reported as "<objective>@<bounds>".
+  std::vector<std::string> bounds = {"box"};
+  double cutoff = grasp::DistanceOptions{}.cutoff;
   grasp::SynthesisOptions defaults;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -73,13 +79,17 @@ int main(int argc, char** argv) {
     else if (a == "--mode") mode = next();
     else if (a == "--out") out = next();
     else if (a == "--time-limit") defaults.solver.time_limit_s = std::stod(next());
+    else if (a == "--max-evaluations") defaults.solver.max_evaluations = std::stoi(next());
+    else if (a == "--bounds") bounds = split(next());
+    else if (a == "--cutoff") cutoff = std::stod(next());
     else if (a == "--resamples") defaults.resamples = std::stoi(next());
     else if (a == "--no-warm-start") defaults.min_weight_warm_start = false;
     else if (a == "--warm-until-feasible") defaults.warm_start_until_feasible = true;
     else {
       std::fprintf(stderr, "usage: pong_bench_synthesis [--objects a,b] [--starts N] [--mode arm_hand|free_hand] "
                            "[--objectives pong,min_weight] [--seed S] [--out file.json]\n"
-                           "       [--time-limit S] [--resamples N] [--no-warm-start] [--warm-until-feasible]\n");
+                           "       [--time-limit S] [--max-evaluations N] [--resamples N] [--no-warm-start] "
+                           "[--warm-until-feasible]\n       [--bounds box,sphere] [--cutoff M]\n");
       return a == "--help" ? 0 : 2;
     }
   }
@@ -113,9 +123,14 @@ int main(int argc, char** argv) {
       world.set_object(pieces, T);
       world.set_default_table();
       const grasp::ObjectBox box = grasp::object_box(object.mesh);
-      for (const std::string& objective : objectives) {
+      for (const std::string& objective_name : objectives)
+      for (const std::string& bound : bounds) {
+        if (bound != "box" && bound != "sphere") throw InputError("--bounds: expected box or sphere, got '" + bound + "'");
+        const std::string objective = bounds.size() > 1 ? objective_name + "@" + bound : objective_name;
         grasp::ProblemOptions po;
-        po.objective = grasp::parse_objective(objective);
+        po.objective = grasp::parse_objective(objective_name);
+        po.distance.box_bounds = bound == "box";
+        po.distance.cutoff = cutoff;
         grasp::GraspProblem problem(robot, *surface, world, T, po);
         grasp::SynthesisOptions so = defaults;
         so.grasps = starts;
@@ -175,7 +190,10 @@ int main(int argc, char** argv) {
       return v.empty() ? -1.0 : sum / v.size();
     };
     Json summary = Json::object();
-    for (const std::string& objective : objectives) {
+    std::vector<std::string> labels;
+    for (const std::string& objective : objectives)
+      for (const std::string& bound : bounds) labels.push_back(bounds.size() > 1 ? objective + "@" + bound : objective);
+    for (const std::string& objective : labels) {
       const int n = total_starts[objective], f = total_feasible[objective];
       summary[objective] = {{"starts", n}, {"feasible", f}, {"feasible_fraction", n ? double(f) / n : 0.0},
                             {"median_seconds_per_feasible", median(all_seconds[objective])},
@@ -194,6 +212,9 @@ int main(int argc, char** argv) {
                    {"objectives", objectives},
                    {"seed", seed},
                    {"time_limit_s", defaults.solver.time_limit_s},
+                   {"max_evaluations", defaults.solver.max_evaluations},
+                   {"bounds", bounds},
+                   {"cutoff_m", cutoff},
                    {"resamples", defaults.resamples},
                    {"min_weight_warm_start", defaults.min_weight_warm_start},
                    {"warm_start_until_feasible", defaults.warm_start_until_feasible},
