@@ -184,7 +184,10 @@ TEST_F(SlurmLocalhost, RunsEveryRuleAsAJobWithTheLocalRunsOutputsAndResumes) {
     const std::string info = job_info(id);
     EXPECT_NE(info.find("JobState=COMPLETED"), std::string::npos) << id << ": " << info;
     EXPECT_NE(info.find("JobName=pong-" + rule + "-"), std::string::npos) << id << ": " << info;
-    EXPECT_NE(ctld_log.find("Allocate JobId=" + id + " NodeList=localhost"), std::string::npos) << id;
+    // Started by the main scheduler or by backfill: each logs it its own way.
+    EXPECT_TRUE(ctld_log.find("Allocate JobId=" + id + " NodeList=localhost") != std::string::npos ||
+                ctld_log.find("Started JobId=" + id + " in local on localhost") != std::string::npos)
+        << id << " not started on localhost by the controller";
     // The rule's threads and memory (Snakefile: reconstruct 2 threads) as the job's CPUs and memory.
     const std::string cpus = rule == "reconstruct" ? "NumCPUs=2 " : "NumCPUs=1 ";
     EXPECT_NE(info.find(cpus), std::string::npos) << rule << " " << id << ": " << info;
