@@ -119,6 +119,22 @@ MinWeightResult min_weight(const ContactSet& contacts, const PyramidOptions& pyr
   return out;
 }
 
+bool MinWeightLp::wrench_basis(std::array<int, 6>& basis) const {
+  const LpSolution& s = lp_.solution();
+  if (s.status != LpStatus::Optimal || s.redundant_rows > 0) return false;
+  const int nw = static_cast<int>(A_.cols()) - 1;  // the last column is s
+  int m = 0;
+  bool has_s = false;
+  for (int b : s.basis) {
+    if (b == nw) {
+      has_s = true;
+    } else if (b >= 0 && b < nw && m < 6) {
+      basis[m++] = b;
+    }
+  }
+  return has_s && m == 6;
+}
+
 bool is_force_closure(const ContactSet& contacts, const PyramidOptions& pyramid, const MinWeightOptions& options) {
   return min_weight(contacts, pyramid, options, false).force_closure;
 }

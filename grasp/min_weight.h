@@ -16,6 +16,7 @@
 //   min s  s.t.  W beta - s W 1 = -(1/n_w) W 1,  1^T beta - n_w s = 0,  beta, s >= 0.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -53,6 +54,12 @@ class MinWeightLp {
   // n_s > 0: columns are finger-major with n_s per finger, and non-unique weights that differ only along
   // the structural dependencies of a finger's wrenches (contact_model.h) are not reported as degenerate.
   void solve(const Matrix6Xd& W, const MinWeightOptions& o, MinWeightResult& out, int n_s = 0);
+  // After an optimal solve whose slack s is basic (l* < 1/n_w): the six wrench columns of the optimal
+  // basis. With nu, lambda the duals of the rows W alpha = 0 and 1^T alpha = 1 (lambda = l* > 0 under
+  // force closure), y = nu / lambda satisfies W^T y <= 1 with equality on these columns: a facet of
+  // conv(W), i.e. a dual feasible start for the VLPs' ray shooter (vlp.h), which checks it. False when
+  // there is no such basis (s non-basic, redundant rows).
+  bool wrench_basis(std::array<int, 6>& basis) const;
 
  private:
   std::vector<int> face_;

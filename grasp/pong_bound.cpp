@@ -252,7 +252,12 @@ const PongResult& PongEvaluator::evaluate(const ContactSet& contacts, const Eige
   };
   if (!mw_result_.force_closure)
     return zero_result(PongStatus::NotForceClosure, "mean grasp is not force closure: " + mw_result_.reason);
-  solve_vlps(contacts, po, W_, options_.K, options_.degeneracy_tol, options_.tie_tol, shooter_, batch_, gradient);
+  // The min-weight LP's optimal basis is a facet of conv(W): the shooter starts there instead of solving
+  // its first query from scratch.
+  std::array<int, 6> facet;
+  const bool have_facet = mw_.wrench_basis(facet);
+  solve_vlps(contacts, po, W_, options_.K, options_.degeneracy_tol, options_.tie_tol, shooter_, batch_, gradient,
+             have_facet ? &facet : nullptr);
   out.lp_pivots = batch_.pivots;
   out.lp_cold_starts = batch_.cold_starts;
   if (batch_.status != RayStatus::Ok) return zero_result(PongStatus::VlpFailure, batch_.reason);

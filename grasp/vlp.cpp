@@ -38,6 +38,9 @@ void RayShooter::reset(const Matrix6Xd& W, int n_s, double degeneracy_tol) {
   wmax_ = std::max(W.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
   face_.reserve(static_cast<size_t>(n_) + 6);
   basic_.assign(n_, 0);
+  finger_.resize(n_);
+  for (int j = 0; j < n_; ++j) finger_[j] = j / n_s_;
+  finger_count_.assign(static_cast<size_t>(n_ / n_s_) + 1, 0);
   deg_tol_ = degeneracy_tol;
   have_basis_ = false;
   y_checked_ = false;
@@ -239,6 +242,18 @@ bool RayShooter::certified(const Vector6d& z) {
   return std::abs(y_.dot(e)) <= kCertificateTol * gauge + kRounding * ynorm * scale;
 }
 
+bool RayShooter::start_from(const std::array<int, 6>& basis) {
+  have_basis_ = false;
+  for (int r = 0; r < 6; ++r)
+    if (basis[r] < 0 || basis[r] >= n_) return false;
+  basis_ = basis;
+  refactor();
+  if (!Binv_.allFinite() || !d_.allFinite() || !(d_.minCoeff() >= -dual_tolerance(y_.cwiseAbs().sum())))
+    return false;
+  have_basis_ = true;
+  return true;
+}
+
 RayStatus RayShooter::shoot(const Vector6d& v) {
   const Vector6d z = -v;
   degenerate_ = false;
@@ -270,6 +285,19 @@ RayStatus RayShooter::shoot(const Vector6d& v) {
   return RayStatus::Ok;
 }
 
+// structural_dependencies(face_) (contact_model.h: sum over fingers of max(0, s_i - 3), s_i = the face's
+// columns of finger i), counted with the column -> finger table instead of divisions and pair scans.
+int RayShooter::face_dependencies() {
+  for (int col : face_) ++finger_count_[finger_[col]];
+  int total = 0;
+  for (int col : face_) {
+    int& c = finger_count_[finger_[col]];
+    total += std::max(0, c - 3);
+    c = 0;  // counted once; also leaves the table zeroed
+  }
+  return total;
+}
+
 void RayShooter::classify(const std::array<int, 6>& basis, const Vector6d& xB, const Eigen::VectorXd& d,
                           const Vector6d& z) {
   degenerate_ = dual_nonunique_ = false;
@@ -294,7 +322,7 @@ void RayShooter::classify(const std::array<int, 6>& basis, const Vector6d& xB, c
   }
   for (int r = 0; r < 6; ++r) basic_[basis[r]] = 0;
   face_.resize(nf);
-  if (nf > 6 && nf - 6 > structural_dependencies(face_.data(), nf, n_s_)) {
+  if (nf > 6 && nf - 6 > face_dependencies()) {
     degenerate_ = true;
     degeneracy_ = "more than 6 independent wrenches on the facet hit by the ray (non-unique weights)";
     return;
@@ -359,10 +387,11 @@ static void edge_order(const DirectionTrig& dir, const GeneratorTrig& gen, int K
 }
 
 void solve_vlps(const ContactSet& c, const PyramidOptions& o, const Matrix6Xd& W, int K, double deg_tol,
-                double tie_tol, RayShooter& shooter, VlpBatch& out, bool classify) {
+                double tie_tol, RayShooter& shooter, VlpBatch& out, bool classify, const std::array<int, 6>* start) {
   const int nf = c.size(), ns = o.n_s;
   out.resize(nf, ns, K);
   shooter.reset(W, ns, deg_tol);
+  if (start != nullptr) shooter.start_from(*start);
   const DirectionTrig& dir = direction_trig(K);
   const GeneratorTrig gen(o);
   const double *ck = dir.c.data(), *sk = dir.s.data(), *cj = gen.c.data(), *sj = gen.s.data();

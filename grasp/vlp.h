@@ -65,6 +65,10 @@ class RayShooter {
   // Sets the wrench matrix (0 must be in the interior of conv(W)); forgets the previous basis.
   // n_s: pyramid sides (columns finger-major), used to discount structural non-uniqueness of weights.
   void reset(const Matrix6Xd& W, int n_s, double degeneracy_tol = 1e-9);
+  // Offers a starting basis (six columns of W, e.g. a facet from the min-weight LP): adopted if it is
+  // non-singular and dual feasible (W^T y <= 1 to the certificate's tolerance), otherwise the first query
+  // is solved from scratch as after reset. Returns whether it was adopted.
+  bool start_from(const std::array<int, 6>& basis);
   // Solves one query. On Ok: theta(), y() (facet normal: W_B^T y = 1), weights a on basis().
   RayStatus shoot(const Vector6d& v);
 
@@ -102,6 +106,7 @@ class RayShooter {
   void pivot(int r, int q, const Vector6d& u);
   Phase dual_simplex(const Vector6d& z);
   int ratio_test(double piv_tol);
+  int face_dependencies();
   bool certified(const Vector6d& z);
   double dual_tolerance(double ynorm) const;
 
@@ -112,6 +117,8 @@ class RayShooter {
   double pivot_tol_ = kPivotTol;
   std::vector<int> face_;  // columns on the facet hit by the ray
   std::vector<unsigned char> basic_;  // 1 on the columns of the basis being classified (all 0 between calls)
+  std::vector<int> finger_;        // finger of each column (column / n_s)
+  std::vector<int> finger_count_;  // per-finger counts of face_dependencies (all 0 between calls)
   bool have_basis_ = false;
   bool y_checked_ = false;  // y_ was checked dual feasible (and d_ recomputed from W) since it last changed
   std::array<int, 6> basis_{};
@@ -188,7 +195,10 @@ inline Vector6d vlp_ray(const Eigen::Vector3d& r, const Eigen::Vector3d& g, cons
 // `pyramid` (its torque scale must match). 0 must be in the interior of conv(W).
 // Queries whose theta values for two edges differ by less than tie_tol * theta are flagged as ties.
 // K <= kMaxDirections, pyramid.n_s <= kMaxDirections.
+// start: optional starting basis for the shooter (RayShooter::start_from; if not adopted, the first query
+// is a cold start).
 void solve_vlps(const ContactSet& c, const PyramidOptions& pyramid, const Matrix6Xd& W, int K,
-                double degeneracy_tol, double tie_tol, RayShooter& shooter, VlpBatch& out, bool classify = true);
+                double degeneracy_tol, double tie_tol, RayShooter& shooter, VlpBatch& out, bool classify = true,
+                const std::array<int, 6>* start = nullptr);
 
 }  // namespace pong::grasp
