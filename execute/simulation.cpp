@@ -351,6 +351,8 @@ Json PickupResult::to_json() const {
   Json grip = {{"tips", tip_names},
                {"tip_normal_force_N", tip_normal_force_N},
                {"other_normal_force_N", other_normal_force_N},
+               {"table_normal_force_N", table_normal_force_N},
+               {"hand_force_on_object_N", Json::array()},
                {"tip_slip_m", tip_slip_m},
                {"hand_joints", hand_joint_names},
                {"max_hand_torque_Nm", max_hand_torque_Nm},
@@ -371,9 +373,15 @@ Json PickupResult::to_json() const {
             {"max_angle_error_deg", max_wrist_angle_error_deg},
             {"rms_position_error_m", rms_wrist_position_error_m},
             {"position_error_m", wrist_position_error_m}}},
-          {"arm", {{"joints", arm_joint_names}, {"max_torque_Nm", max_arm_torque_Nm}, {"effort_Nm", arm_effort_Nm}}},
+          {"arm",
+           {{"joints", arm_joint_names}, {"max_torque_Nm", max_arm_torque_Nm}, {"effort_Nm", arm_effort_Nm},
+            {"target_outside_limits_time_s", std::isfinite(arm_limit_time_s) ? Json(arm_limit_time_s) : Json(nullptr)},
+            {"target_outside_limits_joint", arm_limit_joint.empty() ? Json(nullptr) : Json(arm_limit_joint)}}},
           {"object_trajectory", traj},
-          {"grip", grip},
+          {"grip", [&] {
+             for (const auto& f : hand_force_on_object_N) grip["hand_force_on_object_N"].push_back(vec_json(f));
+             return grip;
+           }()},
           {"frames", fr}};
 }
 
@@ -502,6 +510,11 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
     servo->update(path.pose(t), path.velocity(t), m->opt.timestep);
     for (int k = 0; k < servo->size(); ++k) {
       const Servoed& s = arm_joints[k];
+      const int j = servo->q_index(k);
+      if (!std::isfinite(res.arm_limit_time_s) && (servo->q_d(k) < robot.lower()[j] || servo->q_d(k) > robot.upper()[j])) {
+        res.arm_limit_time_s = t;
+        res.arm_limit_joint = robot.joint_names()[j];
+      }
       // kp (ctrl - q) - kd qd = kp (q_d - q) + kd (qd_d - qd): the impedance around the moving target.
       d->ctrl[s.act] = servo->q_d(k) + (s.kp > 0 ? s.kd / s.kp : 0.0) * servo->qd_d(k);
       qdd_vec[s.dof] = servo->qdd_d(k);
@@ -577,19 +590,32 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
     res.wrist_position_error_m.push_back(wrist_err);
     // Normal forces on the object per fingertip and from the rest of the hand.
     std::vector<double> tips(ntips, 0.0);
-    double other = 0;
+    double other = 0, table = 0;
+    Eigen::Vector3d on_object = Eigen::Vector3d::Zero();
     for (int c = 0; c < d->ncon; ++c) {
       const int b1 = m->geom_bodyid[d->contact[c].geom1], b2 = m->geom_bodyid[d->contact[c].geom2];
       const int rb = b1 == object_body ? b2 : (b2 == object_body ? b1 : -1);
-      if (rb < 0 || !is_robot[rb]) continue;
+      if (rb < 0) continue;
       mjtNum f[6];
       mj_contactForce(m, d, c, f);
+      if (!is_robot[rb]) {  // the table (world body)
+        table += f[0];
+        continue;
+      }
+      // World force of the robot on the object: the contact frame's rows are the normal (geom1 -> geom2)
+      // and the two tangents; the force acts on geom2 along +frame, on geom1 along -frame.
+      const mjtNum* fr = d->contact[c].frame;
+      Eigen::Vector3d w = Eigen::Vector3d::Zero();
+      for (int k = 0; k < 3; ++k) w += f[k] * Eigen::Vector3d(fr[3 * k], fr[3 * k + 1], fr[3 * k + 2]);
+      on_object += b2 == object_body ? w : Eigen::Vector3d(-w);
       const auto it = std::find(tip_body.begin(), tip_body.end(), rb);
       if (it != tip_body.end()) tips[it - tip_body.begin()] += f[0];
       else other += f[0];
     }
     res.tip_normal_force_N.push_back(tips);
     res.other_normal_force_N.push_back(other);
+    res.table_normal_force_N.push_back(table);
+    res.hand_force_on_object_N.push_back(on_object);
     std::vector<double> slip(ntips, 0.0);
     if (lifted)
       for (int f = 0; f < ntips; ++f) {
@@ -675,8 +701,9 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
       res.max_angle_error_deg = std::max(res.max_angle_error_deg, ang_err);
       char buf[200];
       if (pos_err >= o.fail_position_m) {
-        std::snprintf(buf, sizeof buf, "object %.1f cm from the rigid carry (bound %.1f cm); %d hand-object contacts at lift",
-                      100 * pos_err, 100 * o.fail_position_m, res.hand_object_contacts_at_lift);
+        std::snprintf(buf, sizeof buf, "object %.1f cm from the rigid carry (bound %.1f cm); %d hand-object contacts at lift%s%s",
+                      100 * pos_err, 100 * o.fail_position_m, res.hand_object_contacts_at_lift,
+                      res.arm_limit_joint.empty() ? "" : "; the path left the range of ", res.arm_limit_joint.c_str());
         fail("object_position", buf);
       } else if (ang_err >= o.fail_angle_deg) {
         std::snprintf(buf, sizeof buf, "object rotated %.1f deg from the rigid carry (bound %.1f deg)", ang_err, o.fail_angle_deg);

@@ -28,7 +28,9 @@
 // arm_hand grasp files, hand for free_hand ones. Both modes record the wrist tracking error (simulated palm vs
 // the commanded path) and the success test stays relative to the COMMANDED path.
 // Grip diagnostics (sim.json "grip"): per record sample the normal force of each fingertip sphere on the
-// object (mj_contactForce, N), the other hand-object contact force, the fingertip centres' slip on the object
+// object (mj_contactForce, N), the other hand-object contact force, the table's normal force and the robot's net
+// contact force on the object (world; before the lift, its vertical part is how hard the squeeze presses the
+// object into the table: the table normal force - m g), the fingertip centres' slip on the object
 // (displacement in the object frame since t_lift), and per hand joint the largest actuator torque and the
 // fraction of post-lift steps at its force limit.
 // Determinism: MuJoCo is single-threaded and deterministic; the seed only sets the perturbation phases, so the
@@ -111,10 +113,16 @@ struct PickupResult {
   // Arm + hand: per arm joint the peak motor torque kp (q_d - q) + kd (qd_d - qd) + feed-forward, and the URDF effort.
   std::vector<std::string> arm_joint_names;
   std::vector<double> max_arm_torque_Nm, arm_effort_Nm;
+  // The first time the differential IK asked an arm joint to leave its URDF range (the commanded path leaves
+  // the arm's reach there; MuJoCo's joint limit stops it and the hand lags the path), NaN if never.
+  double arm_limit_time_s = std::numeric_limits<double>::quiet_NaN();
+  std::string arm_limit_joint;
   // Grip diagnostics per record sample (fingertip order of the RobotModel config: index, middle, ring, thumb).
   std::vector<std::string> tip_names;
   std::vector<std::vector<double>> tip_normal_force_N;  // [sample][tip]
   std::vector<double> other_normal_force_N;             // palm / link contacts with the object
+  std::vector<double> table_normal_force_N;             // table on the object
+  std::vector<Eigen::Vector3d> hand_force_on_object_N;  // net contact force of the robot on the object (world)
   std::vector<std::vector<double>> tip_slip_m;          // [sample][tip], 0 before t_lift
   std::vector<std::string> hand_joint_names;
   std::vector<double> max_hand_torque_Nm, hand_torque_limit_Nm, hand_saturated_fraction;  // per hand joint, after t_lift

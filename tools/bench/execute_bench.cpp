@@ -9,12 +9,17 @@
 //   default   the current SimModelOptions defaults
 //   baseline  the model before the speed work (table box, full hulls, every hand link vs the table,
 //             solver defaults), to measure what each change bought
+//   hand      the default model, hand-only simulation (free palm welded to the commanded path)
+//   arm_hand  the default model, arm + hand simulation (FR3 joint impedance + differential IK): on an
+//             arm_hand grasp file, and on the 1-piece sphere (make_arm_sphere_grasp; there is no 16-piece
+//             arm sphere, so that case reports the variant as skipped)
 //   (see variant_options() for the others)
 // --profile installs a clock in mjcb_time and reports MuJoCo's timer breakdown (collision, solver, ...).
 #include <algorithm>
 #include <cmath>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <mujoco/mujoco.h>
@@ -48,9 +53,15 @@ std::vector<std::string> split(const std::string& s) {
   return out;
 }
 
+SimRobot variant_robot(const std::string& name) {
+  if (name == "hand") return SimRobot::Hand;
+  if (name == "arm_hand") return SimRobot::ArmHand;
+  return SimRobot::Auto;
+}
+
 SimModelOptions variant_options(const std::string& name) {
   SimModelOptions m;
-  if (name == "default") return m;
+  if (name == "default" || name == "hand" || name == "arm_hand") return m;
   if (name == "baseline") {
     m.table_plane = false;
     m.max_piece_vertices = 0;
@@ -76,8 +87,9 @@ struct Case {
   std::string label;
   int pieces = 0;
   bool perturb = false;
-  // sphere cases
+  // sphere cases (arm_scene: the same sphere grasped with the arm, 1 piece only)
   const PickupScene* scene = nullptr;
+  const PickupScene* arm_scene = nullptr;
   // grasp-file cases
   SimulateRequest request;
 };
@@ -85,6 +97,7 @@ struct Case {
 struct Tally {
   std::vector<double> wall_ratio, cpu_ratio;
   PickupResult last;
+  bool skipped = false;
 };
 
 double median(std::vector<double> v) {
@@ -102,6 +115,9 @@ pong::Json result_summary(const PickupResult& r) {
                   {"max_rigid_carry_angle_error_deg", r.max_angle_error_deg},
                   {"max_penetration_m", r.max_penetration_m},
                   {"hand_object_contacts_at_lift", r.hand_object_contacts_at_lift},
+                  {"robot", r.robot},
+                  {"max_wrist_position_error_m", r.max_wrist_position_error_m},
+                  {"max_wrist_angle_error_deg", r.max_wrist_angle_error_deg},
                   {"mean_contacts", r.mean_contacts},
                   {"mean_constraint_rows", r.mean_constraint_rows},
                   {"mean_solver_iterations", r.mean_solver_iterations}};
@@ -146,7 +162,7 @@ int main(int argc, char** argv) {
     else if (a == "--tolerance") piece_tol = std::stod(next());
     else if (a == "--help" || a == "-h") {
       std::printf(
-          "pong_bench_execute [--repeats N] [--variants default,baseline,...] [--profile]\n"
+          "pong_bench_execute [--repeats N] [--variants default,baseline,hand,arm_hand,...] [--profile]\n"
           "                   [--grasps FILE [--ranks N] [--object NAME] [--pieces DIR] [--mass-kg M]]\n"
           "pong_bench_execute --piece-report HULLS_DIR [--cap N] [--tolerance M]   (bounding_hull per piece)\n"
           "Simulated seconds per wall / CPU second of the pickup simulation; JSON on stdout.\n");
@@ -185,12 +201,23 @@ int main(int argc, char** argv) {
       hands.emplace_back();
       prepared.push_back(std::make_unique<PreparedGrasp>(
           prepare_grasp(file, file.grasps[0], load_convex_pieces(tg.hulls), tg.mass_kg, 0.01, hands.back())));
+      const PickupScene* arm_scene = nullptr;
+      if (np == 1) {  // the arm + hand version of the 1-piece sphere grasp
+        const auto ta = test_support::make_arm_sphere_grasp(dir / "arm", 0.035, 0.1);
+        const GraspsFile af = read_grasps_file(ta.grasps_json);
+        hands.emplace_back();
+        prepared.push_back(std::make_unique<PreparedGrasp>(
+            prepare_grasp(af, af.grasps[0], load_convex_pieces(ta.hulls), ta.mass_kg, 0.01, hands.back(), SimRobot::ArmHand)));
+        arm_scene = &prepared.back()->scene;
+      }
+      const PickupScene* hand_scene = &prepared[prepared.size() - (np == 1 ? 2 : 1)]->scene;
       for (bool perturb : {false, true}) {
         Case c;
         c.label = "sphere r=3.5 cm";
         c.pieces = np;
         c.perturb = perturb;
-        c.scene = &prepared.back()->scene;
+        c.scene = hand_scene;
+        c.arm_scene = arm_scene;
         cases.push_back(c);
       }
     }
@@ -216,10 +243,16 @@ int main(int argc, char** argv) {
         PickupOptions o;
         o.perturb = cases[c].perturb;
         o.model = variant_options(names[v]);
+        o.robot = variant_robot(names[v]);
         PickupResult res;
         if (cases[c].scene) {
           o.stop_on_failure = false;  // always the full 3 s
-          res = simulate_pickup(*cases[c].scene, o);
+          const PickupScene* scene = o.robot == SimRobot::ArmHand ? cases[c].arm_scene : cases[c].scene;
+          if (!scene) {
+            tally[c][v].skipped = true;
+            continue;
+          }
+          res = simulate_pickup(*scene, o);
         } else {
           SimulateRequest rq = cases[c].request;
           rq.options = o;
@@ -230,12 +263,19 @@ int main(int argc, char** argv) {
         tally[c][v].last = res;
       }
 
-  pong::Json out = {{"benchmark", "execute"}, {"repeats", repeats}, {"variants", names}, {"cases", pong::Json::array()}};
+  double load[3] = {0, 0, 0};
+  if (getloadavg(load, 3) != 3) load[0] = load[1] = load[2] = -1;
+  pong::Json out = {{"benchmark", "execute"}, {"repeats", repeats}, {"variants", names}, {"load_average_1_5_15", {load[0], load[1], load[2]}},
+                    {"cases", pong::Json::array()}};
   for (size_t c = 0; c < cases.size(); ++c) {
     pong::Json jc = {{"object", cases[c].label}, {"perturbed", cases[c].perturb}, {"variants", pong::Json::object()}};
     if (cases[c].scene) jc["pieces"] = cases[c].pieces;
     for (size_t v = 0; v < names.size(); ++v) {
       const Tally& t = tally[c][v];
+      if (t.skipped) {
+        jc["variants"][names[v]] = "skipped: no arm + hand version of this case";
+        continue;
+      }
       pong::Json jv = result_summary(t.last);
       jv["realtime_factor_wall"] = {{"best", *std::max_element(t.wall_ratio.begin(), t.wall_ratio.end())},
                                     {"median", median(t.wall_ratio)}};
