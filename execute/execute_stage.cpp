@@ -224,7 +224,7 @@ Json run_execute_stage(const fs::path& run_dir, const Json& config) {
       const std::string name = "rank_" + std::to_string(rank) + (pert ? "_perturbed" : "_unperturbed");
       PickupResult res;
       const Json j = simulate_loaded(r, file, pieces, pieces_dir, stage.path() / name, &res);
-      runs.push_back({{"rank", rank}, {"perturbed", pert == 1}, {"folder", name}, {"success", res.success},
+      runs.push_back({{"rank", rank}, {"perturbed", pert == 1}, {"folder", name}, {"robot", res.robot}, {"success", res.success},
                       {"reason", j["result"]["reason"]}, {"failure_time_s", j["result"]["failure_time_s"]},
                       {"L_fc", j["L_fc"]}});
       ++n[pert];
