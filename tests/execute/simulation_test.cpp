@@ -83,6 +83,22 @@ TEST(ExecuteSimulation, SphereGraspHoldsWithoutPerturbation) {
   // The object went up with the hand.
   ASSERT_FALSE(r.position_m.empty());
   EXPECT_GT(r.position_m.back().z() - r.position_m.front().z(), 0.8 * o.lift_height_m);
+  // Grip diagnostics against statics: at the end of the hold (object at rest in the hand) the table carries
+  // nothing and the hand's net contact force holds the weight; just before the lift the table and the hand
+  // share it (table normal + hand z = m g).
+  const double mg = tg.mass_kg * 9.81;
+  ASSERT_EQ(r.table_normal_force_N.size(), r.t_s.size());
+  ASSERT_EQ(r.hand_force_on_object_N.size(), r.t_s.size());
+  EXPECT_EQ(r.table_normal_force_N.back(), 0.0);
+  EXPECT_NEAR(r.hand_force_on_object_N.back().z(), mg, 0.05 * mg);
+  EXPECT_LT(r.hand_force_on_object_N.back().head<2>().norm(), 0.05 * mg);
+  size_t il = 0;
+  while (il + 1 < r.t_s.size() && r.t_s[il + 1] <= o.squeeze_duration_s - 0.02) ++il;
+  EXPECT_NEAR(r.table_normal_force_N[il] + r.hand_force_on_object_N[il].z(), mg, 0.05 * mg);
+  ASSERT_EQ(r.tip_normal_force_N[il].size(), 4u);
+  for (double f : r.tip_normal_force_N[il]) EXPECT_GT(f, 0.0);  // all four tips press before the lift
+  // Eq. 15 at kp = 3 stays under the Allegro's 0.7 N m on this light grasp.
+  for (size_t k = 0; k < r.max_hand_torque_Nm.size(); ++k) EXPECT_LE(r.max_hand_torque_Nm[k], r.hand_torque_limit_Nm[k] + 1e-9);
 }
 
 TEST(ExecuteSimulation, GraspWithoutContactFailsByPosition) {
