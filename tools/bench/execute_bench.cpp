@@ -11,8 +11,8 @@
 //             solver defaults), to measure what each change bought
 //   hand      the default model, hand-only simulation (free palm welded to the commanded path)
 //   arm_hand  the default model, arm + hand simulation (FR3 joint impedance + differential IK): on an
-//             arm_hand grasp file, and on the 1-piece sphere (make_arm_sphere_grasp; there is no 16-piece
-//             arm sphere, so that case reports the variant as skipped)
+//             arm_hand grasp file, and on the arm test grasp (make_arm_sphere_grasp, a 4.5 cm sphere, 1 piece;
+//             the FreeHand sphere cases report the variant as skipped)
 //   (see variant_options() for the others)
 // --profile installs a clock in mjcb_time and reports MuJoCo's timer breakdown (collision, solver, ...).
 #include <algorithm>
@@ -201,25 +201,35 @@ int main(int argc, char** argv) {
       hands.emplace_back();
       prepared.push_back(std::make_unique<PreparedGrasp>(
           prepare_grasp(file, file.grasps[0], load_convex_pieces(tg.hulls), tg.mass_kg, 0.01, hands.back())));
-      const PickupScene* arm_scene = nullptr;
-      if (np == 1) {  // the arm + hand version of the 1-piece sphere grasp
-        const auto ta = test_support::make_arm_sphere_grasp(dir / "arm", 0.035, 0.1);
-        const GraspsFile af = read_grasps_file(ta.grasps_json);
-        hands.emplace_back();
-        prepared.push_back(std::make_unique<PreparedGrasp>(
-            prepare_grasp(af, af.grasps[0], load_convex_pieces(ta.hulls), ta.mass_kg, 0.01, hands.back(), SimRobot::ArmHand)));
-        arm_scene = &prepared.back()->scene;
-      }
-      const PickupScene* hand_scene = &prepared[prepared.size() - (np == 1 ? 2 : 1)]->scene;
+      const PickupScene* hand_scene = &prepared.back()->scene;
       for (bool perturb : {false, true}) {
         Case c;
         c.label = "sphere r=3.5 cm";
         c.pieces = np;
         c.perturb = perturb;
         c.scene = hand_scene;
-        c.arm_scene = arm_scene;
         cases.push_back(c);
       }
+    }
+    // The arm + hand test grasp (a 4.5 cm sphere on FRoGGeR's table at x = 0.5 m; the arm reaches no
+    // rotation of the 3.5 cm sphere's hand pose), simulated both ways.
+    const auto ta = test_support::make_arm_sphere_grasp(dir / "arm");
+    const GraspsFile af = read_grasps_file(ta.grasps_json);
+    const PickupScene* both[2] = {nullptr, nullptr};
+    for (int k = 0; k < 2; ++k) {
+      hands.emplace_back();
+      prepared.push_back(std::make_unique<PreparedGrasp>(prepare_grasp(af, af.grasps[0], load_convex_pieces(ta.hulls), ta.mass_kg,
+                                                                       0.01, hands.back(), k ? SimRobot::ArmHand : SimRobot::Hand)));
+      both[k] = &prepared.back()->scene;
+    }
+    for (bool perturb : {false, true}) {
+      Case c;
+      c.label = "arm sphere r=4.5 cm";
+      c.pieces = 1;
+      c.perturb = perturb;
+      c.scene = both[0];
+      c.arm_scene = both[1];
+      cases.push_back(c);
     }
   } else {
     for (int r = 0; r < ranks; ++r)
