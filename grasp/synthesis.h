@@ -55,10 +55,11 @@ struct SynthesisOptions {
   // and the requested objective is maximised from its result.
   bool min_weight_warm_start = true;
   // The warm start stops at its first feasible iterate (lbar* >= lbar_min: force closure, so PONG is
-  // no longer flat) instead of maximising lbar*. Off by default: on the benchmark it cut the CPU time
-  // per feasible grasp by a third but also the mean L_fc (0.118 -> 0.087), the PONG solve then ending
-  // in poorer local optima.
-  bool warm_start_until_feasible = false;
+  // no longer flat) instead of maximising lbar*, an objective the PONG solve then leaves anyway. On the
+  // benchmark (8 starts x 5 objects, seeds 0 and 1, deterministic budgets) it cut the median CPU time
+  // per feasible grasp from 0.494 / 0.438 s to 0.253 / 0.348 s, every start still feasible, mean L_fc
+  // 0.137 / 0.085 -> 0.112 / 0.084 (the seed-to-seed spread is larger). false: maximise lbar* first.
+  bool warm_start_until_feasible = true;
   bool quiet = false;    // progress on stderr
   void check() const;
 };

@@ -25,7 +25,7 @@ namespace pong::grasp {
 namespace {
 
 const std::set<std::string> kKeys = {
-    "objective", "mode", "grasps", "resamples", "seed", "time_limit_s", "max_evaluations", "mu", "n_s", "K", "nodes", "lbar_min",
+    "objective", "mode", "grasps", "resamples", "seed", "time_limit_s", "max_evaluations", "warm_start", "mu", "n_s", "K", "nodes", "lbar_min",
     "fingertip_penetration_m", "sigma", "object_position_m", "object_yaw_rad", "table", "urdf", "robot_config",
     "hand_urdf", "pieces", "decomposition", "preview", "quiet", "surface_model"};
 
@@ -252,6 +252,13 @@ StageSettings parse_settings(const JsonReader& cfg) {
   so.seed = static_cast<uint64_t>(cfg.number_or("seed", 0));
   so.solver.time_limit_s = cfg.number_or("time_limit_s", so.solver.time_limit_s);
   so.solver.max_evaluations = static_cast<int>(cfg.number_or("max_evaluations", so.solver.max_evaluations));
+  if (cfg.has("warm_start")) {
+    const std::string w = cfg.at("warm_start").string();
+    if (w != "until_feasible" && w != "converge" && w != "none")
+      cfg.at("warm_start").fail("expected until_feasible, converge or none, got '" + w + "'");
+    so.min_weight_warm_start = w != "none";
+    so.warm_start_until_feasible = w == "until_feasible";
+  }
   so.quiet = cfg.has("quiet") && cfg.at("quiet").boolean();
   try {
     so.check();
@@ -360,7 +367,10 @@ Json run_grasp_stage(const std::string& input, const fs::path& out_dir, const Js
                                    {"epsilon", po.contact.sigma.epsilon}}},
                         {"grasps", so.grasps}, {"resamples", so.resamples}, {"seed", so.seed},
                         {"time_limit_s", so.solver.time_limit_s},
-                        {"max_evaluations", so.solver.max_evaluations}}},
+                        {"max_evaluations", so.solver.max_evaluations},
+                        {"warm_start", !so.min_weight_warm_start      ? "none"
+                                       : so.warm_start_until_feasible ? "until_feasible"
+                                                                      : "converge"}}},
            {"summary", summary},
            {"grasps", grasps}};
   write_json_atomic(stage.path() / "grasps.json", doc);

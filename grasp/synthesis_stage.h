@@ -20,6 +20,8 @@
 //    "grasps": 4, "resamples": 3, "seed": 0,
 //    "max_evaluations": 1000,   per SLSQP solve: the deterministic budget
 //    "time_limit_s": 5.0,       per solve, wall clock: a safety net (status "time limit"; machine-dependent)
+//    "warm_start": "until_feasible" | "converge" | "none",   the min-weight solve before PONG / Ferrari-Canny
+//        from a start that is not force closure (synthesis.h SynthesisOptions), default until_feasible
 //    "mu": 0.7, "n_s": 4, "K": 8, "nodes": 16, "lbar_min": 0.3, "fingertip_penetration_m": 0.004,
 //    "sigma": {"model": "shifted_log" | "paper_log", "k_curv_m": 0.002, "sigma0": 0.1, "epsilon": 1.0},
 //    "object_position_m": [0.5, 0, 0], "object_yaw_rad": 0, "table": true,

@@ -316,6 +316,8 @@ TEST(GraspStage, BadConfigNamesTheFieldAndWritesNothing) {
   EXPECT_NE(message(Json{{"objective", "fun"}}).find("objective"), std::string::npos);
   EXPECT_NE(message(Json{{"mode", "two_hands"}}).find("mode"), std::string::npos);
   EXPECT_NE(message(Json{{"grasps", 0}}).find("grasps"), std::string::npos);
+  EXPECT_NE(message(Json{{"warm_start", "always"}}).find("warm_start"), std::string::npos);
+  EXPECT_NE(message(Json{{"max_evaluations", 0}}).find("max_evaluations"), std::string::npos);
   EXPECT_FALSE(fs::exists(out));
 }
 

@@ -85,11 +85,12 @@ int main(int argc, char** argv) {
     else if (a == "--resamples") defaults.resamples = std::stoi(next());
     else if (a == "--no-warm-start") defaults.min_weight_warm_start = false;
     else if (a == "--warm-until-feasible") defaults.warm_start_until_feasible = true;
+    else if (a == "--warm-converge") defaults.warm_start_until_feasible = false;
     else {
       std::fprintf(stderr, "usage: pong_bench_synthesis [--objects a,b] [--starts N] [--mode arm_hand|free_hand] "
                            "[--objectives pong,min_weight] [--seed S] [--out file.json]\n"
                            "       [--time-limit S] [--max-evaluations N] [--resamples N] [--no-warm-start] "
-                           "[--warm-until-feasible]\n       [--bounds box,sphere] [--cutoff M]\n");
+                           "[--warm-until-feasible | --warm-converge]\n       [--bounds box,sphere] [--cutoff M]\n");
       return a == "--help" ? 0 : 2;
     }
   }
