@@ -244,6 +244,19 @@ ConstraintCheck check_constraints(GraspProblem& problem, const Eigen::VectorXd& 
       c.violations.push_back("fingertip " + std::to_string(i) + " off the surface: s = " + std::to_string(e.equality[i]) + " m");
       add_kind(c.kinds, "surface");
     }
+  // s = 0 alone is not enough: a surface's interpolant may cross zero away from the object (seen:
+  // contacts 0.3-0.6 m off the camera and the tape dispenser, |s| < 1e-5 m, before
+  // MeshSdfSurface continued its grid by the distance). Every point of {s = 0} lies in bounds(), the
+  // box containing the solid (implicit_surface.h), so a contact outside it is off the object.
+  const Eigen::AlignedBox3d bounds = problem.surface().bounds();
+  for (size_t i = 0; i < e.contacts.size(); ++i) {
+    const double outside = bounds.exteriorDistance(e.contacts[i].point);
+    if (outside > o.accept_surface_m) {
+      c.violations.push_back("fingertip " + std::to_string(i) + " contact " + std::to_string(outside) +
+                             " m outside the object's bounds");
+      add_kind(c.kinds, "surface");
+    }
+  }
   c.lbar_star = e.lbar_star;
   if (e.inequality[0] > o.lbar_tol) {
     c.violations.push_back("lbar* = " + std::to_string(e.lbar_star) + " < " + std::to_string(problem.options().lbar_min));

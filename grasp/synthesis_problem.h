@@ -97,6 +97,7 @@ class GraspProblem {
   // Switches the objective (13a) and drops the cached evaluation (the constraints are unchanged).
   void set_objective(Objective objective);
   const RobotModel& robot() const { return robot_; }
+  const surface::ImplicitSurface& surface() const { return surface_; }
   const Eigen::Isometry3d& T_world_object() const { return T_world_object_; }
 
   // Evaluates everything at q (cached: a second call with the same q and no more gradients is free).

@@ -100,7 +100,31 @@ MeshSdfSurface::MeshSdfSurface(const TriangleMesh& mesh, const MeshSdfOptions& o
 }
 
 void MeshSdfSurface::evaluate(const Eigen::Vector3d& x, double* v, Eigen::Vector3d* g, Eigen::Matrix3d* h) const {
-  spline_.evaluate(x, v, g, h);
+  const Eigen::AlignedBox3d box = samples_.box();
+  if (!x.allFinite() || box.contains(x)) return spline_.evaluate(x, v, g, h);
+  // Outside the sampled box: s(p) + |x - p| with p the box's closest point. The spline's own linear
+  // continuation is not a distance: across an edge or corner of the box its bilinear terms can bring
+  // it down to zero far from the object (phantom surface: the grasp stage returned fingertips on it,
+  // 0.3-0.6 m off the camera and the tape dispenser). The true distance is >= the box's margin there,
+  // and this continuation is > s(p) > 0, continuous, and increases away from the box.
+  const Eigen::Vector3d p = x.cwiseMax(box.min()).cwiseMin(box.max());
+  const Eigen::Vector3d d = x - p;
+  const double r = d.norm();
+  const Eigen::Vector3d u = d / r;
+  double vp = 0;
+  Eigen::Vector3d gp;
+  Eigen::Matrix3d hp;
+  spline_.evaluate(p, &vp, g || h ? &gp : nullptr, h ? &hp : nullptr);
+  // p moves with x only along the axes that are not clamped.
+  Eigen::Vector3d free = Eigen::Vector3d::Ones();
+  for (int k = 0; k < 3; ++k)
+    if (x[k] < box.min()[k] || x[k] > box.max()[k]) free[k] = 0;
+  if (v) *v = vp + r;
+  if (g) *g = free.cwiseProduct(gp) + u;
+  if (h) {
+    const Eigen::Matrix3d clamped = (Eigen::Vector3d::Ones() - free).asDiagonal();
+    *h = free.asDiagonal() * hp * free.asDiagonal() + (clamped - u * u.transpose()) / r;
+  }
 }
 
 double MeshSdfSurface::exact_signed_distance(const Eigen::Vector3d& x) const { return exact_->signed_distance(x); }

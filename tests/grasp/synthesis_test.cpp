@@ -256,6 +256,37 @@ TEST(Synthesis, IndependentCheckRejectsAConfigurationOffTheSurface) {
   EXPECT_FALSE(c.violations.empty());
 }
 
+// A contact on {s = 0} but outside the box bounds() says contains the solid is off the object (a
+// phantom zero crossing of an interpolant): the independent check rejects it.
+TEST(Synthesis, IndependentCheckRejectsContactsOutsideTheSurfaceBounds) {
+  SphereScene scene;
+  struct ShrunkBounds : surface::SphereSurface {
+    using SphereSurface::SphereSurface;
+    Eigen::AlignedBox3d bounds() const override {  // the ball's top 1 cm only
+      return {Eigen::Vector3d(-0.04, -0.04, 0.07), Eigen::Vector3d(0.04, 0.04, 0.08)};
+    }
+  };
+  const ShrunkBounds shrunk(Eigen::Vector3d(0, 0, 0.04), 0.04);
+  const RobotModel robot = load_robot(RobotMode::ArmHand);
+  CollisionWorld world(robot);
+  world.set_object({scene.mesh}, scene.T_world_object);
+  world.set_default_table();
+  SynthesisOptions so;
+  so.grasps = 2;
+  so.quiet = true;
+  GraspProblem problem(robot, scene.surface, world, scene.T_world_object, ProblemOptions{});
+  const SynthesisResult r = synthesize(problem, scene.surface, object_box(scene.mesh), so);
+  ASSERT_TRUE(r.grasps[0].feasible);
+  GraspProblem lying(robot, shrunk, world, scene.T_world_object, ProblemOptions{});
+  const ConstraintCheck c = check_constraints(lying, r.grasps[0].q, so.solver);
+  EXPECT_FALSE(c.feasible);
+  ASSERT_FALSE(c.kinds.empty());
+  EXPECT_EQ(c.kinds.front(), "surface");
+  bool named = false;
+  for (const std::string& v : c.violations) named = named || v.find("outside the object's bounds") != std::string::npos;
+  EXPECT_TRUE(named);
+}
+
 TEST(Synthesis, BadOptionsAreNamed) {
   EXPECT_THROW(parse_objective("max_fun"), InputError);
   SynthesisOptions so;

@@ -209,3 +209,44 @@ TEST(MeshSdfSurface, MatchesTheExactDistanceAndTheSpheresCurvature) {
   EXPECT_GT(s.value(c + Vector3d(1, 0, 0)), s.value(c + Vector3d(0.5, 0, 0)));
 }
 
+// Outside its sampled box the surface continues as s(p) + |x - p| (p the box's closest point): no
+// zero crossing and no stationary point anywhere outside (the spline's own linear continuation
+// crossed zero off the box's edges and corners: phantom contacts of the grasp stage), continuous
+// across the box, and its gradient and Hessian are its derivatives.
+TEST(MeshSdfSurface, OutsideItsGridItIsPositiveAndDistanceLike) {
+  datasets::BuiltinOptions bo;
+  bo.resolution = 32;
+  const datasets::Object box_object = datasets::make_builtin_object("box", bo);
+  MeshSdfOptions o;
+  o.spacing_m = 0.004;
+  const MeshSdfSurface s(box_object.mesh, o);
+  const Eigen::AlignedBox3d grid = s.samples().box();
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int outside = 0;
+  for (int k = 0; k < 400; ++k) {
+    // Points around the edges and corners of the sampled box, up to 1 m out.
+    const Vector3d x = grid.center() + Vector3d(u(rng), u(rng), u(rng)).cwiseProduct(grid.sizes() + Vector3d::Constant(2.0));
+    if (grid.contains(x)) continue;
+    ++outside;
+    const double v = s.value(x);
+    EXPECT_GT(v, 0.0);
+    EXPECT_GE(v, grid.exteriorDistance(x));
+    const Vector3d g = s.gradient(x);
+    EXPECT_GE(g.norm(), 1 - 1e-9);  // no stationary point for an optimiser to stall on
+    const Eigen::Matrix3d H = s.hessian(x);
+    const double h = 1e-6;
+    for (int a = 0; a < 3; ++a) {
+      const Vector3d e = h * Vector3d::Unit(a);
+      EXPECT_NEAR(g[a], (s.value(x + e) - s.value(x - e)) / (2 * h), 1e-6);
+      const Vector3d dg = (s.gradient(x + e) - s.gradient(x - e)) / (2 * h);
+      for (int b = 0; b < 3; ++b) EXPECT_NEAR(H(b, a), dg[b], 1e-4 * (1 + std::abs(dg[b])));
+    }
+  }
+  EXPECT_GT(outside, 300);
+  // Continuous across the box: just inside vs just outside a face and a corner.
+  const Vector3d face(grid.max().x(), grid.center().y(), grid.center().z());
+  EXPECT_NEAR(s.value(face - Vector3d(1e-7, 0, 0)), s.value(face + Vector3d(1e-7, 0, 0)), 1e-6);
+  EXPECT_NEAR(s.value(grid.max() - Vector3d::Constant(1e-7)), s.value(grid.max() + Vector3d::Constant(1e-7)), 1e-6);
+}
+
