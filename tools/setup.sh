@@ -32,6 +32,8 @@ packages=(
   # plots and evaluation glue (run by /usr/bin/python3); the evaluation workflow engine; a headless
   # browser for the report's screenshot test
   python3-numpy python3-matplotlib snakemake chromium
+  # the evaluation's Slurm path and its test (a one-node Slurm on localhost: tools/eval/slurm/localhost.sh)
+  slurm-wlm munge
 )
 
 missing=()

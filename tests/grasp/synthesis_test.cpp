@@ -245,6 +245,33 @@ TEST(Synthesis, UnreachableObjectGivesNoFeasibleGraspWithAReason) {
   EXPECT_NE(r.grasps[0].solver_status.find("cannot reach"), std::string::npos) << r.grasps[0].solver_status;
 }
 
+// A ball of 0.6 m diameter: the free hand's fingertips cannot all reach its surface with force
+// closure. The result is "no feasible grasp" with the violated classes, never a grasp reported feasible.
+TEST(Synthesis, ObjectLargerThanTheHandSpansGivesNoFeasibleGrasp) {
+  const double radius = 0.3;
+  surface::SphereSurface ball(Eigen::Vector3d(0, 0, radius), radius);
+  const TriangleMesh mesh = capture::testing::icosphere(Eigen::Vector3d(0, 0, radius), radius * 1.01, 3);
+  const Eigen::Isometry3d T(Eigen::Translation3d(0.5, 0.0, 0.0));
+  RobotModel robot = load_robot(RobotMode::FreeHand);
+  robot.set_nominal_palm_pose(T);
+  CollisionWorld world(robot);
+  world.set_object({mesh}, T);
+  world.set_default_table();
+  GraspProblem problem(robot, ball, world, T, ProblemOptions{});
+  SynthesisOptions so;
+  so.grasps = 1;
+  so.resamples = 2;
+  so.quiet = true;
+  so.guess.max_tries = 4;
+  const SynthesisResult r = synthesize(problem, ball, object_box(mesh), so);
+  ASSERT_EQ(r.grasps.size(), 1u);
+  EXPECT_FALSE(r.grasps[0].feasible) << r.grasps[0].solver_status;
+  EXPECT_EQ(r.feasible, 0);
+  EXPECT_FALSE(r.grasps[0].failure_kind().empty());
+  for (const AttemptRecord& a : r.grasps[0].history) EXPECT_FALSE(a.kinds.empty()) << a.status;
+  std::fprintf(stderr, "large ball: %s, failure %s\n", r.grasps[0].solver_status.c_str(), r.grasps[0].failure_kind().c_str());
+}
+
 TEST(Synthesis, IndependentCheckRejectsAConfigurationOffTheSurface) {
   SphereScene scene;
   const RobotModel robot = load_robot(RobotMode::ArmHand);
