@@ -99,7 +99,7 @@ def decompose_command(pong, odir, settings):
 #                     surface -> decompose) | "ground_truth" (on the dataset object's exact surface, no capture)
 #   "grasp":   {"objectives": ["pong"] (any of pong, min_weight, ferrari_canny; same seed for each, so the
 #               comparison is paired), "grasps": 20, "seed": null (= the manifest's seed), "mode": "arm_hand",
-#               "time_limit_s": null (the command's 1 s), "config": {grasp/synthesis_stage.h keys}}
+#               "time_limit_s": null (the command's 5 s safety limit), "config": {grasp/synthesis_stage.h keys}}
 #   "execute": {"pieces": "ground_truth" (the true object's pieces: truth/hulls for a reconstructed surface, the
 #               grasp stage's own pieces of the true object for ground_truth) | "planned" (the pieces the grasp was
 #               planned with), "count": "all" | N (the N best feasible grasps), "perturbed": true, "frames": false,
