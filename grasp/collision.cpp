@@ -401,7 +401,12 @@ struct CollisionWorld::Impl {
     std::sort(order, order + count);
     for (int k = 0; k < count; ++k) {
       const auto [lower, p] = order[k];
-      if (lower > best) break;
+      // A piece whose bound exceeds the best distance cannot be nearer, except in contact: there the
+      // best is a conservative depth estimate (sat_penetration), and another piece that may touch
+      // (bound <= 0, i.e. <= -margin here) may have a deeper estimate; skipping it made the distance jump
+      // as pieces entered and left the evaluated set, and SLSQP crawled (the tiny sphere of the
+      // evaluation test lost its feasible grasps). So: every piece that may touch, then the nearer ones.
+      if (lower > std::max(best, -margin)) break;
       const Raw raw = fcl_distance(robot[s].get(), ts, pieces[p].geometry.get(), object_pose,
                                    Body{&model.shapes()[s], nullptr, nullptr, nullptr, ts},
                                    Body{nullptr, &pieces[p].vertices, &pieces[p].normals, &pieces[p].offsets, object_pose});

@@ -224,12 +224,12 @@ TEST(RobotCollision, BoxBoundsKeepTheDistances) {
           // Separated: the narrow phase's distances are exact, so are the minima.
           EXPECT_NEAR(x[i].distance, y[i].distance, 1e-9) << group << " " << i << " trial " << trial;
         } else {
-          // In contact the narrow phase is a conservative estimate (a separating-axis depth), and a piece
-          // the separating-axis bound proves to be truly farther than the nearest estimate is skipped:
-          // the minimum over fewer pieces is >= the spheres' one and stays a penetration.
+          // In contact the narrow phase is a conservative estimate (a separating-axis depth): every piece
+          // that may touch is evaluated (its bound <= 0), so the minimum is <= the spheres' one, whose
+          // broad phase can skip a touching piece with a deeper estimate.
           ++penetrating;
           differ += x[i].distance != y[i].distance;
-          EXPECT_GE(x[i].distance, y[i].distance - 1e-12) << group << " " << i << " trial " << trial;
+          EXPECT_LE(x[i].distance, y[i].distance + 1e-12) << group << " " << i << " trial " << trial;
           EXPECT_LT(x[i].distance + margin_of(x[i], group), 0.0) << group << " " << i << " trial " << trial;
         }
       }

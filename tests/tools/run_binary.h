@@ -1,4 +1,5 @@
-// Runs the `pong` binary (path from the PONG_BINARY compile definition) and captures its output.
+// Runs the `pong` binary (path from the PONG_BINARY compile definition), or any shell command, and
+// captures its output.
 #pragma once
 
 #include <sys/wait.h>
@@ -14,10 +15,10 @@ struct CommandResult {
   std::string output;  // stdout and stderr, interleaved
 };
 
-inline CommandResult run_pong(const std::string& args) {
-  const std::string cmd = std::string(PONG_BINARY) + " " + args + " 2>&1";
+// Runs a shell command line, stderr merged into the captured output.
+inline CommandResult run_shell(const std::string& command) {
   CommandResult r;
-  FILE* pipe = ::popen(cmd.c_str(), "r");
+  FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
   if (!pipe) return r;
   std::array<char, 4096> buf{};
   size_t n;
@@ -26,6 +27,8 @@ inline CommandResult run_pong(const std::string& args) {
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
 }
+
+inline CommandResult run_pong(const std::string& args) { return run_shell(std::string(PONG_BINARY) + " " + args); }
 
 // Number of lines in s (ignoring a trailing newline).
 inline int line_count(const std::string& s) {
