@@ -33,6 +33,23 @@ RobotModel load_robot(RobotMode mode) {
                           RobotConfig::from_file(default_robot_config()), mode);
 }
 
+// The arm + hand, the ball and the table, and quiet synthesis options for `grasps` starts.
+struct ArmSphere {
+  SphereScene scene;
+  RobotModel robot = load_robot(RobotMode::ArmHand);
+  CollisionWorld world{robot};
+  ArmSphere() {
+    world.set_object({scene.mesh}, scene.T_world_object);
+    world.set_default_table();
+  }
+};
+SynthesisOptions quiet_options(int grasps) {
+  SynthesisOptions so;
+  so.grasps = grasps;
+  so.quiet = true;
+  return so;
+}
+
 TEST(Synthesis, FindsFeasibleGraspsOnASphere) {
   SphereScene scene;
   const RobotModel robot = load_robot(RobotMode::ArmHand);
@@ -206,14 +223,11 @@ TEST(Synthesis, CheckNamesTheViolatedConstraintClasses) {
 }
 
 TEST(Synthesis, IsDeterministicForASeed) {
-  SphereScene scene;
-  const RobotModel robot = load_robot(RobotMode::ArmHand);
-  CollisionWorld world(robot);
-  world.set_object({scene.mesh}, scene.T_world_object);
-  world.set_default_table();
-  SynthesisOptions so;
-  so.grasps = 2;
-  so.quiet = true;
+  ArmSphere a;
+  const SphereScene& scene = a.scene;
+  const RobotModel& robot = a.robot;
+  const CollisionWorld& world = a.world;
+  const SynthesisOptions so = quiet_options(2);
   // The default options: the evaluation budget, not the wall-clock safety limit, ends the solves.
   Eigen::MatrixXd qs[2];
   for (int run = 0; run < 2; ++run) {
@@ -286,7 +300,6 @@ TEST(Synthesis, IndependentCheckRejectsAConfigurationOffTheSurface) {
 // A contact on {s = 0} but outside the box bounds() says contains the solid is off the object (a
 // phantom zero crossing of an interpolant): the independent check rejects it.
 TEST(Synthesis, IndependentCheckRejectsContactsOutsideTheSurfaceBounds) {
-  SphereScene scene;
   struct ShrunkBounds : surface::SphereSurface {
     using SphereSurface::SphereSurface;
     Eigen::AlignedBox3d bounds() const override {  // the ball's top 1 cm only
@@ -294,13 +307,11 @@ TEST(Synthesis, IndependentCheckRejectsContactsOutsideTheSurfaceBounds) {
     }
   };
   const ShrunkBounds shrunk(Eigen::Vector3d(0, 0, 0.04), 0.04);
-  const RobotModel robot = load_robot(RobotMode::ArmHand);
-  CollisionWorld world(robot);
-  world.set_object({scene.mesh}, scene.T_world_object);
-  world.set_default_table();
-  SynthesisOptions so;
-  so.grasps = 2;
-  so.quiet = true;
+  ArmSphere a;
+  const SphereScene& scene = a.scene;
+  const RobotModel& robot = a.robot;
+  const CollisionWorld& world = a.world;
+  const SynthesisOptions so = quiet_options(2);
   GraspProblem problem(robot, scene.surface, world, scene.T_world_object, ProblemOptions{});
   const SynthesisResult r = synthesize(problem, scene.surface, object_box(scene.mesh), so);
   ASSERT_TRUE(r.grasps[0].feasible);
