@@ -72,14 +72,10 @@ double shape_support(const CollisionShape& s, const Eigen::Isometry3d& pose, con
   return c;
 }
 
-// An axis-aligned box in the frame of `pose` (an object piece's vertex box, the table): its support
+// An axis-aligned box in the frame of its pose (an object piece's vertex box, the table): its support
 // is >= that of what it contains.
 struct FrameBox {
   Eigen::Vector3d centre = Eigen::Vector3d::Zero(), half = Eigen::Vector3d::Zero();  // local
-  double support(const Eigen::Isometry3d& pose, const Eigen::Vector3d& u) const {
-    const Eigen::Vector3d ul = pose.linear().transpose() * u;
-    return (pose * centre).dot(u) + ul.cwiseAbs().dot(half);
-  }
 };
 
 // Lower bound on the distance of two convex sets from their support functions along one axis u
@@ -318,11 +314,14 @@ struct CollisionWorld::Impl {
   double box_lower_bound(int s, const Eigen::Isometry3d& ts, const FrameBox& box, const Eigen::Isometry3d& pose) const {
     const CollisionShape& sh = model.shapes()[s];
     const auto sa = [&](const Eigen::Vector3d& u) { return shape_support(sh, ts, u); };
-    const auto sb = [&](const Eigen::Vector3d& u) { return box.support(pose, u); };
+    // The box's world centre and rotation once per pair, not once per support query.
+    const Eigen::Vector3d centre = pose * box.centre;
+    const Eigen::Matrix3d rt = pose.linear().transpose();
+    const auto sb = [&](const Eigen::Vector3d& u) { return centre.dot(u) + (rt * u).cwiseAbs().dot(box.half); };
     Eigen::Vector3d axes[6];
     for (int k = 0; k < 3; ++k) axes[k] = pose.linear().col(k);
     const int n = 3 + shape_axes(sh, ts, axes + 3);
-    return best_gap(sa, sb, ts.translation(), pose * box.centre, axes, n);
+    return best_gap(sa, sb, ts.translation(), centre, axes, n);
   }
   double pair_lower_bound(int a, const Eigen::Isometry3d& ta, int b, const Eigen::Isometry3d& tb) const {
     const CollisionShape &sha = model.shapes()[a], &shb = model.shapes()[b];

@@ -61,6 +61,10 @@ int main(int argc, char** argv) {
   // separating-axis bounds), "sphere" (bounding spheres only); several are run one after the other per
   // object and objective, on the same starts, and reported as "<objective>@<bounds>".
   std::vector<std::string> bounds = {"box"};
+  // The summary key of an objective under a broad-phase variant.
+  const auto label = [&bounds](const std::string& objective, const std::string& bound) {
+    return bounds.size() > 1 ? objective + "@" + bound : objective;
+  };
   double cutoff = grasp::DistanceOptions{}.cutoff;
   grasp::SynthesisOptions defaults;
   for (int i = 1; i < argc; ++i) {
@@ -127,7 +131,7 @@ int main(int argc, char** argv) {
       for (const std::string& objective_name : objectives)
       for (const std::string& bound : bounds) {
         if (bound != "box" && bound != "sphere") throw InputError("--bounds: expected box or sphere, got '" + bound + "'");
-        const std::string objective = bounds.size() > 1 ? objective_name + "@" + bound : objective_name;
+        const std::string objective = label(objective_name, bound);
         grasp::ProblemOptions po;
         po.objective = grasp::parse_objective(objective_name);
         po.distance.box_bounds = bound == "box";
@@ -193,7 +197,7 @@ int main(int argc, char** argv) {
     Json summary = Json::object();
     std::vector<std::string> labels;
     for (const std::string& objective : objectives)
-      for (const std::string& bound : bounds) labels.push_back(bounds.size() > 1 ? objective + "@" + bound : objective);
+      for (const std::string& bound : bounds) labels.push_back(label(objective, bound));
     for (const std::string& objective : labels) {
       const int n = total_starts[objective], f = total_feasible[objective];
       summary[objective] = {{"starts", n}, {"feasible", f}, {"feasible_fraction", n ? double(f) / n : 0.0},
