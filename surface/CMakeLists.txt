@@ -18,6 +18,7 @@ add_library(pong_surface
   implicit_surface.cpp      # the interface + analytic shapes (sphere, cylinder, plane)
   density_surface.cpp       # smoothed density grid -> s(x)
   mesh_sdf_surface.cpp      # ground truth: narrow-band exact SDF of a mesh + B-spline
+  enclosed_voids.cpp        # filling the density's enclosed voids (the unobserved inside of a fit)
   level_selection.cpp       # user level, automatic level (silhouettes / gradient criterion)
   marching_cubes.cpp        # vtkFlyingEdges3D + cleaning + curvature PLY
   convex_decomposition.cpp  # HACD baseline + metrics

@@ -52,9 +52,10 @@ double parse_level(const std::string& text) {
 
 void add_extract(CLI::App& group) {
   struct Args {
-    std::string input, out, level = "auto", capture;
+    std::string input, out, level = "auto", capture, field = density_field_name(ExtractOptions{}.field);
     double smoothing = -1, spacing = 0;
     int64_t faces = 0;
+    int void_radius = ExtractOptions{}.void_radius_voxels;
     bool no_capture = false;
     SigmaArgs sigma;
   };
@@ -68,6 +69,12 @@ void add_extract(CLI::App& group) {
   c->add_option("--level", a->level, "density level, or auto (silhouettes when a capture with masks is found, else "
                                      "the largest mean density gradient)")->capture_default_str();
   c->add_option("--smoothing", a->smoothing, "Gaussian smoothing of the density (m); -1 = 1.5 voxels")->capture_default_str();
+  c->add_option("--field", a->field, "grids: level set of the raw (pre-activation) density, the field the reconstruct "
+                                     "renderer interpolates, or of the activated density at the grid points")
+      ->check(CLI::IsMember({"raw", "activated"}))->capture_default_str();
+  c->add_option("--void-radius", a->void_radius, "grids: fill the density's enclosed voids (the unobserved inside of a "
+                                               "fit) with a ball of this many voxels; -1 = no filling")
+      ->check(CLI::Range(-1, 64))->capture_default_str();
   c->add_option("--faces", a->faces, "simplify the mesh to about N triangles (0 = no simplification)")->capture_default_str();
   c->add_option("--capture", a->capture, "capture for silhouette level selection (default: <grid>/../capture)");
   c->add_flag("--no-capture", a->no_capture, "never use silhouettes");
@@ -78,6 +85,8 @@ void add_extract(CLI::App& group) {
     const double l = parse_level(a->level);
     if (!std::isnan(l)) o.level = l;
     o.smoothing_m = a->smoothing;
+    o.field = parse_density_field(a->field);
+    o.void_radius_voxels = a->void_radius;
     o.target_faces = a->faces;
     o.capture = a->capture;
     o.use_capture = !a->no_capture;

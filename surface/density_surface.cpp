@@ -11,7 +11,9 @@
 
 namespace pong::surface {
 
-ScalarGrid density_samples(const reconstruct::Grid& grid, double mpu, const char* what) {
+namespace {
+
+ScalarGrid grid_samples(const reconstruct::Grid& grid, double mpu, const char* what, bool activate) {
   const std::string w = what;
   if ((grid.dims.array() < 2).any() || grid.data.empty())
     throw InputError(w + ": empty grid (needs at least 2 points per axis)");
@@ -32,7 +34,7 @@ ScalarGrid density_samples(const reconstruct::Grid& grid, double mpu, const char
       s.values[p] = 0;
       continue;
     }
-    s.values[p] = grid.density_scale * reconstruct::softplus(raw);
+    s.values[p] = activate ? grid.density_scale * reconstruct::softplus(raw) : raw;
   }
   if (bad > 0) {
     const int64_t k = first % s.dims.z(), j = (first / s.dims.z()) % s.dims.y(), i = first / (int64_t(s.dims.y()) * s.dims.z());
@@ -40,6 +42,40 @@ ScalarGrid density_samples(const reconstruct::Grid& grid, double mpu, const char
                      std::to_string(i) + ", " + std::to_string(j) + ", " + std::to_string(k) + ")");
   }
   return s;
+}
+
+}  // namespace
+
+ScalarGrid density_samples(const reconstruct::Grid& grid, double mpu, const char* what) {
+  return grid_samples(grid, mpu, what, true);
+}
+
+ScalarGrid raw_density_samples(const reconstruct::Grid& grid, double mpu, const char* what) {
+  return grid_samples(grid, mpu, what, false);
+}
+
+std::string density_field_name(DensityField f) { return f == DensityField::kRaw ? "raw" : "activated"; }
+
+DensityField parse_density_field(const std::string& s) {
+  if (s == "raw") return DensityField::kRaw;
+  if (s == "activated") return DensityField::kActivated;
+  throw InputError("density field: '" + s + "' is neither 'raw' nor 'activated'");
+}
+
+ScalarGrid activated(const ScalarGrid& raw, double density_scale) {
+  ScalarGrid a = raw;
+  for (double& v : a.values) v = density_scale * reconstruct::softplus(v);
+  return a;
+}
+
+double raw_level(double density_level, double density_scale) {
+  if (!(density_level > 0) || !(density_scale > 0) || !std::isfinite(density_level / density_scale)) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "density level %.6g (density scale %.6g): a raw level needs both finite and > 0",
+                  density_level, density_scale);
+    throw InputError(buf);
+  }
+  return reconstruct::softplus_inverse(density_level / density_scale);
 }
 
 double resolve_smoothing(double smoothing_m, const ScalarGrid& samples) {

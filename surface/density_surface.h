@@ -28,6 +28,25 @@ namespace pong::surface {
 // and for an empty grid.
 ScalarGrid density_samples(const reconstruct::Grid& grid, double metres_per_unit, const char* what = "density grid");
 
+// Which field of the grid a surface is a level set of.
+//  kActivated  sigma = density_scale softplus(raw) at the grid points, smoothed and splined.
+//  kRaw        the raw (pre-activation) density at the grid points, smoothed and splined. The
+//              reconstruct renderer interpolates raw values and activates afterwards (grid.h, DVGO's
+//              post-activation), so a surface sits *inside* a cell where raw crosses the threshold
+//              along a near-linear ramp; the activated samples are a near step at the points and lose
+//              that sub-voxel position (aliasing: bumps of up to half a voxel). softplus is monotone,
+//              so a density level L is the raw level softplus^-1(L / density_scale).
+enum class DensityField { kActivated, kRaw };
+std::string density_field_name(DensityField f);         // "activated", "raw"
+DensityField parse_density_field(const std::string& s);  // InputError naming the choices
+
+// The raw density at the grid points (same checks and layout as density_samples).
+ScalarGrid raw_density_samples(const reconstruct::Grid& grid, double metres_per_unit, const char* what = "density grid");
+// density_scale softplus(raw) of every sample.
+ScalarGrid activated(const ScalarGrid& raw, double density_scale);
+// The raw level of density level L: softplus^-1(L / density_scale); InputError unless L > 0.
+double raw_level(double density_level, double density_scale);
+
 struct DensitySurfaceOptions {
   double smoothing_m = -1;  // Gaussian std (m); < 0: 1.5 voxels (see resolve_smoothing); 0: none
   bool normalise = true;    // divide by g_ref (else s = level - rho, in density units)

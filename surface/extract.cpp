@@ -43,11 +43,9 @@ Built build(const std::string& input, const ExtractOptions& o) {
   b.summary["sign_convention"] = "s < 0 inside, s > 0 outside; outward normal grad s / |grad s|; kappa > 0 convex";
   if (is_grid(path)) {
     const reconstruct::GridFile gf = reconstruct::read_grid(path);
-    ScalarGrid samples = density_samples(gf.grid, gf.metres_per_unit, (grid_dir(path) / "grid.npy").string().c_str());
-    const double smoothing = resolve_smoothing(o.smoothing_m, samples);
-    ScalarGrid smoothed = gaussian_smoothed(samples, smoothing);
-    LevelOptions lo;
-    lo.user_level = o.level;
+    const std::string npy = (grid_dir(path) / "grid.npy").string();
+    ScalarGrid samples = o.field == DensityField::kRaw ? raw_density_samples(gf.grid, gf.metres_per_unit, npy.c_str())
+                                                       : density_samples(gf.grid, gf.metres_per_unit, npy.c_str());
     std::optional<capture::Capture> cap;
     std::string capture_note;
     if (!o.level && o.use_capture) {
@@ -57,33 +55,33 @@ Built build(const std::string& input, const ExtractOptions& o) {
       if (explicit_capture || fs::exists(cp / "transforms.json")) {
         try {
           cap = capture::read_capture(cp);
-          lo.capture = &*cap;
         } catch (const Error& e) {
           if (explicit_capture) throw;
           capture_note = std::string("capture not used: ") + e.what();
         }
       }
     }
-    LevelChoice choice;
-    try {
-      choice = select_level(smoothed, lo);
-    } catch (const InputError& e) {
-      if (lo.capture && !o.capture.empty()) throw;
-      if (!lo.capture) throw;
-      capture_note = std::string("silhouettes not used: ") + e.what();
-      lo.capture = nullptr;
-      choice = select_level(smoothed, lo);
-    }
-    auto ds = std::make_unique<DensitySurface>(smoothed, choice.level, smoothing, true);
+    DensityChoice dc =
+        choose_density_surface(std::move(samples), gf.grid.density_scale, o, cap ? &*cap : nullptr, !o.capture.empty());
+    if (!dc.note.empty()) capture_note = dc.note;
+    auto ds = std::move(dc.surface);
+    const LevelChoice& choice = dc.level;
+    const double smoothing = ds->smoothing_m();
     b.summary["source"] = {{"kind", "density_grid"}, {"path", fs::absolute(grid_dir(path)).string()},
                            {"dims", {gf.grid.dims.x(), gf.grid.dims.y(), gf.grid.dims.z()}},
                            {"voxel_m", gf.grid.voxel * gf.metres_per_unit}, {"metres_per_unit", gf.metres_per_unit}};
     b.summary["level"] = choice.to_json();
     if (!capture_note.empty()) b.summary["level"]["note"] = capture_note;
     b.summary["smoothing_m"] = smoothing;
+    b.summary["field"] = density_field_name(dc.field);
+    b.summary["field_level"] = dc.field_level;
+    b.summary["void_radius_voxels"] = dc.voids.radius_voxels;
+    b.summary["void_filled_points"] = dc.voids.filled_points;
     b.summary["gradient_scale"] = ds->gradient_scale();
-    b.summary["function"] = "s(x) = (level - rho_smoothed(x)) / gradient_scale, tricubic natural B-spline";
-    b.level = choice.level;
+    b.summary["function"] = dc.field == DensityField::kRaw
+                                ? "s(x) = (softplus^-1(level / density_scale) - raw_smoothed(x)) / gradient_scale, tricubic natural B-spline"
+                                : "s(x) = (level - rho_smoothed(x)) / gradient_scale, tricubic natural B-spline";
+    b.level = dc.field_level;
     b.surface = std::move(ds);
     b.density = &static_cast<DensitySurface*>(b.surface.get())->smoothed_density();
   } else {
@@ -107,6 +105,36 @@ Built build(const std::string& input, const ExtractOptions& o) {
 
 }  // namespace
 
+DensityChoice choose_density_surface(ScalarGrid samples, double density_scale, const ExtractOptions& o,
+                                     const capture::Capture* capture, bool capture_required) {
+  DensityChoice r;
+  r.field = o.field;
+  const double smoothing = resolve_smoothing(o.smoothing_m, samples);
+  ScalarGrid smoothed = gaussian_smoothed(samples, smoothing);
+  // Levels are chosen on the density; for the raw field that is the activation of the smoothed raw
+  // samples (the same level sets: softplus is monotone).
+  std::optional<ScalarGrid> density_of_raw;
+  if (o.field == DensityField::kRaw) density_of_raw = activated(smoothed, density_scale);
+  const ScalarGrid& for_level = density_of_raw ? *density_of_raw : smoothed;
+  LevelOptions lo;
+  lo.user_level = o.level;
+  if (!o.level && o.use_capture) lo.capture = capture;
+  try {
+    r.level = select_level(for_level, lo);
+  } catch (const InputError& e) {
+    // Silhouettes that cannot be used fall back to the gradient criterion, unless asked for.
+    if (!lo.capture || capture_required) throw;
+    r.note = std::string("silhouettes not used: ") + e.what();
+    lo.capture = nullptr;
+    r.level = select_level(for_level, lo);
+  }
+  r.field_level = o.field == DensityField::kRaw ? raw_level(r.level.level, density_scale) : r.level.level;
+  r.voids.radius_voxels = -1;
+  if (o.void_radius_voxels >= 0) r.voids = fill_enclosed_voids(smoothed, r.field_level, o.void_radius_voxels);
+  r.surface = std::make_unique<DensitySurface>(std::move(smoothed), r.field_level, smoothing, true);
+  return r;
+}
+
 std::unique_ptr<ImplicitSurface> load_surface(const std::string& spec, const ExtractOptions& options, Json* summary) {
   const fs::path p(spec);
   ExtractOptions o = options;
@@ -120,6 +148,11 @@ std::unique_ptr<ImplicitSurface> load_surface(const std::string& spec, const Ext
       source = src.at("path").string();
       o.level = r.at("level").at("value").number();
       o.smoothing_m = r.at("smoothing_m").number();
+      // Surfaces written before the field was recorded are of the activated density.
+      o.field = DensityField::kActivated;
+      if (auto f = r.find("field")) o.field = parse_density_field(f->string());
+      o.void_radius_voxels = -1;
+      if (auto v = r.find("void_radius_voxels")) o.void_radius_voxels = int(v->integer());
     } else if (kind == "object") {
       source = src.at("spec").string();
       if (auto s = r.find("sdf_spacing_m")) o.object_spacing_m = s->number();

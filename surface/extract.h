@@ -17,7 +17,10 @@
 #include <string>
 
 #include "datasets/core/json_io.h"
+#include "capture/camera.h"
 #include "surface/curvature_sigma.h"
+#include "surface/density_surface.h"
+#include "surface/enclosed_voids.h"
 #include "surface/implicit_surface.h"
 #include "surface/level_selection.h"
 #include "surface/marching_cubes.h"
@@ -29,6 +32,8 @@ namespace fs = std::filesystem;
 struct ExtractOptions {
   std::optional<double> level;     // unset: automatic (silhouettes when a capture with masks is found)
   double smoothing_m = -1;         // density smoothing (m); < 0: 1.5 voxels
+  DensityField field = DensityField::kRaw;  // grids: which field the level set is of (density_surface.h)
+  int void_radius_voxels = 2;      // grids: fill enclosed voids with this ball radius (enclosed_voids.h); < 0: no
   int64_t target_faces = 0;        // mesh simplification; 0: keep the marching-cubes resolution
   fs::path capture;                // capture for silhouettes; empty: <grid dir>/../capture if present
   bool use_capture = true;         // false: never use silhouettes
@@ -40,6 +45,24 @@ struct ExtractResult {
   Json summary;                    // the surface.json content
   std::unique_ptr<ImplicitSurface> surface;
 };
+
+// The density path of extract_surface without files: smoothing (options.smoothing_m), level choice
+// (options.level, else silhouettes of `capture` when given and options.use_capture, else the
+// gradient criterion) and the implicit surface. Silhouettes that cannot be used fall back to the
+// gradient criterion with a note, unless `capture_required` (then the InputError propagates).
+// `samples` are the activated density (density_samples) or, for options.field kRaw, the raw density
+// (raw_density_samples) of a grid with `density_scale`. Levels are chosen and reported as densities
+// (LevelChoice, 1 / world unit) for both fields; the surface's own level is in its field's units.
+struct DensityChoice {
+  std::unique_ptr<DensitySurface> surface;
+  LevelChoice level;               // density units
+  DensityField field = DensityField::kActivated;
+  double field_level = 0;          // the surface's level: = level.level, or its raw level
+  VoidFilling voids;               // radius_voxels -1: not filled
+  std::string note;                // why the capture was not used, if it was not
+};
+DensityChoice choose_density_surface(ScalarGrid samples, double density_scale, const ExtractOptions& options,
+                                     const capture::Capture* capture, bool capture_required = false);
 
 // Throws InputError / IoError naming the input for a missing or bad grid / object, no surface at
 // the level, NaNs; NumericalError when the mesh cannot be made watertight.

@@ -4,6 +4,7 @@ pong_add_test(surface_test
     density_surface_test.cpp
     mesh_test.cpp
     cli_test.cpp
+    enclosed_voids_test.cpp
   LIBS pong_surface pong_capture)
 if(TARGET pong)
   add_dependencies(surface_test pong)

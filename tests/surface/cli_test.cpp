@@ -45,6 +45,8 @@ TEST(SurfaceCli, ExtractQueryDecompose) {
   ASSERT_EQ(r.code, 0) << r.out;
   const JsonReader j = JsonReader::from_file(out / "surface.json");
   EXPECT_EQ(j.at("level").at("method").string(), "gradient");  // no capture in this run folder
+  EXPECT_EQ(j.at("field").string(), "raw");                    // the defaults, recorded
+  EXPECT_EQ(j.at("void_radius_voxels").integer(), 2);
   EXPECT_GT(j.at("level").at("value").number(), 0);
   EXPECT_TRUE(j.at("mesh").at("watertight").boolean());
   EXPECT_TRUE(fs::exists(out / "mesh.ply"));
@@ -97,6 +99,16 @@ TEST(SurfaceCli, BadInputsFailWithOneLineAndNoOutput) {
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("no level crossing"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(dir / "s2"));
+  // An unknown density field and a void radius below -1: refused by the parser before any work
+  // (CLI11's own exit codes).
+  r = run_pong("surface extract " + (dir / "grid").string() + " --out " + (dir / "s3").string() + " --field log");
+  EXPECT_NE(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("--field"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir / "s3"));
+  r = run_pong("surface extract " + (dir / "grid").string() + " --out " + (dir / "s4").string() + " --void-radius=-2");
+  EXPECT_NE(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("--void-radius"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir / "s4"));
   // N = 0 pieces.
   r = run_pong("surface decompose sphere --out " + (dir / "h").string() + " --pieces 0");
   EXPECT_EQ(r.code, 2) << r.out;

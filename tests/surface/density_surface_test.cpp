@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <chrono>
 #include <random>
 
@@ -98,6 +99,81 @@ TEST(DensitySurface, LevelWithoutSurfaceAndNaNsAreClearErrors) {
     EXPECT_NE(std::string(e.what()).find("non-finite raw density"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("(3, 4, 5)"), std::string::npos) << e.what();
   }
+}
+
+// A post-activation grid (reconstruct/grid.h): raw density a linear ramp across the surface, 4 per
+// voxel, clamped to [-12, 8] like a fit's empty space and interior. Its activated samples are a near
+// step at the points (the sub-voxel position is lost); the raw field keeps it.
+reconstruct::Grid ramp_grid(double r, double half, int cells) {
+  reconstruct::Grid g = reconstruct::Grid::covering(
+      Eigen::AlignedBox3d(Vector3d::Constant(-half), Vector3d::Constant(half)), cells, 1.0, 0.0f);
+  for (int i = 0; i < g.dims.x(); ++i)
+    for (int j = 0; j < g.dims.y(); ++j)
+      for (int k = 0; k < g.dims.z(); ++k)
+        g.at(i, j, k)[0] = float(std::clamp(-4 * sphere_sdf(g.point_position(i, j, k), r) / g.voxel, -12.0, 8.0));
+  return g;
+}
+
+struct SphereErrors {
+  double radius_m = 0, normal_deg = 0;  // worst over the directions
+};
+
+SphereErrors sphere_errors(const DensitySurface& s, double r) {
+  SphereErrors e;
+  for (const Vector3d& d : directions(60, 7)) {
+    const Vector3d x = s.project(r * d, 1e-10);
+    e.radius_m = std::max(e.radius_m, std::abs(x.norm() - r));
+    e.normal_deg = std::max(e.normal_deg, std::acos(std::min(1.0, s.point(x).normal().dot(x.normalized()))) * 180 / M_PI);
+  }
+  return e;
+}
+
+TEST(DensitySurface, RawFieldKeepsTheSubVoxelPositionTheActivatedSamplesLose) {
+  const double r = 0.05;
+  const reconstruct::Grid grid = ramp_grid(r, 0.08, 32);  // 5 mm voxels
+  const double smoothing = 0.5 * grid.voxel;
+  const double level = raw_level(std::log(2.0), grid.density_scale);  // raw 0: the true sphere
+  EXPECT_NEAR(level, 0, 1e-12);
+  const DensitySurface raw(gaussian_smoothed(raw_density_samples(grid, 1.0), smoothing), level, smoothing);
+  const DensitySurface act(gaussian_smoothed(density_samples(grid, 1.0), smoothing), std::log(2.0), smoothing);
+  const SphereErrors er = sphere_errors(raw, r), ea = sphere_errors(act, r);
+  std::printf("raw: %.3f mm %.2f deg; activated: %.3f mm %.2f deg\n", 1e3 * er.radius_m, er.normal_deg, 1e3 * ea.radius_m,
+              ea.normal_deg);
+  // Measured: raw 0.121 mm / 0.16 deg, the radius error being the smoothing's own shift of a
+  // distance-like field's level set, sigma^2 / r = 0.125 mm; activated 0.92 mm / 2.3 deg.
+  EXPECT_LT(er.radius_m, 0.15e-3);
+  EXPECT_LT(er.normal_deg, 0.5);
+  EXPECT_GT(ea.normal_deg, 3 * er.normal_deg);
+  EXPECT_GT(ea.radius_m, 3 * er.radius_m);
+  // Activation of the raw samples is the density path's field.
+  const ScalarGrid a = activated(raw_density_samples(grid, 1.0), grid.density_scale), d = density_samples(grid, 1.0);
+  for (size_t i = 0; i < a.values.size(); i += 97) EXPECT_NEAR(a.values[i], d.values[i], 1e-9 * (1 + d.values[i]));
+}
+
+TEST(DensitySurface, RawFieldBadInputsAreClearErrors) {
+  EXPECT_THROW(raw_level(0.0, 1.0), InputError);
+  EXPECT_THROW(raw_level(-1.0, 1.0), InputError);
+  EXPECT_THROW(raw_level(1.0, 0.0), InputError);
+  EXPECT_THROW(raw_level(NAN, 1.0), InputError);
+  EXPECT_EQ(parse_density_field("raw"), DensityField::kRaw);
+  EXPECT_EQ(parse_density_field(density_field_name(DensityField::kActivated)), DensityField::kActivated);
+  try {
+    parse_density_field("log");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("'log'"), std::string::npos) << e.what();
+  }
+  reconstruct::Grid bad = ramp_grid(0.05, 0.08, 16);
+  bad.at(1, 2, 3)[0] = INFINITY;
+  try {
+    raw_density_samples(bad, 1.0, "g.npy");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("g.npy: 1 non-finite raw density"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("(1, 2, 3)"), std::string::npos) << e.what();
+  }
+  reconstruct::Grid empty;
+  EXPECT_THROW(raw_density_samples(empty, 1.0), InputError);
 }
 
 TEST(LevelSelection, GradientCriterionFindsTheHalfMaximumOfABlurredSphere) {

@@ -5,3 +5,11 @@ if(TARGET pong_surface)
   add_executable(pong_bench_surface ${CMAKE_CURRENT_LIST_DIR}/surface_bench.cpp)
   target_link_libraries(pong_bench_surface PRIVATE pong_surface benchmark::benchmark pong_warnings)
 endif()
+
+# pong_bench_surface_accuracy: the error against ground truth split by cause (level bias, bumps,
+# visibility, curvature) for reconstructed runs, and the ground-truth-density floor (JSON on stdout):
+#   pong_bench_surface_accuracy teacup=X/teacup camera=X/camera ...
+if(TARGET pong_surface)
+  add_executable(pong_bench_surface_accuracy ${CMAKE_CURRENT_LIST_DIR}/surface_accuracy.cpp)
+  target_link_libraries(pong_bench_surface_accuracy PRIVATE pong_surface pong_capture TBB::tbb pong_warnings)
+endif()

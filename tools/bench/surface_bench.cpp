@@ -14,6 +14,7 @@
 #include "surface/concavity_decomposition.h"
 #include "surface/convex_decomposition.h"
 #include "surface/density_surface.h"
+#include "surface/enclosed_voids.h"
 #include "surface/marching_cubes.h"
 #include "surface/mesh_sdf_surface.h"
 
@@ -67,6 +68,23 @@ void BM_MarchingCubes(benchmark::State& state) {
   state.counters["check_s"] = st.seconds_check;
 }
 BENCHMARK(BM_MarchingCubes)->Args({128, 0})->Args({128, 1})->Args({256, 0})->Args({256, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Filling the enclosed voids of the blob's smoothed density (enclosed_voids.h, radius 2 voxels, the
+// extract default) at 128^3 and 256^3: the step the surface stage runs before marching cubes.
+void BM_FillEnclosedVoids(benchmark::State& state) {
+  const DensitySurface& s = blob_surface(int(state.range(0)));
+  VoidFilling st;
+  for (auto _ : state) {
+    state.PauseTiming();
+    ScalarGrid d = s.smoothed_density();
+    state.ResumeTiming();
+    st = fill_enclosed_voids(d, 50.0, 2);
+    benchmark::DoNotOptimize(d.values.data());
+  }
+  state.counters["points"] = double(s.smoothed_density().num_points());
+  state.counters["filled"] = double(st.filled_points);
+}
+BENCHMARK(BM_FillEnclosedVoids)->Arg(128)->Arg(256)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // One query: value + gradient + Hessian (arg 0), or the full SurfacePoint with curvature (arg 1).
 void BM_DensityQuery(benchmark::State& state) {
