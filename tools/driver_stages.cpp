@@ -308,6 +308,8 @@ Json surface_defaults_json() {
   return {{"level", "auto"},
           {"method", method},
           {"voxels", voxels},
+          {"field", surface::density_field_name(e.field)},
+          {"void_radius", e.void_radius_voxels},
           {"smoothing_m", e.smoothing_m},
           {"faces", e.target_faces},
           {"sigma_model", surface::sigma_model_name(e.sigma.model)},
@@ -327,7 +329,7 @@ Json surface_defaults_json() {
 
 SurfaceSettings surface_settings(const StageContext& c) {
   const JsonReader s = c.section("surface");
-  refuse_unknown(s, {"level", "method", "voxels", "smoothing_m", "faces", "sigma_model", "k_curv_m", "sigma0", "decompose", "pieces",
+  refuse_unknown(s, {"level", "field", "void_radius", "method", "voxels", "smoothing_m", "faces", "sigma_model", "k_curv_m", "sigma0", "decompose", "pieces",
                      "hull_vertices", "concavity", "decompose_faces", "metrics_samples", "ground_truth_samples"});
   SurfaceSettings r;
   const JsonReader level = s.at("level");
@@ -336,6 +338,12 @@ SurfaceSettings surface_settings(const StageContext& c) {
   } else {
     r.extract.level = level.number();
   }
+  try {
+    r.extract.field = surface::parse_density_field(s.at("field").string());
+  } catch (const InputError& e) {
+    s.at("field").fail(e.what());
+  }
+  r.extract.void_radius_voxels = int(s.at("void_radius").integer());  // < 0: no void filling
   r.extract.smoothing_m = s.at("smoothing_m").number();
   r.extract.target_faces = s.at("faces").integer();
   if (r.extract.target_faces < 0) s.at("faces").fail("must be >= 0");

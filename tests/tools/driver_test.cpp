@@ -134,6 +134,7 @@ TEST(Driver, RefusesBadInputInOneLine) {
       {"--set reconstruct.resolutoin=32" + out, "reconstruct: unknown field 'resolutoin'", 2},
       {"--set reconstruct.resolution=abc" + out, "reconstruct.resolution", 2},
       {"--set surface.level=high" + out, "surface.level: expected \"auto\" or a number", 2},
+      {"--set surface.field=bogus" + out, "surface.field: density field: 'bogus' is neither 'raw' nor 'activated'", 2},
       {"--set reconstruct.rays=[]" + out, "reconstruct.rays: must not be empty", 2},
       {"--set threads=0" + out, "threads: must be in 1..256", 2},
       {"--set nonsense" + out, "--set nonsense: expected section.field=value", 2},
