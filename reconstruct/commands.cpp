@@ -39,11 +39,15 @@ Json metrics_json(const EvalResult& e) {
                      {"psnr_db", v.psnr},
                      {"ssim", v.ssim},
                      {"psnr_object_db", std::isfinite(v.psnr_object) ? Json(v.psnr_object) : Json(nullptr)},
-                     {"depth_error_median", std::isfinite(v.depth_error_median) ? Json(v.depth_error_median) : Json(nullptr)}});
+                     {"depth_error_median", std::isfinite(v.depth_error_median) ? Json(v.depth_error_median) : Json(nullptr)},
+                     {"median_depth_error_median",
+                      std::isfinite(v.median_depth_error_median) ? Json(v.median_depth_error_median) : Json(nullptr)}});
   return {{"psnr_db", e.psnr},
           {"ssim", e.ssim},
           {"psnr_object_db", std::isfinite(e.psnr_object) ? Json(e.psnr_object) : Json(nullptr)},
           {"depth_error_median", std::isfinite(e.depth_error_median) ? Json(e.depth_error_median) : Json(nullptr)},
+          {"median_depth_error_median",
+           std::isfinite(e.median_depth_error_median) ? Json(e.median_depth_error_median) : Json(nullptr)},
           {"views", views},
           {"seconds", e.seconds}};
 }
@@ -74,6 +78,7 @@ void add_fit(CLI::App& group) {
   c->add_option("--time-budget", f.time_budget_s, "Stop starting solves after this many seconds (0: none)")->capture_default_str();
   c->add_option("--rgb-weight", f.loss.rgb, "Photometric loss weight")->capture_default_str();
   c->add_option("--mask-weight", f.loss.mask, "Mask opacity loss weight (with masks)")->capture_default_str();
+  c->add_option("--distortion", f.loss.distortion, "Distortion loss weight (Mip-NeRF 360; thin opaque surfaces; lbfgs only)")->capture_default_str();
   c->add_option("--tv-density", f.tv_density, "Density total-variation weight")->capture_default_str();
   c->add_option("--tv-color", f.tv_color, "Colour total-variation weight")->capture_default_str();
   c->add_option("--init-alpha", f.init_alpha, "Initial opacity per step inside the visual hull")->capture_default_str();
@@ -130,6 +135,11 @@ void add_fit(CLI::App& group) {
               {"bounds_source", r.bounds.source},
               {"bounds_min", {b.min().x(), b.min().y(), b.min().z()}},
               {"bounds_max", {b.max().x(), b.max().y(), b.max().z()}},
+              {"loss", {{"rgb", o.loss.rgb},
+                        {"mask", o.loss.mask},
+                        {"distortion", o.loss.distortion},
+                        {"tv_density", o.tv_density},
+                        {"tv_color", o.tv_color}}},
               {"fit_seconds", r.seconds}};
     StagingDir staging(a->out);
     write_grid(staging.path(), gf);
@@ -299,7 +309,8 @@ void add_eval(CLI::App& group) {
     std::printf("mean over %zu held-out views: PSNR %.2f dB, SSIM %.4f", e.views.size(), e.psnr, e.ssim);
     if (std::isfinite(e.psnr_object)) std::printf(", object-only PSNR %.2f dB", e.psnr_object);
     if (std::isfinite(e.depth_error_median))
-      std::printf(", median depth error %.3g mm", e.depth_error_median * gf.metres_per_unit * 1e3);
+      std::printf(", median depth error %.3g mm (median depth: %.3g mm)", e.depth_error_median * gf.metres_per_unit * 1e3,
+                  e.median_depth_error_median * gf.metres_per_unit * 1e3);
     std::printf("\n");
   });
 }

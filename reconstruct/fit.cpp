@@ -8,7 +8,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <mutex>
 #include <unordered_map>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include "datasets/core/error.h"
 #include "datasets/core/random.h"
@@ -40,6 +44,10 @@ void FitOptions::check() const {
     if (i < 1) fail("iterations: must be positive");
   if (!(loss.rgb >= 0) || !(loss.mask >= 0) || !(tv_density >= 0) || !(tv_color >= 0))
     fail("loss weights must be non-negative");
+  if (!(loss.distortion >= 0) || !std::isfinite(loss.distortion))
+    fail("distortion: weight must be finite and non-negative, got " + std::to_string(loss.distortion));
+  if (loss.distortion > 0 && solver == Solver::kLmCgnr)
+    fail("distortion: not available with the lm solver (its residuals have no distortion term); use lbfgs");
   if (!(init_alpha > 0 && init_alpha < 1)) fail("init_alpha: must be in (0, 1)");
   if (!(march.step_ratio > 0 && march.step_ratio <= 2)) fail("step_ratio: must be in (0, 2]");
   if (threads < 1) fail("threads: must be at least 1");
@@ -586,8 +594,36 @@ Occupancy render_occupancy(const Grid& grid, const MarchOptions& march) {
   return occupancy_from_density(grid, march.step_ratio * grid.voxel, FitOptions{}.occupancy_alpha, 1);
 }
 
+namespace {
+
+// glibc serves blocks above its mmap threshold (at most 32 MB) with mmap and unmaps them on free, and
+// Ceres' line search allocates several temporaries of the parameter vector's size per iteration
+// (34 MB at 128^3 on the Rubik's cube): every iteration page-faulted fresh zero pages. perf on that
+// fit: 26% of its CPU time in the kernel; serving them from the heap and keeping it cut the fit's
+// CPU time 74 -> 41 s with bit-identical output. Process-wide and kept (idempotent); fit() gives the
+// memory back with malloc_trim when it is done.
+void keep_large_blocks_in_heap() {
+#if defined(__GLIBC__)
+  static std::once_flag once;
+  std::call_once(once, [] {
+    mallopt(M_MMAP_MAX, 0);
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
+    mallopt(M_TOP_PAD, 64 << 20);
+  });
+#endif
+}
+
+void release_free_memory() {
+#if defined(__GLIBC__)
+  malloc_trim(0);
+#endif
+}
+
+}  // namespace
+
 FitResult fit(const Dataset& data, const FitOptions& options) {
   options.check();
+  keep_large_blocks_in_heap();
   FitOptions o = options;
   const auto start = Clock::now();
   auto seconds = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
@@ -665,6 +701,7 @@ FitResult fit(const Dataset& data, const FitOptions& options) {
   result.grid = std::move(grid);
   result.occupancy = render_occupancy(result.grid, o.march);
   result.seconds = seconds();
+  release_free_memory();
   return result;
 }
 

@@ -1,7 +1,7 @@
 // Fitting the grid to a capture with Ceres.
 //
 // Objective (both solvers minimise the same function of the active grid values x):
-//   F(x) = 1/2 [ mean_rays( w_rgb |C - gt|^2 + w_mask (O - M)^2 )
+//   F(x) = 1/2 [ mean_rays( w_rgb |C - gt|^2 + w_mask (O - M)^2 + w_dist L_dist )
 //                + w_tv_density * sum_edges (d_p - d_q)^2 / A + w_tv_color * sum_edges |c_p - c_q|^2 / A ]
 // over a fixed random subset of training rays, resampled between solves (L-BFGS needs a
 // deterministic function within one solve). Edges are grid neighbours with at least one active
@@ -52,7 +52,9 @@ struct FitOptions {
   double time_budget_s = 0;       // > 0: stop starting new solves once this much time has passed
   // Loss weights (F above). w_rgb 1 on sRGB in [0, 1]; the mask weight makes empty space empty and
   // gives the silhouette; TV weights as Plenoxels' order of magnitude for density / colour.
-  RayLossWeights loss = {1.0, 0.1};
+  // The distortion weight (volume_render.h) makes each ray's weights compact, i.e. the density a
+  // thin opaque shell; L-BFGS only.
+  RayLossWeights loss = {1.0, 0.1, 0.0};
   double tv_density = 1e-5;
   double tv_color = 1e-4;
   // Initial field: opacity per step inside the visual hull (DVGO-style small initial opacity, so

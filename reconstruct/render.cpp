@@ -20,6 +20,7 @@ RenderedImage render_view(const Grid& grid, const Occupancy& occ, const MarchOpt
   out.rgb.resize(size_t(width) * height * 3);
   out.opacity.resize(size_t(width) * height);
   out.depth.resize(size_t(width) * height);
+  out.median_depth.resize(size_t(width) * height);
   const Eigen::Vector3d forward = -c2w_gl.block<3, 1>(0, 2).normalized();
   tbb::task_arena arena(std::max(1, threads));
   arena.execute([&] {
@@ -31,6 +32,7 @@ RenderedImage render_view(const Grid& grid, const Occupancy& occ, const MarchOpt
         for (int c = 0; c < 3; ++c) out.rgb[p * 3 + c] = float(std::clamp(r.rgb[c], 0.0, 1.0));
         out.opacity[p] = float(r.opacity);
         out.depth[p] = float(r.depth * ray.dir.dot(forward));
+        out.median_depth[p] = float(r.median_depth * ray.dir.dot(forward));
       }
     });
   });
@@ -52,6 +54,17 @@ void write_rendered(const fs::path& dir, const std::string& name, const Rendered
   capture::write_image_atomic(dir / (name + "_depth.png"), depth);
 }
 
+namespace {
+
+// Upper median of the values (NaN if none); reorders them.
+double median_of(std::vector<float>* v) {
+  if (v->empty()) return std::nan("");
+  std::nth_element(v->begin(), v->begin() + v->size() / 2, v->end());
+  return (*v)[v->size() / 2];
+}
+
+}  // namespace
+
 EvalResult evaluate_views(const Grid& grid, const Occupancy& occ, const MarchOptions& march,
                           const std::vector<View>& views, int threads, const fs::path* renders_dir,
                           double metres_per_unit) {
@@ -72,15 +85,16 @@ EvalResult evaluate_views(const Grid& grid, const Occupancy& occ, const MarchOpt
           for (int c = 0; c < 3; ++c, ++n) se += double(img.rgb[p * 3 + c] - v.rgb[p * 3 + c]) * (img.rgb[p * 3 + c] - v.rgb[p * 3 + c]);
       m.psnr_object = n && se > 0 ? -10 * std::log10(se / n) : 99.0;
     }
-    m.depth_error_median = std::nan("");
+    m.depth_error_median = m.median_depth_error_median = std::nan("");
     if (!v.depth.empty() && !v.mask.empty()) {
-      std::vector<float> err;
-      for (size_t p = 0; p < v.depth.size(); ++p)
-        if (v.mask[p] > 0 && v.depth[p] > 0 && img.opacity[p] > 0.5f) err.push_back(std::abs(img.depth[p] - v.depth[p]));
-      if (!err.empty()) {
-        std::nth_element(err.begin(), err.begin() + err.size() / 2, err.end());
-        m.depth_error_median = err[err.size() / 2];
+      std::vector<float> err, err50;
+      for (size_t p = 0; p < v.depth.size(); ++p) {
+        if (!(v.mask[p] > 0 && v.depth[p] > 0)) continue;
+        if (img.opacity[p] > 0.5f) err.push_back(std::abs(img.depth[p] - v.depth[p]));
+        if (img.median_depth[p] > 0) err50.push_back(std::abs(img.median_depth[p] - v.depth[p]));
       }
+      m.depth_error_median = median_of(&err);
+      m.median_depth_error_median = median_of(&err50);
     }
     if (renders_dir) {
       char name[32];
@@ -92,14 +106,13 @@ EvalResult evaluate_views(const Grid& grid, const Occupancy& occ, const MarchOpt
     res.ssim += m.ssim / views.size();
     res.psnr_object += m.psnr_object / views.size();
   }
-  std::vector<double> med;
-  for (const auto& m : res.views)
-    if (std::isfinite(m.depth_error_median)) med.push_back(m.depth_error_median);
-  res.depth_error_median = std::nan("");
-  if (!med.empty()) {
-    std::nth_element(med.begin(), med.begin() + med.size() / 2, med.end());
-    res.depth_error_median = med[med.size() / 2];
+  std::vector<float> med, med50;
+  for (const auto& m : res.views) {
+    if (std::isfinite(m.depth_error_median)) med.push_back(float(m.depth_error_median));
+    if (std::isfinite(m.median_depth_error_median)) med50.push_back(float(m.median_depth_error_median));
   }
+  res.depth_error_median = median_of(&med);
+  res.median_depth_error_median = median_of(&med50);
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }

@@ -19,6 +19,7 @@ struct RenderedImage {
   std::vector<float> rgb;      // h * w * 3, sRGB 0..1 (background composited)
   std::vector<float> opacity;  // h * w, 1 - final transmittance
   std::vector<float> depth;    // h * w, expected depth along the optical axis (world units), 0 if empty
+  std::vector<float> median_depth;  // h * w, depth where the transmittance falls to 1/2 (0 if never)
 };
 
 // Renders pixel centres of a width x height pinhole camera (camera.h conventions) with `threads`
@@ -39,12 +40,16 @@ struct ViewMetrics {
   // axis over pixels inside the mask where the render is opaque (> 0.5), world units; NaN otherwise.
   // A proxy for how well the density's surface sits (the surface stage measures the level set).
   double depth_error_median = 0;
+  // The same with the median depth (RayOutput::median_depth) over pixels inside the mask where it
+  // exists: the depth of the opacity-1/2 level set, not biased by a semi-transparent shell.
+  double median_depth_error_median = 0;
 };
 
 struct EvalResult {
   std::vector<ViewMetrics> views;
   double psnr = 0, ssim = 0, psnr_object = 0;  // means over the views
   double depth_error_median = 0;               // median over the views' medians (NaN without depth)
+  double median_depth_error_median = 0;        // the same for the median depth
   double seconds = 0;
 };
 

@@ -71,16 +71,46 @@ void march(const Grid& grid, const Occupancy& occ, const Ray& ray, const MarchOp
   }
 }
 
+// L_dist of the samples (volume_render.h) with the same early termination as the colour; stores
+// dL_dist/dw_k in each sample. O(n) with prefix sums of w and w s (the samples are in ray order):
+//   sum_j w_j |s_k - s_j| = s_k W_<k - S_<k + S_>k - s_k W_>k.
+double distortion_loss(const Grid& grid, const MarchOptions& o, std::vector<Sample>* samples) {
+  const double L = grid.voxel * (grid.dims.maxCoeff() - 1);
+  const double delta = o.step_ratio * grid.voxel / L;
+  double W = 0, S = 0, T = 1;
+  for (Sample& s : *samples) {
+    const double alpha = -std::expm1(-s.tau);
+    const double w = T * alpha;
+    s.dist_grad = w;  // w_k, replaced by the gradient below
+    W += w;
+    S += w * s.t / L;
+    T *= 1 - alpha;
+  }
+  double loss = 0, Wp = 0, Sp = 0;
+  for (Sample& s : *samples) {
+    const double w = s.dist_grad, sk = s.t / L;
+    const double D = sk * Wp - Sp + (S - Sp - w * sk) - sk * (W - Wp - w);
+    loss += w * D + w * w * delta / 3;
+    s.dist_grad = 2 * D + 2.0 / 3.0 * w * delta;
+    Wp += w;
+    Sp += w * sk;
+  }
+  return loss;
+}
+
 }  // namespace
 
 RayOutput render_ray(const Grid& grid, const Occupancy& occ, const Ray& ray, const MarchOptions& o) {
   RayOutput out;
   double T = 1, depth = 0;
+  const double dt = o.step_ratio * grid.voxel;
   march<true>(grid, occ, ray, o, [&](const Sample& s) {
     const double alpha = -std::expm1(-s.tau);
     const double w = T * alpha;
     for (int c = 0; c < 3; ++c) out.rgb[c] += w * s.rgb[c];
     depth += w * s.t;
+    // T(t) = T exp(-tau (t - t_start) / dt) inside the sample's interval: solve T(t) = 1/2.
+    if (T > 0.5 && T * (1 - alpha) <= 0.5) out.median_depth = s.t - 0.5 * dt + dt * std::log(2 * T) / s.tau;
     T *= 1 - alpha;
     ++out.samples;
     return T >= o.min_transmittance;
@@ -96,6 +126,7 @@ double ray_loss(const Grid& grid, const Occupancy& occ, const ParameterMap& para
                 double* grad, std::vector<Sample>* scratch, double* squared_error) {
   std::vector<Sample>& samples = *scratch;
   samples.clear();
+  const bool distortion = wt.distortion > 0;
   double T = 1;
   Eigen::Vector3d C = Eigen::Vector3d::Zero();
   march<true>(grid, occ, ray, o, [&](const Sample& s) {
@@ -103,18 +134,29 @@ double ray_loss(const Grid& grid, const Occupancy& occ, const ParameterMap& para
     const double w = T * alpha;
     for (int c = 0; c < 3; ++c) C[c] += w * s.rgb[c];
     T *= 1 - alpha;
-    if (grad) samples.push_back(s);
+    if (grad || distortion) samples.push_back(s);
     return T >= o.min_transmittance;
   });
   C += T * o.background;
+  const double l_dist = distortion ? wt.distortion * distortion_loss(grid, o, &samples) : 0.0;
   const double O = 1 - T;
   const Eigen::Vector3d e = C - Eigen::Vector3d(target.rgb[0], target.rgb[1], target.rgb[2]);
   const bool has_mask = target.mask >= 0;
   const double em = has_mask ? O - target.mask : 0.0;
   const double se = e.squaredNorm();
   if (squared_error) *squared_error = se;
-  const double loss = wt.rgb * se + (has_mask ? wt.mask * em * em : 0.0);
+  const double loss = wt.rgb * se + (has_mask ? wt.mask * em * em : 0.0) + l_dist;
   if (!grad || samples.empty()) return loss;
+  // sum_k w_k g_k of the distortion (its suffix sums give dL_dist/dtau_j, volume_render.h).
+  double dist_total = 0, dist_prefix = 0;
+  if (distortion) {
+    double Tk = 1;
+    for (const Sample& s : samples) {
+      const double alpha = -std::expm1(-s.tau);
+      dist_total += Tk * alpha * s.dist_grad;
+      Tk *= 1 - alpha;
+    }
+  }
 
   const Eigen::Vector3d dLdC = 2 * wt.rgb * e;
   const double dLdO = has_mask ? 2 * wt.mask * em : 0.0;
@@ -128,6 +170,10 @@ double ray_loss(const Grid& grid, const Occupancy& occ, const ParameterMap& para
     const double w = Tk * alpha;
     const double Tnext = Tk * (1 - alpha);
     double dLdtau = dLdO * T;  // dO/dtau_k = T_N
+    if (distortion) {
+      dist_prefix += w * s.dist_grad;
+      dLdtau += wt.distortion * (Tnext * s.dist_grad - (dist_total - dist_prefix));
+    }
     double g[kChannels];
     for (int c = 0; c < 3; ++c) {
       P[c] += w * s.rgb[c];

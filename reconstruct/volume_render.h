@@ -7,6 +7,12 @@
 //   C = sum_k w_k c_k + T_N background,  opacity O = 1 - T_N,  depth = sum_k w_k t_k / O
 // Backward (exact for the quadrature): with P_k = sum_{j<=k} w_j c_j,
 //   dC/dtau_k = T_{k+1} c_k - (C - P_k),   dO/dtau_k = T_N,   dC/dc_k = w_k.
+// Distortion (Mip-NeRF 360, Barron et al. 2022, eq. 15, for step functions of equal width delta):
+//   L_dist = sum_{i,j} w_i w_j |s_i - s_j| + 1/3 sum_i w_i^2 delta,   s = t / L
+// with L the grid box's longest side (so the weight does not depend on the capture's units). It is
+// small when the weights of a ray sit in one short interval: it pulls the density toward a thin,
+// opaque shell (a sharp level set) instead of a thick semi-transparent one. With g_k = dL/dw_k,
+//   dL/dtau_j = T_{j+1} g_j - sum_{k>j} w_k g_k      (w_k = T_k alpha_k; dw_k/dtau_j = -w_k for j < k).
 #pragma once
 
 #include <Eigen/Core>
@@ -31,6 +37,9 @@ struct RayOutput {
   Eigen::Vector3d rgb = Eigen::Vector3d::Zero();
   double opacity = 0;
   double depth = 0;   // expected ray distance (world units) given a hit; 0 where opacity is 0
+  // Ray distance where the transmittance falls to 1/2 (the "median" depth, a level set of the
+  // accumulated opacity; exact within a sample for its constant density); 0 if it never does.
+  double median_depth = 0;
   int samples = 0;    // samples evaluated (in occupied cells)
 };
 
@@ -44,6 +53,7 @@ struct RayTarget {
 struct RayLossWeights {
   double rgb = 1.0;
   double mask = 0.1;
+  double distortion = 0.0;  // weight of L_dist (above); 0 disables it
 };
 
 // One sample kept between the forward and backward passes.
@@ -54,6 +64,7 @@ struct Sample {
   double rgb[3];       // activated colour
   double tau;          // sigma dt
   double t;            // ray distance
+  double dist_grad;    // dL_dist / dw of this sample (ray_loss only)
 };
 
 // [t_enter, t_exit] of the ray in `box`; false when it misses (or the box is behind the camera).
@@ -61,7 +72,7 @@ bool intersect_box(const Ray& ray, const Eigen::AlignedBox3d& box, double* t_ent
 
 RayOutput render_ray(const Grid& grid, const Occupancy& occ, const Ray& ray, const MarchOptions& options);
 
-// Loss of one ray; when `grad` is given, adds grad_scale * d loss / d parameters into it
+// Loss of one ray (w_rgb |C - gt|^2 + w_mask (O - M)^2 + w_dist L_dist); when `grad` is given, adds grad_scale * d loss / d parameters into it
 // (kChannels values per active parameter, see ParameterMap). `scratch` avoids allocations.
 // `squared_error` (optional) receives |C - gt|^2 (for PSNR).
 double ray_loss(const Grid& grid, const Occupancy& occ, const ParameterMap& params, const Ray& ray,

@@ -1,6 +1,9 @@
 // Bad captures: one-line InputErrors naming the file / frame, and no output folder left behind.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+
 #include "capture/image.h"
 #include "capture/synthetic.h"
 #include "capture/transforms.h"
@@ -85,6 +88,33 @@ TEST(BadInput, MismatchedMasks) {
   const fs::path cap3 = copy_capture("mask_empty");
   capture::write_image_atomic(cap3 / "masks" / "frame_0006.png", capture::ImageU8(64, 64, 1, 0));
   expect_refused(cap3, "frames[6]: mask is empty");
+}
+
+TEST(BadInput, BadDistortionWeight) {
+  FitOptions o;
+  o.loss.distortion = 0.01;
+  EXPECT_NO_THROW(o.check());
+  for (double bad : {-0.1, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    o.loss.distortion = bad;
+    EXPECT_THROW(o.check(), InputError) << bad;
+  }
+  o.loss.distortion = 0.01;
+  o.solver = Solver::kLmCgnr;  // the LM residuals have no distortion term
+  try {
+    o.check();
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("distortion: not available with the lm solver"), std::string::npos) << e.what();
+  }
+  // Through the binary: one line, exit code 2, no output.
+  const fs::path cap = copy_capture("distortion");
+  const fs::path out = cap.parent_path() / "fit_out";
+  const auto r = pong::testing::run_pong("reconstruct fit " + cap.string() + " --out " + out.string() +
+                                         " --resolution 16 --levels 1 --distortion -1 -q");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_EQ(pong::testing::line_count(r.output), 1) << r.output;
+  EXPECT_NE(r.output.find("distortion: weight must be finite and non-negative"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
 }
 
 TEST(BadInput, ResolutionThatDoesNotFitInMemory) {

@@ -64,6 +64,42 @@ TEST(Fit, RealCaptureWithoutMasksWorkspaceOrMetricScale) {
   EXPECT_GT(e.psnr, 24.0);
 }
 
+// Mean distortion (Mip-NeRF 360 eq. 15) of the held-out rays that meet the grid: how spread out
+// along the rays the rendered weights are.
+double mean_distortion(const FitResult& r, const Dataset& data) {
+  MarchOptions m;
+  m.background = r.background;
+  const ParameterMap pm = make_parameter_map(r.grid, r.occupancy);
+  std::vector<Sample> scratch;
+  double sum = 0;
+  int n = 0;
+  for (const View& v : data.test)
+    for (int p = 0; p < v.width * v.height; ++p) {
+      const Ray ray = pixel_ray(v.K, v.c2w_gl, p % v.width + 0.5, p / v.width + 0.5);
+      if (render_ray(r.grid, r.occupancy, ray, m).opacity < 0.5) continue;
+      sum += ray_loss(r.grid, r.occupancy, pm, ray, RayTarget{}, {0.0, 0.0, 1.0}, m, 1.0, nullptr, &scratch);
+      ++n;
+    }
+  return n ? sum / n : 0;
+}
+
+TEST(Fit, DistortionLossThinsTheSurface) {
+  const capture::Capture cap = capture::read_capture(testing::tiny_capture("sphere", 24, 64));
+  const Dataset data = load_dataset(cap, {});
+  FitOptions o = testing::fast_options(32);
+  const FitResult plain = fit(data, o);
+  o.loss.distortion = 0.3;
+  const FitResult thin = fit(data, o);
+  MarchOptions m;
+  m.background = thin.background;
+  const EvalResult e = evaluate_views(thin.grid, thin.occupancy, m, data.test, 2);
+  const double d_plain = mean_distortion(plain, data), d_thin = mean_distortion(thin, data);
+  std::printf("tiny sphere: held-out distortion %.3g without, %.3g with the loss; PSNR %.2f dB with it\n", d_plain,
+              d_thin, e.psnr);
+  EXPECT_LT(d_thin, 0.8 * d_plain);
+  EXPECT_GT(e.psnr, 26.0);  // as without the loss (TinySphereReachesHeldOutPsnr)
+}
+
 TEST(Fit, DeterministicForFixedThreadCount) {
   const capture::Capture cap = capture::read_capture(testing::tiny_capture("sphere", 24, 64));
   const Dataset data = load_dataset(cap, {});

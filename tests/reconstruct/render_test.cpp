@@ -59,16 +59,95 @@ TEST(VolumeRender, ConstantDensityMatchesBeerLambert) {
   const RayOutput miss = render_ray(g, occ, r, m);
   EXPECT_EQ(miss.opacity, 0);
   EXPECT_EQ(miss.rgb, m.background);
+  EXPECT_EQ(miss.median_depth, 0);
+  // The median depth: T(t) = exp(-sigma (t - 2)) from the box face at t = 2 reaches 1/2 at
+  // 2 + ln 2 / sigma (inside the box), whatever the step.
+  r.origin = Eigen::Vector3d(-3, 0.1, -0.05);
+  EXPECT_NEAR(render_ray(g, occ, r, m).median_depth, 2 + std::log(2.0) / sigma, 1e-9);
+  m.step_ratio = 0.37;
+  EXPECT_NEAR(render_ray(g, occ, r, m).median_depth, 2 + std::log(2.0) / sigma, 1e-9);
+  // Too little density to reach 1/2: no median depth.
+  for (int64_t p = 0; p < g.num_points(); ++p) g.data[p * 4] = -6.0f;
+  EXPECT_EQ(render_ray(g, occ, r, m).median_depth, 0);
 }
 
-TEST(VolumeRender, GradientMatchesFiniteDifferences) {
-  Grid g = random_grid(7);
+// Mip-NeRF 360 eq. 15 by its definition, O(n^2), from the samples ray_loss kept.
+double distortion_brute_force(const Grid& g, const MarchOptions& m, const std::vector<Sample>& samples) {
+  const double L = g.voxel * (g.dims.maxCoeff() - 1), delta = m.step_ratio * g.voxel / L;
+  std::vector<double> w;
+  double T = 1;
+  for (const Sample& s : samples) {
+    const double alpha = 1 - std::exp(-s.tau);
+    w.push_back(T * alpha);
+    T *= 1 - alpha;
+  }
+  double l = 0;
+  for (size_t i = 0; i < w.size(); ++i) {
+    for (size_t j = 0; j < w.size(); ++j) l += w[i] * w[j] * std::abs(samples[i].t - samples[j].t) / L;
+    l += w[i] * w[i] * delta / 3;
+  }
+  return l;
+}
+
+TEST(VolumeRender, DistortionLossMatchesItsDefinition) {
+  const Grid g = random_grid(21);
+  const Occupancy occ = full(g);
+  const ParameterMap pm = make_parameter_map(g, occ);
+  MarchOptions m;
+  RayTarget t;
+  t.mask = 1;
+  std::vector<Sample> scratch;
+  Rng rng(5);
+  int checked = 0;
+  for (int i = 0; i < 8; ++i) {
+    Ray r;
+    r.origin = Eigen::Vector3d(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), -3);
+    r.dir = (Eigen::Vector3d(rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), 0) - r.origin).normalized();
+    const double plain = ray_loss(g, occ, pm, r, t, {1.0, 0.5, 0.0}, m, 1.0, nullptr, &scratch);
+    const double with = ray_loss(g, occ, pm, r, t, {1.0, 0.5, 0.7}, m, 1.0, nullptr, &scratch);
+    ASSERT_GT(scratch.size(), 3u);
+    const double brute = distortion_brute_force(g, m, scratch);
+    EXPECT_GT(brute, 1e-4);
+    EXPECT_NEAR(with - plain, 0.7 * brute, 1e-12 + 1e-9 * brute);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 8);
+  // A thin opaque shell has a smaller distortion than the same opacity spread through the volume.
+  Grid thin = g, thick = g;
+  for (int64_t p = 0; p < g.num_points(); ++p) {
+    const double x = g.origin.z() + g.voxel * (p % g.dims.z());
+    thin.data[p * 4] = std::abs(x) < 0.4 ? 6.0f : -8.0f;
+    thick.data[p * 4] = 0.5f;
+  }
+  Ray r;
+  r.origin = Eigen::Vector3d(0.1, 0.1, -3);
+  r.dir = Eigen::Vector3d::UnitZ();
+  m.min_transmittance = 0;
+  const double o_thin = render_ray(thin, occ, r, m).opacity, o_thick = render_ray(thick, occ, r, m).opacity;
+  ASSERT_GT(std::min(o_thin, o_thick), 0.9);
+  const RayLossWeights only{0.0, 0.0, 1.0};
+  EXPECT_LT(ray_loss(thin, occ, pm, r, t, only, m, 1.0, nullptr, &scratch),
+            0.5 * ray_loss(thick, occ, pm, r, t, only, m, 1.0, nullptr, &scratch));
+}
+
+// Checks every 7th parameter (all channels in turn); `min_nonzero` of them must have a gradient
+// above 1e-4 so that the check is not vacuous.
+void check_gradient(const RayLossWeights& w, uint64_t seed, int min_nonzero);
+
+TEST(VolumeRender, GradientMatchesFiniteDifferences) { check_gradient({1.0, 0.5, 0.0}, 7, 20); }
+
+TEST(VolumeRender, GradientWithDistortionMatchesFiniteDifferences) {
+  check_gradient({1.0, 0.5, 0.3}, 8, 20);
+  check_gradient({0.0, 0.0, 1.0}, 9, 5);  // the distortion alone: density parameters only
+}
+
+void check_gradient(const RayLossWeights& w, uint64_t seed, int min_nonzero) {
+  Grid g = random_grid(seed);
   const Occupancy occ = full(g);
   const ParameterMap pm = make_parameter_map(g, occ);
   MarchOptions m;
   m.min_transmittance = 0;  // early termination is a (tiny) discontinuity: keep the function smooth
   m.background = Eigen::Vector3d(0.9, 0.8, 0.1);
-  RayLossWeights w{1.0, 0.5};
   Rng rng(3);
   std::vector<Ray> rays;
   std::vector<RayTarget> targets;
@@ -107,7 +186,7 @@ TEST(VolumeRender, GradientMatchesFiniteDifferences) {
     nonzero += std::abs(grad[k]) > 1e-4;
   }
   EXPECT_GT(checked, 100);
-  EXPECT_GT(nonzero, 20);  // the check is not vacuous
+  EXPECT_GE(nonzero, min_nonzero);  // the check is not vacuous
 }
 
 // A two-view dataset looking at the unit box, with random targets (no capture on disk needed).

@@ -7,8 +7,10 @@
 //   fixed PSNR levels.
 // objects <work dir>: for each dataset object, `pong capture render <object> --views 64 --size
 //   200x200` then `pong reconstruct fit` (defaults, extra options after `--`) in a separate process,
-//   and reports held-out PSNR / SSIM, fit time and peak RSS from its metrics.json.
+//   and reports held-out PSNR / SSIM, depth errors, fit time, CPU time, peak RSS and the load average
+//   from its metrics.json; the fits go to <work dir>/<object>/<--fit-name, default fit>.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -31,6 +33,18 @@ std::string arg_value(int argc, char** argv, const std::string& name, const std:
   for (int i = 0; i + 1 < argc; ++i)
     if (argv[i] == name) return argv[i + 1];
   return fallback;
+}
+
+// 1-minute load average of the machine (/proc/loadavg), NaN where unavailable: absolute times on a
+// shared machine mean little without it.
+double load_average() {
+  std::FILE* f = std::fopen("/proc/loadavg", "r");
+  double l = std::nan("");
+  if (f) {
+    if (std::fscanf(f, "%lf", &l) != 1) l = std::nan("");
+    std::fclose(f);
+  }
+  return l;
 }
 
 Json run_solver(const Dataset& data, const FitOptions& o, Solver solver, int cells, double budget, int rays, int iters) {
@@ -101,6 +115,10 @@ int objects(int argc, char** argv) {
   const fs::path work = argv[2];
   std::string list = arg_value(argc, argv, "--objects", "camera,teacup,rubiks_cube,tape_dispenser,teddy_bear,sphere,box,rounded_box,cylinder");
   const std::string views = arg_value(argc, argv, "--views", "64"), size = arg_value(argc, argv, "--size", "200");
+  // Fits go to <work>/<object>/<fit name>: several settings can share one set of captures.
+  const std::string fit_name = arg_value(argc, argv, "--fit-name", "fit");
+  if (fit_name.empty() || fit_name == "capture" || fit_name.find('/') != std::string::npos)
+    throw InputError("--fit-name: '" + fit_name + "' must be a plain folder name other than 'capture'");
   std::string extra;
   for (int i = 0; i < argc; ++i)
     if (std::string(argv[i]) == "--")
@@ -112,7 +130,7 @@ int objects(int argc, char** argv) {
     const size_t comma = list.find(',', pos);
     const std::string obj = list.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
     pos = comma == std::string::npos ? list.size() + 1 : comma + 1;
-    const fs::path cap = work / obj / "capture", fit = work / obj / "fit";
+    const fs::path cap = work / obj / "capture", fit = work / obj / fit_name;
     if (!fs::exists(cap / "transforms.json")) {
       const std::string cmd = std::string(PONG_BINARY) + " capture render " + obj + " --views " + views + " --size " +
                               size + "x" + size + " -q --out " + cap.string() + " 1>&2";
@@ -121,6 +139,7 @@ int objects(int argc, char** argv) {
     // The child's stdout goes to stderr: stdout carries only this benchmark's JSON.
     const std::string cmd = std::string(PONG_BINARY) + " reconstruct fit " + cap.string() + " --out " + fit.string() + extra + " 1>&2";
     std::fprintf(stderr, "[bench] %s\n", cmd.c_str());
+    const double load_before = load_average();
     if (std::system(cmd.c_str()) != 0) throw Error("bench: failed: " + cmd);
     const JsonReader m = JsonReader::from_file(fit / "metrics.json");
     rows.push_back({{"object", obj},
@@ -128,6 +147,12 @@ int objects(int argc, char** argv) {
                     {"heldout_psnr_object_db", m.at("heldout").at("psnr_object_db").raw()},
                     {"heldout_ssim", m.at("heldout").at("ssim").number()},
                     {"heldout_depth_error_median_m", m.at("heldout").at("depth_error_median").raw()},
+                    {"heldout_median_depth_error_median_m",
+                     m.at("heldout").has("median_depth_error_median") ? m.at("heldout").at("median_depth_error_median").raw()
+                                                                      : Json(nullptr)},
+                    {"train_psnr_db_last_solve", m.at("solves").raw().back().at("train_psnr_db")},
+                    {"load_average_before", load_before},
+                    {"load_average_after", load_average()},
                     {"fit_seconds", m.at("fit").at("fit_seconds").number()},
                     {"process_cpu_seconds", m.at("process_cpu_seconds").number()},
                     {"peak_rss_bytes", m.at("peak_rss_bytes").integer()},
@@ -149,7 +174,7 @@ int main(int argc, char** argv) {
     if (mode == "objects") return objects(argc, argv);
     std::fprintf(stderr,
                  "usage: pong_bench_reconstruct solvers <capture> [--cells 64] [--budget-s 40] [--rays N] [--lm-rays N]\n"
-                 "       pong_bench_reconstruct objects <work dir> [--objects a,b] [--views 64] [--size 200] [-- fit options]\n");
+                 "       pong_bench_reconstruct objects <work dir> [--objects a,b] [--views 64] [--size 200] [--fit-name fit] [-- fit options]\n");
     return 64;
   } catch (const Error& e) {
     std::fprintf(stderr, "pong_bench_reconstruct: error: %s\n", e.what());
