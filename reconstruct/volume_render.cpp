@@ -64,7 +64,12 @@ void march(const Grid& grid, const Occupancy& occ, const Ray& ray, const MarchOp
         for (int ch = 0; ch < kChannels; ++ch) v[ch] += w[c] * q[ch];
       }
       s.raw_density = v[0];
-      s.tau = grid.density_scale * softplus(v[0]) * dt;
+      // softplus(x) = max(x, 0) + log1p(e) and sigmoid(x) from one e = exp(-|x|) (also kept for the
+      // backward pass, which needs d softplus / dx = sigmoid(x)).
+      const double e = std::exp(-std::abs(v[0]));
+      s.dsigma = v[0] >= 0 ? 1 / (1 + e) : e / (1 + e);
+      s.tau = grid.density_scale * (std::max(v[0], 0.0) + std::log1p(e)) * dt;
+      s.alpha = -std::expm1(-s.tau);
       for (int ch = 0; ch < 3; ++ch) s.rgb[ch] = sigmoid(v[ch + 1]);
     }
     if (!visit(s)) return;
@@ -79,7 +84,7 @@ double distortion_loss(const Grid& grid, const MarchOptions& o, std::vector<Samp
   const double delta = o.step_ratio * grid.voxel / L;
   double W = 0, S = 0, T = 1;
   for (Sample& s : *samples) {
-    const double alpha = -std::expm1(-s.tau);
+    const double alpha = s.alpha;
     const double w = T * alpha;
     s.dist_grad = w;  // w_k, replaced by the gradient below
     W += w;
@@ -105,7 +110,7 @@ RayOutput render_ray(const Grid& grid, const Occupancy& occ, const Ray& ray, con
   double T = 1, depth = 0;
   const double dt = o.step_ratio * grid.voxel;
   march<true>(grid, occ, ray, o, [&](const Sample& s) {
-    const double alpha = -std::expm1(-s.tau);
+    const double alpha = s.alpha;
     const double w = T * alpha;
     for (int c = 0; c < 3; ++c) out.rgb[c] += w * s.rgb[c];
     depth += w * s.t;
@@ -130,7 +135,7 @@ double ray_loss(const Grid& grid, const Occupancy& occ, const ParameterMap& para
   double T = 1;
   Eigen::Vector3d C = Eigen::Vector3d::Zero();
   march<true>(grid, occ, ray, o, [&](const Sample& s) {
-    const double alpha = -std::expm1(-s.tau);
+    const double alpha = s.alpha;
     const double w = T * alpha;
     for (int c = 0; c < 3; ++c) C[c] += w * s.rgb[c];
     T *= 1 - alpha;
@@ -152,7 +157,7 @@ double ray_loss(const Grid& grid, const Occupancy& occ, const ParameterMap& para
   if (distortion) {
     double Tk = 1;
     for (const Sample& s : samples) {
-      const double alpha = -std::expm1(-s.tau);
+      const double alpha = s.alpha;
       dist_total += Tk * alpha * s.dist_grad;
       Tk *= 1 - alpha;
     }
@@ -166,7 +171,7 @@ double ray_loss(const Grid& grid, const Occupancy& occ, const ParameterMap& para
   Eigen::Vector3d P = Eigen::Vector3d::Zero();
   double Tk = 1;
   for (const Sample& s : samples) {
-    const double alpha = -std::expm1(-s.tau);
+    const double alpha = s.alpha;
     const double w = Tk * alpha;
     const double Tnext = Tk * (1 - alpha);
     double dLdtau = dLdO * T;  // dO/dtau_k = T_N
@@ -180,7 +185,7 @@ double ray_loss(const Grid& grid, const Occupancy& occ, const ParameterMap& para
       dLdtau += dLdC[c] * (Tnext * s.rgb[c] - (C[c] - P[c]));
       g[c + 1] = dLdC[c] * w * s.rgb[c] * (1 - s.rgb[c]);
     }
-    g[0] = dLdtau * dt * grid.density_scale * sigmoid(s.raw_density);
+    g[0] = dLdtau * dt * grid.density_scale * s.dsigma;
     Tk = Tnext;
     const double fx = s.f[0], fy = s.f[1], fz = s.f[2];
     const double tw[8] = {(1 - fx) * (1 - fy) * (1 - fz), (1 - fx) * (1 - fy) * fz, (1 - fx) * fy * (1 - fz),

@@ -63,6 +63,8 @@ struct Sample {
   double raw_density;  // interpolated raw density
   double rgb[3];       // activated colour
   double tau;          // sigma dt
+  double alpha;        // 1 - exp(-tau)
+  double dsigma;       // d softplus / d raw density = sigmoid(raw density)
   double t;            // ray distance
   double dist_grad;    // dL_dist / dw of this sample (ray_loss only)
 };
