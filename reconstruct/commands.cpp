@@ -78,7 +78,9 @@ void add_fit(CLI::App& group) {
   c->add_option("--time-budget", f.time_budget_s, "Stop starting solves after this many seconds (0: none)")->capture_default_str();
   c->add_option("--rgb-weight", f.loss.rgb, "Photometric loss weight")->capture_default_str();
   c->add_option("--mask-weight", f.loss.mask, "Mask opacity loss weight (with masks)")->capture_default_str();
-  c->add_option("--distortion", f.loss.distortion, "Distortion loss weight (Mip-NeRF 360; thin opaque surfaces; lbfgs only)")->capture_default_str();
+  auto* distortion = c->add_option("--distortion", f.loss.distortion,
+                                   "Distortion loss weight (Mip-NeRF 360; thin opaque surfaces; lbfgs only: "
+                                   "0 with --solver lm unless given)")->capture_default_str();
   c->add_option("--tv-density", f.tv_density, "Density total-variation weight")->capture_default_str();
   c->add_option("--tv-color", f.tv_color, "Colour total-variation weight")->capture_default_str();
   c->add_option("--init-alpha", f.init_alpha, "Initial opacity per step inside the visual hull")->capture_default_str();
@@ -92,9 +94,10 @@ void add_fit(CLI::App& group) {
   c->add_flag("--no-workspace", a->no_workspace, "Ignore the capture's workspace box (choose bounds from cameras/masks)");
   c->add_option("--memory-limit", a->memory_limit_gb, "Refuse a fit whose estimated peak exceeds this (GB; 0: available memory)");
   c->add_flag("-q,--quiet", f.quiet, "No progress output");
-  c->callback([a] {
+  c->callback([a, distortion] {
     FitOptions o = a->fit;
     o.solver = parse_solver(a->solver);
+    if (o.solver == Solver::kLmCgnr && distortion->count() == 0) o.loss.distortion = 0;  // LM has no such term
     o.rays = parse_ints(a->rays, "--rays");
     o.solves = parse_ints(a->solves, "--solves");
     o.iterations = parse_ints(a->iterations, "--iterations");

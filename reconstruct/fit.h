@@ -43,20 +43,24 @@ struct FitOptions {
   Solver solver = Solver::kLbfgs;
   // Per level: `solves` solves, each on `rays` fresh rays for `iterations` iterations. The lists
   // hold one value per level (coarsest first); a shorter list repeats its last value.
-  // Defaults measured on the teacup (64 views, 200x200): more rays and fewer iterations at the fine
-  // levels overfit a subset less (34.5 dB held-out in 37 CPU-s vs 34.4 dB in 108 CPU-s with
-  // 32k rays x 3 solves x 25 iterations at 128^3).
-  std::vector<int> rays = {16384, 32768, 65536};
-  std::vector<int> solves = {3, 2, 1};
-  std::vector<int> iterations = {30, 25, 15};
+  // Defaults measured on the dataset objects (64 views, 200x200, reconstruct/README.md): at 128^3 a
+  // 65k-ray subset was overfitted (rubiks_cube: 36 dB on its rays, 26.9 dB held-out); two fresh
+  // subsets of 131k rays x 8 iterations generalise better (29.9 dB with the TV weights below) at a
+  // similar cost, the distortion loss's early termination paying for the extra rays.
+  std::vector<int> rays = {16384, 32768, 131072};
+  std::vector<int> solves = {3, 2, 2};
+  std::vector<int> iterations = {30, 25, 8};
   double time_budget_s = 0;       // > 0: stop starting new solves once this much time has passed
   // Loss weights (F above). w_rgb 1 on sRGB in [0, 1]; the mask weight makes empty space empty and
   // gives the silhouette; TV weights as Plenoxels' order of magnitude for density / colour.
   // The distortion weight (volume_render.h) makes each ray's weights compact, i.e. the density a
-  // thin opaque shell; L-BFGS only.
-  RayLossWeights loss = {1.0, 0.1, 0.0};
-  double tv_density = 1e-5;
-  double tv_color = 1e-4;
+  // thin opaque shell; L-BFGS only. Measured (README): 0.1 halves the box's depth error (4.8 ->
+  // 2.3 mm) and cuts its CPU time 3x (early termination); 1.0 gets 0.75 mm but loses 5.6 dB there.
+  // TV weights: 10x / 30x the earlier 1e-5 / 1e-4 lifted rubiks_cube's held-out PSNR ~1.5 dB and the
+  // teacup's ~1 dB (the colour of a voxel seen by few rays follows its neighbours).
+  RayLossWeights loss = {1.0, 0.1, 0.1};
+  double tv_density = 1e-4;
+  double tv_color = 3e-3;
   // Initial field: opacity per step inside the visual hull (DVGO-style small initial opacity, so
   // the first iterations see through the volume), raw density of empty space.
   double init_alpha = 0.01;

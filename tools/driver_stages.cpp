@@ -134,6 +134,7 @@ Json reconstruct_defaults_json() {
           {"background", {1.0, 1.0, 1.0}},
           {"rgb_weight", f.loss.rgb},
           {"mask_weight", f.loss.mask},
+          {"distortion", f.loss.distortion},
           {"tv_density", f.tv_density},
           {"tv_color", f.tv_color},
           {"memory_limit_gb", 0.0},
@@ -144,8 +145,8 @@ Json reconstruct_defaults_json() {
 ReconstructSettings reconstruct_settings(const StageContext& c) {
   const JsonReader s = c.section("reconstruct");
   refuse_unknown(s, {"resolution", "levels", "solver", "rays", "solves", "iterations", "time_budget_s", "holdout_every",
-                     "masks", "background", "rgb_weight", "mask_weight", "tv_density", "tv_color", "memory_limit_gb",
-                     "orbit_views", "orbit_size"});
+                     "masks", "background", "rgb_weight", "mask_weight", "distortion", "tv_density", "tv_color",
+                     "memory_limit_gb", "orbit_views", "orbit_size"});
   ReconstructSettings r;
   reconstruct::FitOptions& f = r.fit;
   f.resolution = int(s.at("resolution").integer());
@@ -157,6 +158,7 @@ ReconstructSettings reconstruct_settings(const StageContext& c) {
   f.time_budget_s = s.at("time_budget_s").number();
   f.loss.rgb = s.at("rgb_weight").number();
   f.loss.mask = s.at("mask_weight").number();
+  f.loss.distortion = s.at("distortion").number();
   f.tv_density = s.at("tv_density").number();
   f.tv_color = s.at("tv_color").number();
   f.memory_limit_bytes = s.at("memory_limit_gb").number() * double(int64_t(1) << 30);

@@ -115,6 +115,12 @@ TEST(BadInput, BadDistortionWeight) {
   EXPECT_EQ(pong::testing::line_count(r.output), 1) << r.output;
   EXPECT_NE(r.output.find("distortion: weight must be finite and non-negative"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out));
+  // Asked for explicitly with LM: refused (without --distortion, LM runs with 0, tests/reconstruct binary_test).
+  const auto lm = pong::testing::run_pong("reconstruct fit " + cap.string() + " --out " + out.string() +
+                                          " --resolution 16 --levels 1 --solver lm --distortion 0.1 -q");
+  EXPECT_EQ(lm.exit_code, 2) << lm.output;
+  EXPECT_NE(lm.output.find("distortion: not available with the lm solver"), std::string::npos) << lm.output;
+  EXPECT_FALSE(fs::exists(out));
 }
 
 TEST(BadInput, ResolutionThatDoesNotFitInMemory) {

@@ -46,6 +46,14 @@ TEST(Binary, FitEvalRender) {
   EXPECT_EQ(pong::testing::line_count(r.output), 1) << r.output;
   EXPECT_NE(r.output.find("truncated"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(root / "v2"));
+  // The LM solver has no distortion term: without --distortion it runs with weight 0 (recorded).
+  r = pong::testing::run_pong("reconstruct fit " + cap.string() + " --out " + (root / "lm").string() +
+                              " --resolution 16 --levels 1 --solver lm --rays 512 --solves 1 --iterations 2 -q");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const JsonReader lm = JsonReader::from_file(root / "lm" / "metrics.json");
+  EXPECT_EQ(lm.at("fit").at("solver").string(), "lm");
+  EXPECT_EQ(lm.at("fit").at("loss").at("distortion").number(), 0.0);
+  EXPECT_GT(JsonReader::from_file(out / "grid.json").at("fit").at("loss").at("distortion").number(), 0.0);
 }
 
 }  // namespace

@@ -87,6 +87,7 @@ TEST(Fit, DistortionLossThinsTheSurface) {
   const capture::Capture cap = capture::read_capture(testing::tiny_capture("sphere", 24, 64));
   const Dataset data = load_dataset(cap, {});
   FitOptions o = testing::fast_options(32);
+  o.loss.distortion = 0;
   const FitResult plain = fit(data, o);
   o.loss.distortion = 0.3;
   const FitResult thin = fit(data, o);

@@ -98,6 +98,7 @@ int solvers(int argc, char** argv) {
   const capture::Capture cap = capture::read_capture(cap_path);
   const Dataset data = load_dataset(cap, {});
   FitOptions o;
+  o.loss.distortion = 0;  // the LM residuals have no distortion term: both solvers minimise the same F
   o.threads = std::stoi(arg_value(argc, argv, "--threads", "2"));
   o.march.background = fit_background(data);
   Json out = {{"benchmark", "reconstruct solvers"},
