@@ -222,6 +222,7 @@ FitOptions tiny_options() {
   o.march.background = Eigen::Vector3d(1, 1, 1);
   o.tv_density = 1e-2;  // large enough that the TV part of the gradient is exercised
   o.tv_color = 3e-2;
+  o.loss.distortion = 0;  // the LM residuals have no distortion term: both objectives are the same without it
   o.threads = 2;
   return o;
 }
@@ -233,7 +234,9 @@ TEST(Objective, TrainerGradientWithTvMatchesFiniteDifferences) {
   occ.cells[0] = 0;  // some fixed points, so TV edges to fixed neighbours are exercised
   occ.cells[5] = 0;
   occ.finish(g);
-  Trainer t(d, tiny_options(), g, occ);
+  FitOptions o = tiny_options();
+  o.loss.distortion = 0.2;  // exercised through the trainer too (L-BFGS only)
+  Trainer t(d, o, g, occ);
   ASSERT_GT(t.num_candidates(), 50);
   t.sample_rays(40, 1);
   std::vector<double> grad;
