@@ -35,11 +35,20 @@ Eigen::Vector3d rotation_error(const Eigen::Matrix3d& target, const Eigen::Matri
 
 }  // namespace
 
+const char* low_approach_name(LowApproach a) { return a == LowApproach::Sides ? "sides" : "top_down"; }
+
+LowApproach parse_low_approach(const std::string& name) {
+  if (name == "top_down") return LowApproach::TopDown;
+  if (name == "sides") return LowApproach::Sides;
+  throw InputError("initial_guess.low_approach: '" + name + "' is not top_down or sides");
+}
+
 void InitialGuessOptions::check() const {
   if (!(standoff_m >= 0 && standoff_m < 0.5)) throw InputError("initial_guess.standoff_m: must be in [0, 0.5) m");
   if (!(std::abs(finger_offset_m) < 0.3)) throw InputError("initial_guess.finger_offset_m: must be in (-0.3, 0.3) m");
   if (!(top_down_height_m >= 0)) throw InputError("initial_guess.top_down_height_m: must be >= 0");
   if (!(top_down_cone_deg >= 0 && top_down_cone_deg <= 90)) throw InputError("initial_guess.top_down_cone_deg: must be in [0, 90]");
+  if (!(side_tilt_deg >= 0 && side_tilt_deg < 90)) throw InputError("initial_guess.side_tilt_deg: must be in [0, 90)");
   if (!(kappa >= 0)) throw InputError("initial_guess.kappa: must be >= 0");
   if (!(ik_accept_m > 0)) throw InputError("initial_guess.ik_accept_m: must be > 0");
   if (max_tries < 1) throw InputError("initial_guess.max_tries: must be >= 1");
@@ -129,7 +138,9 @@ InitialGuess sample_initial_guess(const RobotModel& robot, Kinematics& kin, cons
   for (out.tries = 1; out.tries <= o.max_tries; ++out.tries) {
     // Approach direction (palm normal, toward the object).
     Eigen::Vector3d a;
-    if (height < o.top_down_height_m) {
+    const bool low = height < o.top_down_height_m;
+    const bool top_down_only = low && o.low_approach == LowApproach::TopDown;
+    if (top_down_only) {
       a = -Eigen::Vector3d::UnitZ();
     } else {
       // Faces: +-x, +-y (sides) and the top; weight = area of the face the palm looks at.
@@ -138,9 +149,14 @@ InitialGuess sample_initial_guess(const RobotModel& robot, Kinematics& kin, cons
       if (pick < 2 * wx) a = (pick < wx ? 1.0 : -1.0) * axes_w.col(0);
       else if (pick < 2 * wx + 2 * wy) a = (pick - 2 * wx < wy ? 1.0 : -1.0) * axes_w.col(1);
       else a = -Eigen::Vector3d::UnitZ();
+      // A low object's side approach comes from above the table: tilted down by side_tilt_deg.
+      if (low && a.z() > -0.5) {
+        const double t = o.side_tilt_deg * kPi / 180;
+        a = (std::cos(t) * a - std::sin(t) * Eigen::Vector3d::UnitZ()).normalized();
+      }
     }
     Eigen::Vector3d a_noisy = von_mises_fisher(a, o.kappa, rng);
-    if (height < o.top_down_height_m &&
+    if (top_down_only &&
         std::acos(std::clamp(-a_noisy.z(), -1.0, 1.0)) > o.top_down_cone_deg * kPi / 180)
       a_noisy = a;
     a = a_noisy;

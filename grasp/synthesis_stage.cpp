@@ -27,7 +27,7 @@ namespace {
 const std::set<std::string> kKeys = {
     "objective", "mode", "grasps", "resamples", "seed", "time_limit_s", "max_evaluations", "warm_start", "mu", "n_s", "K", "nodes", "lbar_min",
     "fingertip_penetration_m", "sigma", "object_position_m", "object_yaw_rad", "table", "urdf", "robot_config",
-    "hand_urdf", "pieces", "decomposition", "preview", "quiet", "surface_model"};
+    "hand_urdf", "pieces", "decomposition", "preview", "quiet", "surface_model", "initial_guess"};
 
 const char* kFingerNames[] = {"index", "middle", "ring", "thumb"};
 
@@ -260,6 +260,28 @@ StageSettings parse_settings(const JsonReader& cfg) {
     so.warm_start_until_feasible = w == "until_feasible";
   }
   so.quiet = cfg.has("quiet") && cfg.at("quiet").boolean();
+  if (auto g = cfg.find("initial_guess")) {
+    static const std::set<std::string> keys = {"low_approach", "side_tilt_deg", "top_down_height_m", "standoff_m"};
+    if (!g->raw().is_object()) g->fail("must be a JSON object");
+    for (const auto& k : g->keys())
+      if (!keys.count(k)) g->at(k).fail("unknown field");
+    InitialGuessOptions& io = so.guess;
+    if (g->has("low_approach")) {
+      try {
+        io.low_approach = parse_low_approach(g->at("low_approach").string());
+      } catch (const InputError&) {
+        g->at("low_approach").fail("expected top_down or sides");
+      }
+    }
+    io.side_tilt_deg = g->number_or("side_tilt_deg", io.side_tilt_deg);
+    io.top_down_height_m = g->number_or("top_down_height_m", io.top_down_height_m);
+    io.standoff_m = g->number_or("standoff_m", io.standoff_m);
+    try {
+      io.check();
+    } catch (const InputError& e) {
+      g->fail(e.what());
+    }
+  }
   try {
     so.check();
   } catch (const InputError& e) {
@@ -370,7 +392,11 @@ Json run_grasp_stage(const std::string& input, const fs::path& out_dir, const Js
                         {"max_evaluations", so.solver.max_evaluations},
                         {"warm_start", !so.min_weight_warm_start      ? "none"
                                        : so.warm_start_until_feasible ? "until_feasible"
-                                                                      : "converge"}}},
+                                                                      : "converge"},
+                        {"initial_guess", {{"low_approach", low_approach_name(so.guess.low_approach)},
+                                           {"side_tilt_deg", so.guess.side_tilt_deg},
+                                           {"top_down_height_m", so.guess.top_down_height_m},
+                                           {"standoff_m", so.guess.standoff_m}}}}},
            {"summary", summary},
            {"grasps", grasps}};
   write_json_atomic(stage.path() / "grasps.json", doc);

@@ -30,6 +30,8 @@
 //    "pieces": 16, "decomposition": "ours" | "hacd",         when hulls/ must be computed
 //    "surface_model": "mesh_sdf" | "density",                a surface folder: grasp on the signed
 //        distance of its mesh.ply (default; distance-like at the fingertip centres) or on the density
+//    "initial_guess": {"low_approach": "top_down" | "sides", "side_tilt_deg": 30,   grasp/initial_guess.h
+//                      "top_down_height_m": 0.10, "standoff_m": 0.05},
 //    "preview": true, "quiet": false}
 #pragma once
 

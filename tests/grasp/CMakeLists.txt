@@ -26,3 +26,6 @@ pong_add_test(grasp_synthesis_test SOURCES synthesis_test.cpp ${PROJECT_SOURCE_D
 if(TARGET pong)
   add_dependencies(grasp_synthesis_test pong)  # the command test runs the binary
 endif()
+# Initial guesses: the low-object approach setting (top_down / sides), determinism, bad options.
+pong_add_test(grasp_initial_guess_test SOURCES initial_guess_test.cpp ${PROJECT_SOURCE_DIR}/tests/capture/test_meshes.cpp
+  LIBS pong_synthesis)
