@@ -18,6 +18,7 @@ struct SimArgs {
   int rank = 0;
   bool ground_truth = false, perturb = false, frames = false;
   std::optional<double> mass_kg, density, amplitude, lift, kp, squeeze_depth;
+  std::string squeeze_mode;
   uint64_t seed = 0;
   int width = 640, height = 480;
 };
@@ -43,6 +44,8 @@ void add_simulate(CLI::App& group) {
   c->add_option("--lift", a->lift, "lift height in m (default 0.2)");
   c->add_option("--kp", a->kp, "hand joint P gain in N m/rad (eq. 15 K_p, default 3)");
   c->add_option("--squeeze-depth", a->squeeze_depth, "eq. 14 squeeze depth in m (default 0.01)");
+  c->add_option("--squeeze-mode", a->squeeze_mode,
+                "uniform (eq. 14, default) or balanced (per-finger depths whose net push has no downward part)");
   c->add_option("--robot", a->robot,
                 "what is simulated: arm_hand (FR3 + Allegro, joint impedance), hand (the hand on a welded free palm) or "
                 "auto (arm_hand for arm_hand grasps; default)");
@@ -71,6 +74,7 @@ void add_simulate(CLI::App& group) {
     if (a->lift) rq.options.lift_height_m = *a->lift;
     if (a->kp) rq.options.model.kp_hand = *a->kp;
     if (a->squeeze_depth) rq.options.squeeze_depth_m = *a->squeeze_depth;
+    if (!a->squeeze_mode.empty()) rq.options.squeeze_mode = parse_squeeze_mode(a->squeeze_mode);
     if (!a->robot.empty()) rq.options.robot = parse_sim_robot(a->robot);
     rq.options.seed = a->seed;
     rq.options.check();
@@ -138,6 +142,7 @@ struct RunArgs {
   int count = 1;
   bool all = false, ground_truth = false, no_perturbed = false, no_frames = false, no_trajectory = false;
   std::optional<double> mass_kg, kp, squeeze_depth;
+  std::string squeeze_mode, order;
 };
 
 // The driver's execute stage (run_execute_stage) on a folder laid out like a run directory
@@ -164,6 +169,9 @@ void add_run(CLI::App& group) {
   c->add_flag("--no-trajectory", a->no_trajectory, "no pick trajectory");
   c->add_option("--kp", a->kp, "hand joint P gain in N m/rad (pickup.model.kp_hand)");
   c->add_option("--squeeze-depth", a->squeeze_depth, "eq. 14 squeeze depth in m (pickup.squeeze_depth_m)");
+  c->add_option("--squeeze-mode", a->squeeze_mode, "uniform (eq. 14) or balanced (pickup.squeeze_mode)");
+  c->add_option("--order", a->order,
+                "which feasible grasps first: rank (L_fc), static_capacity or squeeze_capacity (predicted hold, default)");
   c->add_option("--robot", a->robot, "auto | arm_hand | hand (pickup.robot)");
   c->add_option("--config", a->config_file, "JSON file of execute config keys (execute/execute_stage.h); flags override it");
   c->callback([a] {
@@ -183,6 +191,8 @@ void add_run(CLI::App& group) {
     if (a->no_trajectory) cfg["trajectory"] = false;
     if (a->kp) cfg["pickup"]["model"]["kp_hand"] = *a->kp;
     if (a->squeeze_depth) cfg["pickup"]["squeeze_depth_m"] = *a->squeeze_depth;
+    if (!a->squeeze_mode.empty()) cfg["pickup"]["squeeze_mode"] = a->squeeze_mode;
+    if (!a->order.empty()) cfg["order"] = a->order;
     if (!a->robot.empty()) cfg["pickup"]["robot"] = a->robot;
     const Json f = run_execute_stage(a->run_dir, cfg);
     if (f.value("skipped", false)) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 
 #include "datasets/core/error.h"
 #include "datasets/core/files.h"
@@ -38,28 +39,32 @@ fs::path pieces_folder(const SimulateRequest& rq, const GraspsFile& file) {
   return *file.hulls;
 }
 
+// The simulated object's mass: the request's mass_kg, else its object's, else density x the pieces' volume.
+double object_mass(const SimulateRequest& rq, const std::vector<TriangleMesh>& pieces, std::string& source) {
+  if (rq.mass_kg) {
+    if (!(*rq.mass_kg > 0) || !std::isfinite(*rq.mass_kg)) throw InputError("mass_kg: must be finite and > 0");
+    source = rq.mass_source.empty() ? "given" : rq.mass_source;
+    return *rq.mass_kg;
+  }
+  if (!rq.object.empty()) {
+    source = "object " + rq.object;
+    return datasets::resolve_object(rq.object).mass_kg;
+  }
+  if (!(rq.density_kg_m3 > 0) || !std::isfinite(rq.density_kg_m3)) throw InputError("density_kg_m3: must be finite and > 0");
+  source = "density " + std::to_string(rq.density_kg_m3) + " kg/m^3 x summed piece volume";
+  return rq.density_kg_m3 * pieces_volume(pieces);
+}
+
 // One simulation of an already loaded grasp file and pieces (the stage loads them once for all its runs).
 Json simulate_loaded(const SimulateRequest& rq, const GraspsFile& file, std::vector<TriangleMesh> pieces,
                      const fs::path& pieces_dir, const fs::path& out_dir, PickupResult* result_out) {
   const GraspRecord& g = grasp_by_rank(file, rq.rank);
-  double mass = 0;
   std::string mass_source;
-  if (rq.mass_kg) {
-    if (!(*rq.mass_kg > 0) || !std::isfinite(*rq.mass_kg)) throw InputError("mass_kg: must be finite and > 0");
-    mass = *rq.mass_kg;
-    mass_source = rq.mass_source.empty() ? "given" : rq.mass_source;
-  } else if (!rq.object.empty()) {
-    mass = datasets::resolve_object(rq.object).mass_kg;
-    mass_source = "object " + rq.object;
-  } else {
-    if (!(rq.density_kg_m3 > 0) || !std::isfinite(rq.density_kg_m3)) throw InputError("density_kg_m3: must be finite and > 0");
-    mass = rq.density_kg_m3 * pieces_volume(pieces);
-    mass_source = "density " + std::to_string(rq.density_kg_m3) + " kg/m^3 x summed piece volume";
-  }
+  const double mass = object_mass(rq, pieces, mass_source);
   PickupOptions options = rq.options;
   if (options.seed == 0) options.seed = g.seed;  // 0 = the grasp's own seed
   std::unique_ptr<grasp::RobotModel> hand;
-  const PreparedGrasp p = prepare_grasp(file, g, std::move(pieces), mass, options.squeeze_depth_m, hand, options.robot);
+  const PreparedGrasp p = prepare_grasp(file, g, std::move(pieces), mass, options.squeeze_spec(), hand, options.robot);
 
   fs::create_directories(out_dir);
   const std::string xml = pickup_mjcf(p.scene, options);
@@ -88,6 +93,11 @@ Json simulate_loaded(const SimulateRequest& rq, const GraspsFile& file, std::vec
             {"settings", options.to_json()},
             {"squeeze",
              {{"depth_m", p.squeeze.depth_m},
+              {"mode", squeeze_mode_name(p.squeeze.mode)},
+              {"depths_m", p.squeeze.depths_m},
+              {"stiffness_per_kp", p.squeeze.stiffness_rel},
+              {"net_force_per_kp", {p.squeeze.net_force_rel.x(), p.squeeze.net_force_rel.y(), p.squeeze.net_force_rel.z()}},
+              {"no_downward_push", p.squeeze.balanced},
               {"tip_centres_world_m", vecs_json(p.squeeze.tip_centres_world)},
               {"tip_targets_world_m", vecs_json(p.squeeze.tip_targets_world)},
               {"q_star_hand", to_json_vector(p.scene.q_hand_star)},
@@ -127,7 +137,7 @@ Json plan_trajectory_file(const TrajectoryRequest& rq, const fs::path& out_dir) 
   }
   const std::vector<TriangleMesh> pieces = load_convex_pieces(pieces_dir);
   const grasp::RobotModel model = load_grasp_robot(file);
-  const SqueezeTargets sq = squeeze_targets(model, g.q, g.contacts, file.T_world_object, rq.squeeze_depth_m);
+  const SqueezeTargets sq = squeeze_targets(model, g.q, g.contacts, file.T_world_object, rq.squeeze);
   const PickTrajectory t = plan_pick(model, g.q, sq.ik.q, pieces, file.T_world_object, rq.options);
   const TrajectoryCheck c = check_trajectory(model, t, pieces, file.T_world_object, rq.options);
   fs::create_directories(out_dir);
@@ -143,13 +153,16 @@ struct ExecuteSettings {
   SimulateRequest rq;
   bool frames = true, perturbed = true, trajectory = true;
   int count = 1;
+  ExecuteOrder order = ExecuteOrder::SqueezeCapacity;  // measured: README "Execute", predicted hold
+  double capacity_threshold = 3.0;
 };
 
 ExecuteSettings parse_execute_settings(const fs::path& run_dir, const Json& config, const std::string& source) {
   const JsonReader cfg(config, source, "execute");
   if (!config.is_object()) cfg.fail("expected an object");
   static const std::vector<std::string> known = {"grasps", "pieces", "pieces_source", "object", "mass_kg", "density_kg_m3",
-                                                 "frames", "trajectory", "pickup", "count", "perturbed"};
+                                                 "frames", "trajectory", "pickup", "count", "perturbed", "order",
+                                                 "capacity_threshold"};
   for (const auto& k : cfg.keys())
     if (std::find(known.begin(), known.end(), k) == known.end()) cfg.at(k).fail("unknown field");
   ExecuteSettings st;
@@ -166,10 +179,63 @@ ExecuteSettings parse_execute_settings(const fs::path& run_dir, const Json& conf
   st.trajectory = !cfg.has("trajectory") || cfg.at("trajectory").boolean();
   st.count = cfg.has("count") ? static_cast<int>(cfg.at("count").integer()) : 1;
   if (st.count < 1) cfg.at("count").fail("must be >= 1");
+  if (cfg.has("order")) {
+    try {
+      st.order = parse_execute_order(cfg.at("order").string());
+    } catch (const InputError& e) {
+      cfg.at("order").fail(e.what());
+    }
+  }
+  st.capacity_threshold = cfg.number_or("capacity_threshold", st.capacity_threshold);
+  if (!(st.capacity_threshold > 0) || !std::isfinite(st.capacity_threshold))
+    cfg.at("capacity_threshold").fail("must be finite and > 0");
+  rq.options.check();
   return st;
 }
 
 }  // namespace
+
+const char* execute_order_name(ExecuteOrder o) {
+  switch (o) {
+    case ExecuteOrder::Rank: return "rank";
+    case ExecuteOrder::StaticCapacity: return "static_capacity";
+    case ExecuteOrder::SqueezeCapacity: return "squeeze_capacity";
+  }
+  return "rank";
+}
+
+ExecuteOrder parse_execute_order(const std::string& name) {
+  if (name == "rank") return ExecuteOrder::Rank;
+  if (name == "static_capacity") return ExecuteOrder::StaticCapacity;
+  if (name == "squeeze_capacity") return ExecuteOrder::SqueezeCapacity;
+  throw InputError("'" + name + "' is not rank, static_capacity or squeeze_capacity");
+}
+
+double predicted_capacity(const SimulateRequest& rq, const GraspsFile& file, const GraspRecord& g,
+                          const std::vector<TriangleMesh>& pieces, ExecuteOrder order) {
+  std::string mass_source;
+  const double mass = object_mass(rq, pieces, mass_source);
+  PickupOptions o = rq.options;
+  o.perturb = false;
+  if (o.seed == 0) o.seed = g.seed;
+  const double a_peak = o.lift_height_m * std::pow(std::acos(-1.0), 2) / (2 * o.lift_duration_s * o.lift_duration_s);
+  std::unique_ptr<grasp::RobotModel> hand;
+  const PreparedGrasp p = prepare_grasp(file, g, order == ExecuteOrder::SqueezeCapacity ? pieces : std::vector<TriangleMesh>{},
+                                        mass, o.squeeze_spec(), hand, o.robot);
+  if (order == ExecuteOrder::StaticCapacity)
+    return static_vertical_capacity(p.squeeze, o.model.kp_hand, o.model.friction, mass, a_peak);
+  // The squeeze phase alone (0.5 s of the same simulation; what the pick's lift starts from), then the
+  // fingertips' normal forces at its end.
+  PickupOptions squeeze_only = o;
+  squeeze_only.lift_height_m = 0;
+  squeeze_only.lift_duration_s = 1e-3;
+  squeeze_only.hold_duration_s = 0;
+  const PickupResult r = simulate_pickup(p.scene, squeeze_only);
+  size_t il = 0;
+  while (il + 1 < r.t_s.size() && r.t_s[il + 1] <= o.squeeze_duration_s + 1e-9) ++il;
+  if (r.tip_normal_force_N.size() <= il) return 0.0;  // the simulation stopped early (nan_state, penetration)
+  return vertical_capacity(p.squeeze.normals_world, r.tip_normal_force_N[il], o.model.friction, mass, a_peak);
+}
 
 void check_execute_config(const Json& config, const std::string& source) {
   parse_execute_settings(fs::path("."), config, source);
@@ -195,10 +261,10 @@ Json run_execute_stage(const fs::path& run_dir, const Json& config) {
   const bool perturbed = st.perturbed;
 
   const GraspsFile file = read_grasps_file(rq.grasps);
-  std::vector<int> ranks;
+  std::vector<int> feasible;
   for (const GraspRecord& g : file.grasps)
-    if (g.feasible && static_cast<int>(ranks.size()) < count) ranks.push_back(g.rank);
-  if (ranks.empty()) {
+    if (g.feasible) feasible.push_back(g.rank);
+  if (feasible.empty()) {
     // Not an error of this stage: the grasp stage found nothing feasible (its grasps.json says why).
     // The run goes on and records the stage as skipped, so reports and evaluations keep the object.
     StagingDir stage(run_dir / "execute");
@@ -212,6 +278,18 @@ Json run_execute_stage(const fs::path& run_dir, const Json& config) {
   StagingDir stage(run_dir / "execute");
   const fs::path pieces_dir = pieces_folder(rq, file);
   const std::vector<TriangleMesh> pieces = load_convex_pieces(pieces_dir);
+  // Which grasps are simulated: the first `count` feasible ones in the grasp file's rank order (L_fc), or
+  // ordered by predicted hold first: those whose vertical capacity reaches capacity_threshold in rank order,
+  // then the others by decreasing capacity (ties: rank).
+  std::map<int, double> capacity;
+  std::vector<int> order = feasible;
+  if (st.order != ExecuteOrder::Rank) {
+    for (int rank : feasible) capacity[rank] = predicted_capacity(rq, file, grasp_by_rank(file, rank), pieces, st.order);
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+      return std::min(capacity[a], st.capacity_threshold) > std::min(capacity[b], st.capacity_threshold);
+    });
+  }
+  const std::vector<int> ranks(order.begin(), order.begin() + std::min<size_t>(order.size(), static_cast<size_t>(count)));
   Json runs = Json::array();
   int ok[2] = {0, 0}, n[2] = {0, 0};
   double sim_s = 0, wall_s = 0;
@@ -227,6 +305,7 @@ Json run_execute_stage(const fs::path& run_dir, const Json& config) {
       runs.push_back({{"rank", rank}, {"perturbed", pert == 1}, {"folder", name}, {"robot", res.robot}, {"success", res.success},
                       {"reason", j["result"]["reason"]}, {"failure_time_s", j["result"]["failure_time_s"]},
                       {"L_fc", j["L_fc"]}});
+      if (capacity.count(rank)) runs.back()["predicted_capacity"] = capacity[rank];
       ++n[pert];
       ok[pert] += res.success ? 1 : 0;
       sim_s += res.simulated_s;
@@ -239,19 +318,28 @@ Json run_execute_stage(const fs::path& run_dir, const Json& config) {
                   {"success_rate_unperturbed", n[0] ? Json(static_cast<double>(ok[0]) / n[0]) : Json(nullptr)},
                   {"success_rate_perturbed", n[1] ? Json(static_cast<double>(ok[1]) / n[1]) : Json(nullptr)},
                   {"pieces_source", rq.pieces_source},
+                  {"order", execute_order_name(st.order)},
                   {"realtime_factor", wall_s > 0 ? sim_s / wall_s : 0.0}};
+  if (st.order != ExecuteOrder::Rank) {
+    Json pred = Json::array();
+    for (int rank : order) pred.push_back({{"rank", rank}, {"capacity", capacity[rank]}});
+    figures["capacity_threshold"] = st.capacity_threshold;
+    figures["predicted_capacity"] = pred;  // execution order
+    figures["executed_rank"] = ranks.front();
+  }
   if (st.trajectory) {
     if (file.mode == grasp::RobotMode::ArmHand) {
-      // The best grasp's pick trajectory; when its pre-grasp or lift pose is out of the arm's reach
-      // or no collision-free path is found, the next feasible grasp's. Not finding one is a result
-      // of this run (recorded in sim.json and the figures), not a failure of the simulations above.
+      // The first executed grasp's pick trajectory; when its pre-grasp or lift pose is out of the arm's
+      // reach or no collision-free path is found, the next feasible grasp's (execution order). Not finding
+      // one is a result of this run (recorded in sim.json and the figures), not a failure of the simulations above.
       Json attempts = Json::array();
-      for (const GraspRecord& g : file.grasps) {
-        if (!g.feasible) continue;
+      for (int rank : order) {
+        const GraspRecord& g = grasp_by_rank(file, rank);
         TrajectoryRequest tr;
         tr.grasps = rq.grasps;
         tr.rank = g.rank;
         tr.pieces = rq.pieces;
+        tr.squeeze = rq.options.squeeze_spec();
         try {
           const Json tj = plan_trajectory_file(tr, stage.path());
           figures["trajectory_rank"] = g.rank;

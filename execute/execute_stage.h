@@ -5,7 +5,8 @@
 //   sim.json     {"format":"pong.sim","version":1, "grasps": <file>, "rank", "pieces": <dir>,
 //                 "pieces_source": "ground_truth"|"reconstructed"|"given", "object_mass_kg", "mass_source",
 //                 "seed", "settings": PickupOptions::to_json(),
-//                 "squeeze": {"depth_m", "tip_centres_world_m", "tip_targets_world_m", "q_star_hand", "q_new_hand",
+//                 "squeeze": {"depth_m", "mode", "depths_m", "stiffness_per_kp", "net_force_per_kp" (the spring
+//                             model's net push sum k_i d_i n_i / K_p, squeeze.h), "no_downward_push", "tip_centres_world_m", "tip_targets_world_m", "q_star_hand", "q_new_hand",
 //                             "ik_residual_m", "ik_converged"},
 //                 "result": PickupResult::to_json() (success, reason, failure_time_s, object trajectory, ...),
 //                 "timing": {"wall_s", "realtime_factor"}}   (timing is the only non-deterministic field)
@@ -49,18 +50,32 @@ struct TrajectoryRequest {
   fs::path grasps;
   int rank = 0;
   fs::path pieces;                 // empty = the grasp file's object.hulls
-  double squeeze_depth_m = 0.01;
+  SqueezeSpec squeeze;             // q_new: eq. 14 (uniform 1 cm) or balanced depths (squeeze.h)
   double hand_rate_hz = 100;
   TrajectoryOptions options;
 };
 Json plan_trajectory_file(const TrajectoryRequest& request, const fs::path& out_dir);
 
+// Which feasible grasps the stage simulates first: the grasp file's rank (L_fc) order, or a predicted hold,
+// the vertical capacity of squeeze.h at the lift start (>= capacity_threshold first, in rank order, then the
+// rest by capacity): `static_capacity` from the spring model (N_i = K_p k_i d_i, no simulation),
+// `squeeze_capacity` from the fingertip forces at the end of a simulation of the squeeze phase alone.
+enum class ExecuteOrder { Rank, StaticCapacity, SqueezeCapacity };
+const char* execute_order_name(ExecuteOrder o);            // "rank", "static_capacity", "squeeze_capacity"
+ExecuteOrder parse_execute_order(const std::string& name);  // InputError naming the value
+
+// The predicted hold of one grasp for `order` (StaticCapacity or SqueezeCapacity; deterministic).
+double predicted_capacity(const SimulateRequest& request, const GraspsFile& file, const GraspRecord& grasp,
+                          const std::vector<TriangleMesh>& pieces, ExecuteOrder order);
+
 // The driver's stage: reads run_dir/grasp/grasps.json and run_dir/surface/hulls (or config "pieces": a
 // ground-truth decomposition, then pieces_source "ground_truth"), simulates the top `grasps` feasible grasps
 // (default 1) unperturbed and perturbed, writes run_dir/execute/ (sim.json with every run + success rates,
-// per-run folders, frames of rank 0 unperturbed, and trajectory.csv/.json when the grasp is ArmHand), and
+// per-run folders, frames of the first simulated grasp unperturbed, and trajectory.csv/.json when the grasp is ArmHand), and
 // returns the figures for run.json. Config keys (all optional): grasps, pieces, pieces_source, object,
-// mass_kg, density_kg_m3, frames (true), trajectory (true), pickup {PickupOptions keys}.
+// mass_kg, density_kg_m3, frames (true), trajectory (true), pickup {PickupOptions keys}, order ("rank" |
+// "static_capacity" | "squeeze_capacity", default squeeze_capacity), capacity_threshold (3). The summary records the order, and for
+// the capacity orders each grasp's predicted capacity and the executed (first) rank.
 Json run_execute_stage(const fs::path& run_dir, const Json& config);
 
 // Checks a configuration as run_execute_stage would (unknown fields, types, ranges) without reading

@@ -212,8 +212,21 @@ SimRobot parse_sim_robot(const std::string& name) {
   throw InputError("pickup option robot: '" + name + "' is not auto, hand or arm_hand");
 }
 
+SqueezeSpec PickupOptions::squeeze_spec() const {
+  SqueezeSpec s;
+  s.depth_m = squeeze_depth_m;
+  s.mode = squeeze_mode;
+  s.min_fraction = squeeze_min_fraction;
+  s.max_fraction = squeeze_max_fraction;
+  return s;
+}
+
 void PickupOptions::check() const {
   require_nonneg(squeeze_depth_m, "squeeze_depth_m");
+  if (!(squeeze_min_fraction >= 0 && squeeze_min_fraction <= 1))
+    throw InputError("pickup option squeeze_min_fraction: must be in [0, 1]");
+  if (!(squeeze_max_fraction >= 1) || !std::isfinite(squeeze_max_fraction))
+    throw InputError("pickup option squeeze_max_fraction: must be finite and >= 1");
   require_nonneg(squeeze_duration_s, "squeeze_duration_s");
   require_nonneg(lift_height_m, "lift_height_m");
   require_positive(lift_duration_s, "lift_duration_s");
@@ -232,6 +245,9 @@ void PickupOptions::check() const {
 Json PickupOptions::to_json() const {
   return {{"robot", sim_robot_name(robot)},
           {"squeeze_depth_m", squeeze_depth_m},
+          {"squeeze_mode", squeeze_mode_name(squeeze_mode)},
+          {"squeeze_min_fraction", squeeze_min_fraction},
+          {"squeeze_max_fraction", squeeze_max_fraction},
           {"squeeze_duration_s", squeeze_duration_s},
           {"lift_height_m", lift_height_m},
           {"lift_duration_s", lift_duration_s},
@@ -268,6 +284,16 @@ PickupOptions PickupOptions::from_json(const Json& j, PickupOptions o) {
     o.robot = parse_sim_robot(j["robot"].get<std::string>());
   }
   num("squeeze_depth_m", o.squeeze_depth_m);
+  if (j.contains("squeeze_mode")) {
+    if (!j["squeeze_mode"].is_string()) throw InputError("pickup option squeeze_mode: expected \"uniform\" or \"balanced\"");
+    try {
+      o.squeeze_mode = parse_squeeze_mode(j["squeeze_mode"].get<std::string>());
+    } catch (const InputError& e) {
+      throw InputError(std::string("pickup option squeeze_mode: ") + e.what());
+    }
+  }
+  num("squeeze_min_fraction", o.squeeze_min_fraction);
+  num("squeeze_max_fraction", o.squeeze_max_fraction);
   num("squeeze_duration_s", o.squeeze_duration_s);
   num("lift_height_m", o.lift_height_m);
   num("lift_duration_s", o.lift_duration_s);
@@ -749,6 +775,14 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
 PreparedGrasp prepare_grasp(const GraspsFile& file, const GraspRecord& g, std::vector<TriangleMesh> pieces,
                             double object_mass_kg, double squeeze_depth_m, std::unique_ptr<grasp::RobotModel>& hand_model,
                             SimRobot robot) {
+  SqueezeSpec spec;
+  spec.depth_m = squeeze_depth_m;
+  return prepare_grasp(file, g, std::move(pieces), object_mass_kg, spec, hand_model, robot);
+}
+
+PreparedGrasp prepare_grasp(const GraspsFile& file, const GraspRecord& g, std::vector<TriangleMesh> pieces,
+                            double object_mass_kg, const SqueezeSpec& squeeze_spec,
+                            std::unique_ptr<grasp::RobotModel>& hand_model, SimRobot robot) {
   const std::string where = file.path.string() + ": grasps[rank " + std::to_string(g.rank) + "]";
   grasp::RobotModel planned = load_grasp_robot(file);
   grasp::Kinematics kin(planned);
@@ -792,7 +826,7 @@ PreparedGrasp prepare_grasp(const GraspsFile& file, const GraspRecord& g, std::v
   q_free.head<6>() = grasp::free_palm_coordinates(hand, palm);
   q_free.tail(hand.num_joints()) = qh;
   PreparedGrasp p;
-  p.squeeze = squeeze_targets(hand, q_free, g.contacts, file.T_world_object, squeeze_depth_m);
+  p.squeeze = squeeze_targets(hand, q_free, g.contacts, file.T_world_object, squeeze_spec);
   const Eigen::VectorXd qh_new = p.squeeze.ik.q.tail(hand.num_joints());
   // The simulated model: the same robot, hand only or arm + hand; its hand joints mapped by name.
   hand_model = std::make_unique<grasp::RobotModel>(

@@ -60,6 +60,10 @@ SimRobot parse_sim_robot(const std::string& name);  // InputError naming the val
 struct PickupOptions {
   SimRobot robot = SimRobot::Auto;
   double squeeze_depth_m = 0.01;      // eq. 14
+  // eq. 14's uniform depth or per-finger depths whose net push has no downward part (squeeze.h).
+  SqueezeMode squeeze_mode = SqueezeMode::Uniform;
+  double squeeze_min_fraction = 0.25, squeeze_max_fraction = 2.0;  // balanced: depth bounds / squeeze_depth_m
+  SqueezeSpec squeeze_spec() const;
   double squeeze_duration_s = 0.5;    // t_lift
   double lift_height_m = 0.2;
   double lift_duration_s = 1.0;
@@ -168,6 +172,9 @@ struct PreparedGrasp {
 };
 PreparedGrasp prepare_grasp(const GraspsFile& file, const GraspRecord& grasp, std::vector<TriangleMesh> pieces,
                             double object_mass_kg, double squeeze_depth_m,
+                            std::unique_ptr<grasp::RobotModel>& hand_model, SimRobot robot = SimRobot::Auto);
+PreparedGrasp prepare_grasp(const GraspsFile& file, const GraspRecord& grasp, std::vector<TriangleMesh> pieces,
+                            double object_mass_kg, const SqueezeSpec& squeeze,
                             std::unique_ptr<grasp::RobotModel>& hand_model, SimRobot robot = SimRobot::Auto);
 
 }  // namespace pong::execute

@@ -81,27 +81,140 @@ FingertipIkResult fingertip_ik(const grasp::RobotModel& model, const Eigen::Vect
   return res;
 }
 
+const char* squeeze_mode_name(SqueezeMode m) { return m == SqueezeMode::Balanced ? "balanced" : "uniform"; }
+
+SqueezeMode parse_squeeze_mode(const std::string& name) {
+  if (name == "uniform") return SqueezeMode::Uniform;
+  if (name == "balanced") return SqueezeMode::Balanced;
+  throw InputError("squeeze mode: '" + name + "' is not uniform or balanced");
+}
+
+void SqueezeSpec::check() const {
+  if (!(depth_m >= 0) || !std::isfinite(depth_m)) throw InputError("squeeze: depth must be finite and >= 0");
+  if (!(min_fraction >= 0 && min_fraction <= 1)) throw InputError("squeeze: min_fraction must be in [0, 1]");
+  if (!(max_fraction >= 1) || !std::isfinite(max_fraction)) throw InputError("squeeze: max_fraction must be finite and >= 1");
+}
+
+std::vector<double> balanced_depths(const std::vector<Eigen::Vector3d>& normals, const std::vector<double>& k,
+                                    const SqueezeSpec& spec, bool* balanced) {
+  spec.check();
+  if (normals.size() != k.size())
+    throw InputError("balanced squeeze: " + std::to_string(normals.size()) + " normals for " + std::to_string(k.size()) +
+                     " stiffnesses");
+  for (size_t i = 0; i < k.size(); ++i) {
+    if (!normals[i].allFinite() || !(k[i] > 0) || !std::isfinite(k[i]))
+      throw InputError("balanced squeeze: contact " + std::to_string(i) + " has a non-finite normal or stiffness <= 0");
+  }
+  const double d0 = spec.depth_m, lo = spec.min_fraction * d0, hi = spec.max_fraction * d0;
+  // KKT of the least-squares problem: d_i(lambda) = clip(d0 + lambda k_i n_iz, lo, hi); the vertical net force
+  // g(lambda) = sum k_i d_i(lambda) n_iz is non-decreasing in lambda.
+  auto depths = [&](double lambda) {
+    std::vector<double> d(k.size());
+    for (size_t i = 0; i < k.size(); ++i) d[i] = std::clamp(d0 + lambda * k[i] * normals[i].z(), lo, hi);
+    return d;
+  };
+  auto vertical = [&](const std::vector<double>& d) {
+    double g = 0;
+    for (size_t i = 0; i < k.size(); ++i) g += k[i] * d[i] * normals[i].z();
+    return g;
+  };
+  std::vector<double> d = depths(0);
+  if (vertical(d) >= 0 || d0 == 0) {
+    if (balanced) *balanced = vertical(d) >= 0;
+    return d;
+  }
+  // Every d_i saturates once |lambda k_i n_iz| >= hi - lo for the contacts with n_iz != 0.
+  double top = 0;
+  for (size_t i = 0; i < k.size(); ++i)
+    if (std::abs(normals[i].z()) > 1e-12) top = std::max(top, (hi - lo) / (k[i] * std::abs(normals[i].z())));
+  const std::vector<double> limit = depths(top);
+  if (vertical(limit) < 0) {
+    if (balanced) *balanced = false;
+    return limit;
+  }
+  double a = 0, b = top;
+  for (int it = 0; it < 100; ++it) {
+    const double m = 0.5 * (a + b);
+    (vertical(depths(m)) >= 0 ? b : a) = m;
+  }
+  if (balanced) *balanced = true;
+  return depths(b);
+}
+
 SqueezeTargets squeeze_targets(const grasp::RobotModel& model, const Eigen::VectorXd& q_star,
                                const std::vector<GraspContact>& contacts, const Eigen::Isometry3d& T_world_object,
                                double depth_m, const FingertipIkOptions& options) {
+  SqueezeSpec spec;
+  spec.depth_m = depth_m;
+  return squeeze_targets(model, q_star, contacts, T_world_object, spec, options);
+}
+
+SqueezeTargets squeeze_targets(const grasp::RobotModel& model, const Eigen::VectorXd& q_star,
+                               const std::vector<GraspContact>& contacts, const Eigen::Isometry3d& T_world_object,
+                               const SqueezeSpec& spec, const FingertipIkOptions& options) {
   const int nf = model.num_fingertips();
   if (static_cast<int>(contacts.size()) != nf)
     throw InputError("squeeze: " + std::to_string(contacts.size()) + " contacts for " + std::to_string(nf) + " fingertips");
-  if (!(depth_m >= 0) || !std::isfinite(depth_m)) throw InputError("squeeze: depth must be finite and >= 0");
+  spec.check();
   SqueezeTargets s;
-  s.depth_m = depth_m;
+  s.depth_m = spec.depth_m;
+  s.mode = spec.mode;
   grasp::Kinematics kin(model);
   kin.update(q_star);
+  // The P control's stiffness along each inward normal (relative: / K_p), from the hand-joint columns.
+  const std::vector<bool> hand = model.hand_joints();
+  std::vector<Eigen::Vector3d> normals_world;
+  Eigen::Matrix3Xd Jp;
   for (int f = 0; f < nf; ++f) {
-    // eq. 14: x_new = x - depth grad s / |grad s| = x + depth * nbar (nbar inward, object frame).
-    const Eigen::Vector3d shift_object = depth_m * contacts[f].normal_inward;
+    const Eigen::Vector3d n = T_world_object.linear() * contacts[f].normal_inward.normalized();
+    normals_world.push_back(n);
+    s.normals_world.push_back(n);
+    kin.point_jacobian(model.fingertip_links()[f], kin.fingertip_centre(f), Jp);
+    double c = 0;
+    for (int j = 0; j < model.dof(); ++j)
+      if (hand[j]) c += std::pow(n.dot(Jp.col(j)), 2);
+    s.stiffness_rel.push_back(c > 1e-12 ? 1.0 / c : 1e12);
+  }
+  if (spec.mode == SqueezeMode::Balanced) {
+    s.depths_m = balanced_depths(normals_world, s.stiffness_rel, spec, &s.balanced);
+  } else {
+    s.depths_m.assign(nf, spec.depth_m);
+  }
+  for (int f = 0; f < nf; ++f) {
+    // eq. 14: x_new = x - depth grad s / |grad s| = x + depth * nbar (nbar inward, object frame); per finger
+    // when balanced.
+    const Eigen::Vector3d shift_object = s.depths_m[f] * contacts[f].normal_inward;
     const Eigen::Vector3d c = kin.fingertip_centre(f);
     s.tip_centres_world.push_back(c);
     s.tip_targets_world.push_back(c + T_world_object.linear() * shift_object);
     s.contact_targets_object.push_back(contacts[f].point_object + shift_object);
+    s.net_force_rel += s.stiffness_rel[f] * s.depths_m[f] * normals_world[f];
   }
+  if (spec.mode == SqueezeMode::Uniform) s.balanced = s.net_force_rel.z() >= 0;
   s.ik = fingertip_ik(model, q_star, s.tip_targets_world, options);
   return s;
+}
+
+double vertical_capacity(const std::vector<Eigen::Vector3d>& normals, const std::vector<double>& force, double mu,
+                         double mass_kg, double a_peak) {
+  if (normals.size() != force.size())
+    throw InputError("vertical capacity: " + std::to_string(normals.size()) + " normals for " + std::to_string(force.size()) +
+                     " forces");
+  const double need = mass_kg * (9.81 + a_peak);
+  if (!(mass_kg > 0) || !(need > 0) || !std::isfinite(need)) throw InputError("vertical capacity: m (g + a_peak) must be > 0");
+  if (!(mu >= 0)) throw InputError("vertical capacity: mu must be >= 0");
+  double up = 0;
+  for (size_t i = 0; i < normals.size(); ++i) {
+    const double z = std::clamp(normals[i].normalized().z(), -1.0, 1.0);
+    up += std::max(0.0, force[i]) * (z + mu * std::sqrt(1 - z * z));
+  }
+  return up / need;
+}
+
+double static_vertical_capacity(const SqueezeTargets& s, double kp, double mu, double mass_kg, double a_peak) {
+  std::vector<double> force(s.depths_m.size());
+  for (size_t i = 0; i < force.size(); ++i) force[i] = kp * s.stiffness_rel.at(i) * s.depths_m[i];
+  return vertical_capacity(s.normals_world, force, mu, mass_kg, a_peak);
 }
 
 }  // namespace pong::execute

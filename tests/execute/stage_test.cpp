@@ -2,11 +2,14 @@
 // trajectory, summary figures; and the frames of one simulation.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <filesystem>
+#include <unistd.h>
 
 #include "datasets/core/error.h"
 #include "datasets/core/json_io.h"
 #include "execute/execute_stage.h"
+#include "execute/squeeze.h"
 #include "test_grasps.h"
 
 namespace fs = std::filesystem;
@@ -51,4 +54,44 @@ TEST(ExecuteStage, RunFolderGivesSimulationsTrajectoryAndFrames) {
   } catch (const pong::IoError& e) {
     EXPECT_NE(std::string(e.what()).find("grasps.json"), std::string::npos) << e.what();
   }
+}
+
+// The predicted hold that orders the grasps (order static_capacity / squeeze_capacity): a grasp that holds
+// the sphere has a capacity above 1 by both estimates, the same grasp moved off the object has none in
+// the squeeze simulation; the stage records the order; bad values are refused.
+TEST(ExecuteStage, PredictedCapacityOrdersTheGrasps) {
+  const fs::path dir = fs::temp_directory_path() / ("pong_execute_capacity_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const auto tg = test_support::make_sphere_grasp(dir / "hold");
+  const auto off = test_support::make_sphere_grasp(dir / "off", 0.035, 0.1, Eigen::Vector3d(0.3, 0, 0));
+  SimulateRequest rq;
+  rq.mass_kg = tg.mass_kg;
+  const GraspsFile f = read_grasps_file(tg.grasps_json), f_off = read_grasps_file(off.grasps_json);
+  const auto pieces = load_convex_pieces(tg.hulls);
+  const double c_static = predicted_capacity(rq, f, f.grasps[0], pieces, ExecuteOrder::StaticCapacity);
+  const double c_squeeze = predicted_capacity(rq, f, f.grasps[0], pieces, ExecuteOrder::SqueezeCapacity);
+  std::printf("sphere grasp: capacity static %.2f, squeeze %.2f\n", c_static, c_squeeze);
+  EXPECT_GT(c_static, 1.0);
+  EXPECT_GT(c_squeeze, 1.0);
+  EXPECT_EQ(c_squeeze, predicted_capacity(rq, f, f.grasps[0], pieces, ExecuteOrder::SqueezeCapacity));  // deterministic
+  EXPECT_EQ(predicted_capacity(rq, f_off, f_off.grasps[0], load_convex_pieces(off.hulls), ExecuteOrder::SqueezeCapacity), 0.0);
+
+  const fs::path run = dir / "run";
+  fs::create_directories(run / "surface");
+  fs::copy(tg.grasps_json.parent_path(), run / "grasp", fs::copy_options::recursive);
+  fs::copy(tg.hulls, run / "surface" / "hulls", fs::copy_options::recursive);
+  const pong::Json fig = run_execute_stage(run, {{"mass_kg", 0.1}, {"order", "squeeze_capacity"}, {"perturbed", false},
+                                                 {"frames", false}, {"trajectory", false},
+                                                 {"pickup", {{"hold_duration_s", 0.2}}}});
+  EXPECT_EQ(fig["order"], "squeeze_capacity");
+  EXPECT_EQ(fig["executed_rank"], 0);
+  ASSERT_EQ(fig["predicted_capacity"].size(), 1u);
+  EXPECT_GT(fig["predicted_capacity"][0]["capacity"].get<double>(), 1.0);
+
+  EXPECT_THROW(check_execute_config({{"order", "best"}}), pong::InputError);
+  EXPECT_THROW(check_execute_config({{"capacity_threshold", 0}}), pong::InputError);
+  EXPECT_THROW(check_execute_config({{"pickup", {{"squeeze_mode", "gentle"}}}}), pong::InputError);
+  EXPECT_THROW(vertical_capacity({Eigen::Vector3d::UnitX()}, {1.0, 2.0}, 0.7, 0.1, 1.0), pong::InputError);
+  EXPECT_THROW(vertical_capacity({Eigen::Vector3d::UnitX()}, {1.0}, 0.7, 0.0, 1.0), pong::InputError);
+  fs::remove_all(dir);
 }
