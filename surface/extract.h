@@ -33,7 +33,12 @@ struct ExtractOptions {
   std::optional<double> level;     // unset: automatic (silhouettes when a capture with masks is found)
   double smoothing_m = -1;         // density smoothing (m); < 0: 1.5 voxels
   DensityField field = DensityField::kRaw;  // grids: which field the level set is of (density_surface.h)
-  int void_radius_voxels = 2;      // grids: fill enclosed voids with this ball radius (enclosed_voids.h); < 0: no
+  // grids: fill enclosed voids with this ball radius (enclosed_voids.h); < 0: no filling. 0: only voids
+  // with no empty path to the border. 0, not 2: on the fits of the current reconstruct defaults
+  // (distortion loss 0.1) radius 2 only filled narrow concavities and holes (1-3k grid points) and made
+  // the median normal error 0.2-3.6 deg worse on all five sim5 objects (Chamfer equal or +0.01%); radius
+  // 0 gave the same meshes as no filling there (README Surface) and still closes truly enclosed voids.
+  int void_radius_voxels = 0;
   int64_t target_faces = 0;        // mesh simplification; 0: keep the marching-cubes resolution
   fs::path capture;                // capture for silhouettes; empty: <grid dir>/../capture if present
   bool use_capture = true;         // false: never use silhouettes

@@ -46,7 +46,7 @@ TEST(SurfaceCli, ExtractQueryDecompose) {
   const JsonReader j = JsonReader::from_file(out / "surface.json");
   EXPECT_EQ(j.at("level").at("method").string(), "gradient");  // no capture in this run folder
   EXPECT_EQ(j.at("field").string(), "raw");                    // the defaults, recorded
-  EXPECT_EQ(j.at("void_radius_voxels").integer(), 2);
+  EXPECT_EQ(j.at("void_radius_voxels").integer(), 0);
   EXPECT_GT(j.at("level").at("value").number(), 0);
   EXPECT_TRUE(j.at("mesh").at("watertight").boolean());
   EXPECT_TRUE(fs::exists(out / "mesh.ply"));
