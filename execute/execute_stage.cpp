@@ -218,7 +218,7 @@ double predicted_capacity(const SimulateRequest& rq, const GraspsFile& file, con
   PickupOptions o = rq.options;
   o.perturb = false;
   if (o.seed == 0) o.seed = g.seed;
-  const double a_peak = o.lift_height_m * std::pow(std::acos(-1.0), 2) / (2 * o.lift_duration_s * o.lift_duration_s);
+  const double a_peak = o.lift_peak_acceleration_m_s2();
   std::unique_ptr<grasp::RobotModel> hand;
   const PreparedGrasp p = prepare_grasp(file, g, order == ExecuteOrder::SqueezeCapacity ? pieces : std::vector<TriangleMesh>{},
                                         mass, o.squeeze_spec(), hand, o.robot);

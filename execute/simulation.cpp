@@ -212,6 +212,10 @@ SimRobot parse_sim_robot(const std::string& name) {
   throw InputError("pickup option robot: '" + name + "' is not auto, hand or arm_hand");
 }
 
+double PickupOptions::lift_peak_acceleration_m_s2() const {
+  return lift_height_m * kPi * kPi / (2 * lift_duration_s * lift_duration_s);
+}
+
 SqueezeSpec PickupOptions::squeeze_spec() const {
   SqueezeSpec s;
   s.depth_m = squeeze_depth_m;

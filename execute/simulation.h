@@ -87,6 +87,8 @@ struct PickupOptions {
   static PickupOptions from_json(const Json& j, PickupOptions base);
   static PickupOptions from_json(const Json& j) { return from_json(j, PickupOptions()); }
   double total_duration_s() const { return squeeze_duration_s + lift_duration_s + hold_duration_s; }
+  // Peak vertical acceleration of the cosine lift profile, h pi^2 / (2 T^2) (m/s^2).
+  double lift_peak_acceleration_m_s2() const;
 };
 
 // Offscreen frames of the simulation (render.cpp): PNGs at the given times (s), named frame_<ms>.png.

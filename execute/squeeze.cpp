@@ -200,7 +200,7 @@ double vertical_capacity(const std::vector<Eigen::Vector3d>& normals, const std:
   if (normals.size() != force.size())
     throw InputError("vertical capacity: " + std::to_string(normals.size()) + " normals for " + std::to_string(force.size()) +
                      " forces");
-  const double need = mass_kg * (9.81 + a_peak);
+  const double need = mass_kg * (kGravity_m_s2 + a_peak);
   if (!(mass_kg > 0) || !(need > 0) || !std::isfinite(need)) throw InputError("vertical capacity: m (g + a_peak) must be > 0");
   if (!(mu >= 0)) throw InputError("vertical capacity: mu must be >= 0");
   double up = 0;

@@ -90,6 +90,8 @@ SqueezeTargets squeeze_targets(const grasp::RobotModel& model, const Eigen::Vect
                                const std::vector<GraspContact>& contacts, const Eigen::Isometry3d& T_world_object,
                                const SqueezeSpec& spec, const FingertipIkOptions& options = {});
 
+constexpr double kGravity_m_s2 = 9.81;  // the simulation's gravity (mjcf.cpp), for the weight to carry
+
 // The squeeze's vertical capacity (issue 7's diagnosis of the heavy boxes): with normal forces N_i on
 // contacts with inward normals n_i and friction mu, the most upward force the grip can exert is
 // sum_i N_i (n_iz + mu sqrt(1 - n_iz^2)) (each friction cone's highest ray; a contact whose normal is more
