@@ -54,6 +54,15 @@ double median(std::vector<double> v) {
   return 0.5 * (hi + *std::max_element(v.begin(), v.begin() + static_cast<long>(h)));
 }
 
+// The q-quantile (0 <= q <= 1) by the nearest rank: an actual sample, no interpolation.
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  const double rank = std::ceil(q * static_cast<double>(v.size()));  // 1-based
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(std::max(rank, 1.0)) - 1);
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
+  return v[k];
+}
+
 double fraction_within(const std::vector<double>& d, double tau) {
   return d.empty() ? 0.0 : static_cast<double>(std::count_if(d.begin(), d.end(), [&](double x) { return x <= tau; })) /
                                static_cast<double>(d.size());
@@ -108,6 +117,10 @@ MeshComparison compare_meshes(const TriangleMesh& test, const TriangleMesh& refe
   c.accuracy_m = mean(d_tr);
   c.completeness_m = mean(d_rt);
   c.chamfer_m = 0.5 * (c.accuracy_m + c.completeness_m);
+  c.accuracy_median_m = median(d_tr);
+  c.completeness_median_m = median(d_rt);
+  c.accuracy_p90_m = quantile(d_tr, 0.9);
+  c.completeness_p90_m = quantile(d_rt, 0.9);
   c.hausdorff_m = std::max(*std::max_element(d_tr.begin(), d_tr.end()), *std::max_element(d_rt.begin(), d_rt.end()));
   c.reference_diagonal_m = (reference.bbox_max() - reference.bbox_min()).norm();
   c.chamfer_pct_diagonal = 100.0 * c.chamfer_m / c.reference_diagonal_m;
@@ -136,6 +149,10 @@ Json MeshComparison::to_json() const {
   return {{"samples_per_mesh", samples},
           {"accuracy_m", accuracy_m},
           {"completeness_m", completeness_m},
+          {"accuracy_median_m", accuracy_median_m},
+          {"accuracy_p90_m", accuracy_p90_m},
+          {"completeness_median_m", completeness_median_m},
+          {"completeness_p90_m", completeness_p90_m},
           {"chamfer_m", chamfer_m},
           {"chamfer_pct_diagonal", chamfer_pct_diagonal},
           {"reference_diagonal_m", reference_diagonal_m},

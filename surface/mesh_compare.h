@@ -11,6 +11,10 @@
 //   chamfer          (accuracy + completeness) / 2, the symmetric L1 Chamfer distance; also as a % of
 //                    the reference's bounding-box diagonal (the issue's <= 0.5% target)
 //   hausdorff        max over both directions (of the samples)
+//   median / p90     the median and 90th percentile of d in each direction: accuracy_median_m is
+//                    "the level set lies within X (median) of the true surface" (the reconstruct
+//                    issue's 1 mm geometry target), robust to the few far-off patches that dominate
+//                    the means
 //   normal error     at each test sample, the angle between the test face's outward normal and the
 //                    reference's outward (pseudo-)normal at the closest point; median and mean, degrees
 //                    (an inside-out patch counts as up to 180 degrees)
@@ -40,6 +44,7 @@ struct FScore {
 
 struct MeshComparison {
   double accuracy_m = 0, completeness_m = 0, chamfer_m = 0, hausdorff_m = 0;
+  double accuracy_median_m = 0, accuracy_p90_m = 0, completeness_median_m = 0, completeness_p90_m = 0;
   double reference_diagonal_m = 0, chamfer_pct_diagonal = 0;
   double normal_error_median_deg = 0, normal_error_mean_deg = 0;
   std::vector<FScore> f_scores;

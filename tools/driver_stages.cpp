@@ -482,6 +482,7 @@ StageResult run_surface(const StageContext& c) {
     write_json_atomic(out / "ground_truth.json", q.to_json());
     r.figures["chamfer_pct_diagonal"] = q.chamfer_pct_diagonal;
     r.figures["chamfer_mm"] = 1e3 * q.chamfer_m;
+    r.figures["accuracy_median_mm"] = 1e3 * q.accuracy_median_m;
     r.figures["normal_error_median_deg"] = q.normal_error_median_deg;
     for (const surface::FScore& f : q.f_scores)
       r.figures["f_score_" + std::to_string(static_cast<int>(std::lround(1e3 * f.threshold_m))) + "mm"] = f.f;

@@ -40,6 +40,10 @@ TEST(MeshCompare, ConcentricSpheresAreTheirGapApart) {
   EXPECT_NEAR(c.completeness_m, 0.002, 1e-4);
   EXPECT_NEAR(c.chamfer_m, 0.002, 1e-4);
   EXPECT_NEAR(c.hausdorff_m, 0.002, 1.5e-4);
+  EXPECT_NEAR(c.accuracy_median_m, 0.002, 1e-4);
+  EXPECT_NEAR(c.completeness_median_m, 0.002, 1e-4);
+  EXPECT_NEAR(c.accuracy_p90_m, 0.002, 1e-4);
+  EXPECT_NEAR(c.completeness_p90_m, 0.002, 1e-4);
   EXPECT_NEAR(c.chamfer_pct_diagonal, 100 * 0.002 / (std::sqrt(3.0) * 0.1), 0.01);
   EXPECT_LT(c.normal_error_median_deg, 2.0);  // facets of two spheres, not parallel everywhere
   EXPECT_EQ(c.f_scores[0].f, 0.0);
@@ -61,6 +65,14 @@ TEST(MeshCompare, CompletenessSeesWhatIsMissing) {
   EXPECT_GT(c.f_scores[0].precision, 0.85);
   EXPECT_LT(c.f_scores[0].recall, 0.6);
   EXPECT_NEAR(c.hausdorff_m, std::sqrt(0.05 * 0.05 + 0.0), 2e-3);  // the far end cap, 5 cm away
+  // The inner end cap is 8% of the half box's area: the median and the 90th percentile of the
+  // test -> truth distances are still points on the truth, while the means see the cap.
+  EXPECT_LT(c.accuracy_median_m, 1e-9);
+  EXPECT_LT(c.accuracy_p90_m, 1e-9);
+  // The missing half (50% of the truth's area, 0-5 cm from the half box): its 80th percentile is
+  // ~4 cm, the whole set's 90th.
+  EXPECT_GT(c.completeness_p90_m, 0.03);
+  EXPECT_LT(c.completeness_p90_m, 0.05);
 }
 
 TEST(MeshCompare, InsideOutNormalsCountAs180Degrees) {
