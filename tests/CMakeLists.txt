@@ -1,10 +1,14 @@
 # Tests mirror the stage folders: tests/<stage>/<file>_test.cpp tests <stage>/<file>.{h,cpp}.
 # pong_add_test(<name> SOURCES ... LIBS ...) builds one GoogleTest binary and registers its tests.
-# Tests may read fixtures under tests/data and write only under their own temporary folders.
+# Tests may read fixtures under tests/data and write only under their own temporary folders: every
+# binary's main (test_main.cpp) points TMPDIR at a scratch folder of its own and removes it on success.
+add_library(pong_test_main STATIC test_main.cpp)
+target_link_libraries(pong_test_main PUBLIC GTest::gtest PRIVATE pong_warnings)
+
 function(pong_add_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
-  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main pong_warnings)
+  target_link_libraries(${name} PRIVATE ${T_LIBS} pong_test_main GTest::gtest pong_warnings)
   target_compile_definitions(${name} PRIVATE
     PONG_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data"
     PONG_BINARY="${CMAKE_BINARY_DIR}/pong")

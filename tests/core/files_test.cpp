@@ -74,3 +74,11 @@ TEST(Files, StagingDirWithoutCommitLeavesEarlierResult) {
 
 }  // namespace
 }  // namespace pong
+
+// tests/test_main.cpp: every test binary runs with a scratch folder of its own as the temporary
+// folder (removed when the tests pass), so the folders the tests make do not pile up in /tmp.
+TEST(TestMain, TemporaryFolderIsThisProcessScratch) {
+  const std::filesystem::path t = std::filesystem::temp_directory_path();
+  EXPECT_EQ(t.filename().string(), "pong_test_" + std::to_string(::getpid()));
+  EXPECT_TRUE(std::filesystem::is_directory(t));
+}
