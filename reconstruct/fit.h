@@ -46,9 +46,11 @@ struct FitOptions {
   // Defaults measured on the dataset objects (64 views, 200x200, reconstruct/README.md): at 128^3 a
   // 65k-ray subset was overfitted (rubiks_cube: 36 dB on its rays, 26.9 dB held-out); two fresh
   // subsets of 131k rays x 8 iterations generalise better (29.9 dB with the TV weights below) at a
-  // similar cost, the distortion loss's early termination paying for the extra rays.
+  // similar cost, the distortion loss's early termination paying for the extra rays. A third fresh
+  // subset at 128^3 (3 x 131k rays x 8 iterations) lifted rubiks_cube 29.96 -> 30.29 dB (with the
+  // density TV below 30.55 dB) for ~40% more CPU; a fourth gave 30.69 dB but ~100 CPU-s on the teacup.
   std::vector<int> rays = {16384, 32768, 131072};
-  std::vector<int> solves = {3, 2, 2};
+  std::vector<int> solves = {3, 2, 3};
   std::vector<int> iterations = {30, 25, 8};
   double time_budget_s = 0;       // > 0: stop starting new solves once this much time has passed
   // Loss weights (F above). w_rgb 1 on sRGB in [0, 1]; the mask weight makes empty space empty and
@@ -57,9 +59,12 @@ struct FitOptions {
   // thin opaque shell; L-BFGS only. Measured (README): 0.1 halves the box's depth error (4.8 ->
   // 2.3 mm) and cuts its CPU time 3x (early termination); 1.0 gets 0.75 mm but loses 5.6 dB there.
   // TV weights: 10x / 30x the earlier 1e-5 / 1e-4 lifted rubiks_cube's held-out PSNR ~1.5 dB and the
-  // teacup's ~1 dB (the colour of a voxel seen by few rays follows its neighbours).
+  // teacup's ~1 dB (the colour of a voxel seen by few rays follows its neighbours). Density TV 3e-4
+  // (was 1e-4): rubiks_cube +0.26 dB with 3 solves at 128^3 (3e-5: -0.6 dB); 3/4 of its MSE drop is
+  // outside the true silhouette (the 1-pixel ring just outside, which holds 40% of the cube's
+  // held-out MSE, and stray density further out).
   RayLossWeights loss = {1.0, 0.1, 0.1};
-  double tv_density = 1e-4;
+  double tv_density = 3e-4;
   double tv_color = 3e-3;
   // Initial field: opacity per step inside the visual hull (DVGO-style small initial opacity, so
   // the first iterations see through the volume), raw density of empty space.
