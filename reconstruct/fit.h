@@ -60,8 +60,8 @@ struct FitOptions {
   // 2.3 mm) and cuts its CPU time 3x (early termination); 1.0 gets 0.75 mm but loses 5.6 dB there.
   // TV weights: 10x / 30x the earlier 1e-5 / 1e-4 lifted rubiks_cube's held-out PSNR ~1.5 dB and the
   // teacup's ~1 dB (the colour of a voxel seen by few rays follows its neighbours). Density TV 3e-4
-  // (was 1e-4): rubiks_cube +0.26 dB with 3 solves at 128^3 (3e-5: -0.6 dB); 3/4 of its MSE drop is
-  // outside the true silhouette (the 1-pixel ring just outside, which holds 40% of the cube's
+  // (was 1e-4): rubiks_cube +0.26 dB with 3 solves at 128^3 (3e-5: -0.6 dB); 3/4 of that MSE drop is
+  // outside the true silhouette (the 1-pixel ring just outside, which held 40% of the cube's
   // held-out MSE, and stray density further out).
   RayLossWeights loss = {1.0, 0.1, 0.1};
   double tv_density = 3e-4;
