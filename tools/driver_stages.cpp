@@ -119,14 +119,9 @@ struct ReconstructSettings {
 };
 
 Json reconstruct_defaults_json() {
-  // The driver's defaults differ from `pong reconstruct fit`'s (128^3) in resolution: 96^3 keeps
+  // The driver's defaults differ from `pong reconstruct fit`'s (128^3) in resolution only: 96^3 keeps
   // the main command inside its time budget (README "Running the pipeline" has the measured trade-off).
-  // Solves {3, 2, 2} and density TV 1e-4 are fit's previous defaults, kept so that the default run's
-  // measured figures stay valid; fit's current ones (a third solve at the finest level, TV 3e-4) were
-  // chosen on 128^3 fits (reconstruct/README.md) and cost ~40% more reconstruct time.
   reconstruct::FitOptions f;
-  f.solves = {3, 2, 2};
-  f.tv_density = 1e-4;
   return {{"resolution", 96},
           {"levels", f.levels},
           {"solver", reconstruct::solver_name(f.solver)},
