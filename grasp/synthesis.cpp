@@ -81,8 +81,9 @@ struct SolveContext {
   bool feasible(const Evaluation& e) const {
     if (e.max_surface_violation() > options->surface_tol_m) return false;
     if (e.inequality[0] > options->lbar_tol) return false;
-    return !(e.inequality.size() > 1 &&
-             e.inequality.tail(e.inequality.size() - 1).maxCoeff() > options->collision_tol_m);
+    const int sb = problem->support_begin(), ni = static_cast<int>(e.inequality.size());
+    if (sb > 1 && e.inequality.segment(1, sb - 1).maxCoeff() > options->collision_tol_m) return false;
+    return !(ni > sb && e.inequality.tail(ni - sb).maxCoeff() > options->support_tol);
   }
 
   void track(const Evaluation& e) {
@@ -193,7 +194,7 @@ void SolverOptions::check() const {
   if (stall_iterations < 2) throw InputError("solver.stall_iterations: must be >= 2");
   if (!(xtol > 0)) throw InputError("solver.xtol: must be > 0");
   if (!(ftol_rel >= 0)) throw InputError("solver.ftol_rel: must be >= 0");
-  if (!(surface_tol_m > 0 && collision_tol_m > 0 && lbar_tol > 0 && accept_surface_m > 0))
+  if (!(surface_tol_m > 0 && collision_tol_m > 0 && lbar_tol > 0 && support_tol > 0 && accept_surface_m > 0))
     throw InputError("solver tolerances: must be > 0");
 }
 
@@ -207,7 +208,8 @@ void SynthesisOptions::check() const {
 Json ConstraintCheck::to_json() const {
   return Json{{"feasible", feasible},       {"max_surface_violation_m", surface_m}, {"lbar_star", lbar_star},
               {"min_distance_m", min_distance_m}, {"worst_constraint", worst_constraint},
-              {"joint_limit_violation", joint_limit}, {"violations", violations}, {"kinds", kinds}};
+              {"joint_limit_violation", joint_limit}, {"min_support", min_support}, {"violations", violations},
+              {"kinds", kinds}};
 }
 
 Json AttemptRecord::to_json() const {
@@ -264,7 +266,8 @@ ConstraintCheck check_constraints(GraspProblem& problem, const Eigen::VectorXd& 
   }
   std::vector<std::string> distance_kinds;
   c.min_distance_m = std::numeric_limits<double>::infinity();
-  for (int i = 1; i < e.inequality.size(); ++i) {
+  const int sb = problem.support_begin();
+  for (int i = 1; i < sb; ++i) {
     const double d = -e.inequality[i];
     if (d < c.min_distance_m) {
       c.min_distance_m = d;
@@ -279,6 +282,14 @@ ConstraintCheck check_constraints(GraspProblem& problem, const Eigen::VectorXd& 
   }
   for (const char* k : {"penetration", "collision", "table", "self"})
     if (std::find(distance_kinds.begin(), distance_kinds.end(), k) != distance_kinds.end()) c.kinds.push_back(k);
+  c.min_support = e.support.empty() ? 0.0 : *std::min_element(e.support.begin(), e.support.end());
+  for (int i = sb; i < e.inequality.size(); ++i)
+    if (e.inequality[i] > o.support_tol) {
+      const int f = i - sb;
+      c.violations.push_back(e.inequality_names[i] + ": c = " + std::to_string(e.support[f]) + " < margin " +
+                             std::to_string(problem.options().support.margin) + " (no upward friction to spare)");
+      add_kind(c.kinds, "support");
+    }
   c.feasible = c.violations.empty();
   return c;
 }
@@ -302,6 +313,7 @@ SolveResult solve_slsqp(GraspProblem& problem, const Eigen::VectorXd& q0, const 
   const int mi = problem.num_inequalities(), me = problem.num_equalities();
   std::vector<double> tol_i(mi, o.collision_tol_m), tol_e(me, o.surface_tol_m);
   tol_i[0] = o.lbar_tol;
+  for (int i = problem.support_begin(); i < mi; ++i) tol_i[i] = o.support_tol;
   nlopt_add_inequality_mconstraint(ctx.opt, mi, inequality_cb, &ctx, tol_i.data());
   nlopt_add_equality_mconstraint(ctx.opt, me, equality_cb, &ctx, tol_e.data());
   // ftol and xtol are tested in SolveContext::accepted_iterate (feasible iterates only), not by NLopt.

@@ -7,9 +7,10 @@
 // ftol_rel 1e-5 (ours: SLSQP otherwise spends most of its time on the last digits of L_fc). ftol and
 // xtol are tested by us between consecutive feasible iterates, not by NLopt: Debian's NLopt 2.7.1
 // also stops on them at infeasible iterates (fixed upstream later, nlopt PR #465);
-// constraint tolerances: surface 5e-4 m, collisions 1e-3 m, lbar* 1e-5. The independent check accepts
-// a grasp when |s(x_i)| <= accept_surface_m (1e-3), lbar* >= lbar_min - 1e-5, every distance >= -1e-3
-// (fingertips: >= -d_pen - 1e-3) and q within the joint limits.
+// constraint tolerances: surface 5e-4 m, collisions 1e-3 m, lbar* 1e-5, support (when enabled) 1e-3 in
+// n_z. The independent check accepts a grasp when |s(x_i)| <= accept_surface_m (1e-3), lbar* >=
+// lbar_min - 1e-5, every distance >= -1e-3 (fingertips: >= -d_pen - 1e-3), n_iz >= z_min - 1e-3 (the
+// support constraint, synthesis_problem.h) and q within the joint limits.
 #pragma once
 
 #include <cstdint>
@@ -39,6 +40,7 @@ struct SolverOptions {
   double surface_tol_m = 5e-4;
   double collision_tol_m = 1e-3;
   double lbar_tol = 1e-5;
+  double support_tol = 1e-3;       // n_iz below z_min (dimensionless; 1e-3 is ~0.07 deg at 35 deg)
   double accept_surface_m = 1e-3;  // independent check
   void check() const;
 };
@@ -72,10 +74,12 @@ struct ConstraintCheck {
   double min_distance_m = 0; // worst collision constraint value (>= -tolerance when satisfied)
   std::string worst_constraint;
   double joint_limit = 0;    // max violation of q's bounds (rad or m)
+  double min_support = 0;    // min_i c_i (world frame, mu_s), whether the constraint is enabled or not
   std::vector<std::string> violations;  // one line per violated constraint
   // The violated constraint classes, each once, in this order: "joint_limits", "surface" (a fingertip
   // off the surface, 13d), "lbar" (13c), "penetration" (a fingertip deeper than d_pen in a piece),
-  // "collision" (a hand/arm body in an object piece), "table", "self" (13e). Empty when feasible.
+  // "collision" (a hand/arm body in an object piece), "table", "self" (13e), "support" (a contact whose
+  // friction cone has too little upward reach, synthesis_problem.h). Empty when feasible.
   std::vector<std::string> kinds;
   Json to_json() const;
 };

@@ -24,6 +24,22 @@ Objective parse_objective(const std::string& name) {
   throw InputError("objective: unknown '" + name + "' (expected pong, min_weight or ferrari_canny)");
 }
 
+double SupportOptions::min_normal_z(double mu) const {
+  const double k = std::sqrt(1 + mu * mu);
+  return std::sin(std::asin(margin / k) - std::atan(mu));
+}
+
+void SupportOptions::check() const {
+  if (!(margin > -1 && margin <= 1))
+    throw InputError("support.margin: must be in (-1, 1] (c_i = n_z + mu sqrt(1 - n_z^2) per unit normal force), got " +
+                     std::to_string(margin));
+}
+
+double support_value(const Eigen::Vector3d& normal_world, double mu) {
+  const double nz = std::clamp(normal_world.z(), -1.0, 1.0);
+  return nz + mu * std::sqrt(std::max(0.0, 1 - nz * nz));
+}
+
 void ProblemOptions::check() const {
   if (!(lbar_min >= 0 && lbar_min < 1)) throw InputError("lbar_min: must be in [0, 1), got " + std::to_string(lbar_min));
   if (!(fingertip_penetration_m >= 0 && fingertip_penetration_m < 0.05))
@@ -34,6 +50,7 @@ void ProblemOptions::check() const {
   pong.check();
   min_weight.check();
   contact.sigma.validate();
+  support.check();
 }
 
 double Evaluation::max_surface_violation() const { return equality.size() ? equality.cwiseAbs().maxCoeff() : 0.0; }
@@ -73,8 +90,9 @@ GraspProblem::GraspProblem(const RobotModel& robot, const surface::ImplicitSurfa
   DistanceOptions d = options_.distance;
   d.gradients = false;
   world_.distances(kin_, d, report_);
+  num_support_ = options_.support.enabled ? robot.num_fingertips() : 0;
   num_inequalities_ = 1 + static_cast<int>(report_.object.size() + report_.fingertip.size() + report_.table.size() +
-                                           report_.self.size());
+                                           report_.self.size()) + num_support_;
 }
 
 void GraspProblem::set_objective(Objective objective) {
@@ -100,8 +118,10 @@ const Evaluation& GraspProblem::evaluate(const Eigen::VectorXd& q, bool gradient
     e.fingertip_centres_world[i] = kin_.fingertip_centre(i);
     e.contacts[i] = fingertip_contact(surface_, T_ow * e.fingertip_centres_world[i], options_.contact, gradients);
   }
+  if (gradients) e.inequality_jacobian.setZero(num_inequalities_, dof());
   metrics(e, gradients);
   collisions(e, gradients);
+  support(e, gradients);
   cached_ = true;
   return e;
 }
@@ -133,7 +153,6 @@ void GraspProblem::metrics(Evaluation& e, bool gradients) {
   e.inequality.resize(num_inequalities_);
   e.inequality[0] = options_.lbar_min - e.lbar_star;
   if (gradients) {
-    e.inequality_jacobian.setZero(num_inequalities_, n);
     if (mw.has_gradient) {
       Eigen::VectorXd g(n);
       to_q(contact_partials(mw.gradient, false), g);
@@ -252,7 +271,32 @@ void GraspProblem::collisions(Evaluation& e, bool gradients) {
   add(report_.fingertip, "fingertip", options_.fingertip_penetration_m);
   add(report_.table, "table", 0.0);
   add(report_.self, "self", 0.0);
-  if (row != num_inequalities_) throw NumericalError("collision report shrank after the problem was built");
+  if (row != support_begin()) throw NumericalError("collision report shrank after the problem was built");
+}
+
+// The support rows (synthesis_problem.h SupportOptions): z_min - n_iz <= 0, n_i = R nbar_i in the world frame.
+void GraspProblem::support(Evaluation& e, bool gradients) {
+  const int nf = robot_.num_fingertips();
+  const Eigen::Matrix3d R = T_world_object_.rotation();
+  const double mu = options_.pyramid.mu;
+  e.support.resize(nf);
+  for (int i = 0; i < nf; ++i) e.support[i] = support_value(R * e.contacts[i].normal, mu);
+  if (!options_.support.enabled) return;
+  const bool names = static_cast<int>(e.inequality_names.size()) < num_inequalities_;
+  const double z_min = options_.support.min_normal_z(mu);
+  const Eigen::Vector3d up_object = R.transpose() * Eigen::Vector3d::UnitZ();  // world z in the object frame
+  for (int i = 0; i < nf; ++i) {
+    const int row = support_begin() + i;
+    e.inequality[row] = z_min - up_object.dot(e.contacts[i].normal);
+    if (gradients) {
+      // d n_z / dc = up^T dnbar/dc (object-frame centre), to q through the fingertip point Jacobian.
+      const Eigen::Vector3d dnz_dc = e.contacts[i].dnormal.transpose() * up_object;
+      Eigen::VectorXd g = Eigen::VectorXd::Zero(dof());
+      kin_.add_point_gradient(robot_.fingertip_links()[i], e.fingertip_centres_world[i], R * dnz_dc, 1.0, g);
+      e.inequality_jacobian.row(row) = -g.transpose();
+    }
+    if (names) e.inequality_names.push_back("support:" + robot_.links()[robot_.fingertip_links()[i]].name);
+  }
 }
 
 }  // namespace pong::grasp

@@ -9,6 +9,8 @@
 //                                                   hand/arm bodies vs the object's convex pieces, every
 //                                                   body vs the table, self-collision pairs; fingertip
 //                                                   spheres vs the pieces may penetrate by d_pen
+//              c_i(q) >= margin, i = 1..n_f   (ours, optional, off by default: SupportOptions) every
+//                                                   contact's friction cone holds an upward force
 //
 // Frames: q and the collision world are in the world (robot base) frame; the surface s, the contacts
 // and the metrics are in the object frame, T_world_object maps object to world (the object rests on the
@@ -42,6 +44,42 @@
 namespace pong::grasp {
 
 enum class Objective { Pong, MinWeight, FerrariCanny };
+
+// The support constraint (ours, not the paper's: problem (13) plus one row per fingertip). In the world
+// frame (z up, gravity -z), the friction cone of contact i (inward unit normal n_i, coefficient mu_s =
+// the synthesis pyramid's mu) reaches upward by at most
+//
+//     c_i = n_iz + mu_s sqrt(1 - n_iz^2)        (the cone's highest ray, per unit normal force)
+//
+// so a contact with c_i < 0 (n_iz < -mu_s / sqrt(1 + mu_s^2): its inward normal more than atan(mu_s) =
+// 35 deg below horizontal for mu_s = 0.7) can only push the object down. The constraint asks
+// c_i >= margin of EVERY contact, not of an aggregate such as sum_i c_i or a soft minimum:
+// - the contact forces are not chosen by the planner: eq. 14's uniform 1 cm squeeze under the eq. 15 P
+//   control gives every finger a similar normal force N_i, so a steep contact's N_i |c_i| is weight the
+//   others must carry by friction in addition to m g; a sum would let one such contact be traded against
+//   the others, and measured on the heavy boxes that is what fails (execute README, "Heavy objects": with
+//   one or more steep contacts 10 of 42 simulations held, with none 18 of 32; the steep tip unloads first
+//   when the hand rises and the others then slide);
+// - it is not too strict for opposing contacts: c_i grows as the normal turns upward (c_i >= 1 for
+//   n_iz >= 0.82), so a thumb opposing from below or the side satisfies it with room; only contacts
+//   pushing down on a top face or a steep top edge are excluded. Such a contact never carries weight
+//   (the load to resist, m (g + a) with the shake's |a| < g, always points up); what it can give, a
+//   torque, the remaining cones must then give, and (13c) still demands force closure of them all;
+// - each row is smooth in q (below), a min over the contacts would not be.
+// Solved in the equivalent form n_iz >= z_min: for -1 < margin <= 1, c(n_z) is increasing in n_z up to
+// n_z = 1 / sqrt(1 + mu_s^2) and >= 1 above it, so c_i >= margin <=> n_iz >= z_min(margin, mu_s) =
+// sin(asin(margin / sqrt(1 + mu_s^2)) - atan(mu_s)). That row is linear in n_z, with none of the
+// sqrt's infinite slope at n_z = +-1 (a contact on a horizontal face). Its gradient: dn_z/dq =
+// (R^T e_z)^T dnbar/dc (R^T J_i), dnbar/dc from the surface Hessian (fingertip_contact.h).
+struct SupportOptions {
+  bool enabled = false;
+  double margin = 0.0;  // c_i >= margin (dimensionless, per unit normal force), in (-1, 1]
+  // z_min above for friction coefficient mu.
+  double min_normal_z(double mu) const;
+  void check() const;  // InputError naming "support.margin"
+};
+// c_i of a world-frame inward normal (the value the constraint bounds; recorded in grasps.json).
+double support_value(const Eigen::Vector3d& normal_world, double mu);
 const char* objective_name(Objective o);
 Objective parse_objective(const std::string& name);  // "pong" | "min_weight" | "ferrari_canny"; InputError
 
@@ -55,6 +93,7 @@ struct ProblemOptions {
   FingertipContactOptions contact;  // radius from the robot model; eq. 12 sigmas
   DistanceOptions distance;         // cutoff, self margin, which groups
   double fd_step = 1e-5;            // Ferrari-Canny: central-difference step (m, and unit-normal units)
+  SupportOptions support;           // ours, off by default (above)
   void check() const;               // InputError naming the field
 };
 
@@ -71,7 +110,9 @@ struct Evaluation {
   std::vector<Eigen::Vector3d> fingertip_centres_world;
   Eigen::VectorXd inequality;            // c(q) <= 0
   Eigen::MatrixXd inequality_jacobian;   // rows: constraints, cols: dof
-  std::vector<std::string> inequality_names;  // "lbar*", "object:<shape link>", "table:<link>", "self:a|b"
+  std::vector<std::string> inequality_names;  // "lbar*", "object:<shape link>", "table:<link>", "self:a|b",
+                                              // "support:<fingertip link>" (the last n_f rows, when enabled)
+  std::vector<double> support;           // c_i of every contact (world frame, mu_s), enabled or not
   Eigen::VectorXd equality;              // h(q) = s(x_i) (m)
   Eigen::MatrixXd equality_jacobian;
   bool has_gradients = false;
@@ -92,6 +133,9 @@ class GraspProblem {
 
   int dof() const { return robot_.dof(); }
   int num_inequalities() const { return num_inequalities_; }
+  // Rows [support_begin(), num_inequalities()) are the support constraint (none when disabled); the
+  // rows 1..support_begin()-1 are collision distances (m).
+  int support_begin() const { return num_inequalities_ - num_support_; }
   int num_equalities() const { return robot_.num_fingertips(); }
   const ProblemOptions& options() const { return options_; }
   // Switches the objective (13a) and drops the cached evaluation (the constraints are unchanged).
@@ -109,6 +153,7 @@ class GraspProblem {
   void metrics(Evaluation& e, bool gradients);
   void ferrari_canny_metric(Evaluation& e, bool gradients);
   void collisions(Evaluation& e, bool gradients);
+  void support(Evaluation& e, bool gradients);
 
   const RobotModel& robot_;
   const surface::ImplicitSurface& surface_;
@@ -121,6 +166,7 @@ class GraspProblem {
   Evaluation eval_;
   bool cached_ = false;
   int num_inequalities_ = 0;
+  int num_support_ = 0;
   long evaluations_ = 0;
   Eigen::Matrix3Xd J_;
 };

@@ -27,7 +27,7 @@ namespace {
 const std::set<std::string> kKeys = {
     "objective", "mode", "grasps", "resamples", "seed", "time_limit_s", "max_evaluations", "warm_start", "mu", "n_s", "K", "nodes", "lbar_min",
     "fingertip_penetration_m", "sigma", "object_position_m", "object_yaw_rad", "table", "urdf", "robot_config",
-    "hand_urdf", "pieces", "decomposition", "preview", "quiet", "surface_model", "initial_guess"};
+    "hand_urdf", "pieces", "decomposition", "preview", "quiet", "surface_model", "initial_guess", "support"};
 
 const char* kFingerNames[] = {"index", "middle", "ring", "thumb"};
 
@@ -105,8 +105,11 @@ StageInput load_input(const std::string& input, const JsonReader& cfg) {
   return in;
 }
 
-Json contact_json(const FingertipContact& c, int i) {
+// support: c_i = n_z + mu sqrt(1 - n_z^2) of the world-frame normal (synthesis_problem.h), recorded
+// whether or not the support constraint was on.
+Json contact_json(const FingertipContact& c, int i, double support) {
   return Json{{"finger", i < 4 ? kFingerNames[i] : std::to_string(i)},
+              {"support", support},
               {"point_m", to_json_vector(c.point)},
               {"normal", to_json_vector(c.normal)},
               {"t1", to_json_vector(c.t1)},
@@ -120,7 +123,7 @@ Json grasp_json(const GraspCandidate& g, int rank, const PyramidOptions& pyramid
   const Evaluation& e = g.evaluation;
   Json contacts = Json::array(), centres = Json::array();
   for (size_t i = 0; i < e.contacts.size(); ++i) {
-    contacts.push_back(contact_json(e.contacts[i], static_cast<int>(i)));
+    contacts.push_back(contact_json(e.contacts[i], static_cast<int>(i), i < e.support.size() ? e.support[i] : 0.0));
     centres.push_back(to_json_vector(e.fingertip_centres_world[i]));
   }
   double fc = e.ferrari_canny;
@@ -240,6 +243,19 @@ StageSettings parse_settings(const JsonReader& cfg) {
     po.contact.sigma.k_curv_m = s->number_or("k_curv_m", po.contact.sigma.k_curv_m);
     po.contact.sigma.sigma0 = s->number_or("sigma0", po.contact.sigma.sigma0);
     po.contact.sigma.epsilon = s->number_or("epsilon", po.contact.sigma.epsilon);
+  }
+  if (auto sp = cfg.find("support")) {
+    static const std::set<std::string> keys = {"enabled", "margin"};
+    if (!sp->raw().is_object()) sp->fail("must be a JSON object");
+    for (const auto& k : sp->keys())
+      if (!keys.count(k)) sp->at(k).fail("unknown field");
+    po.support.enabled = !sp->has("enabled") || sp->at("enabled").boolean();
+    po.support.margin = sp->number_or("margin", po.support.margin);
+    try {
+      po.support.check();
+    } catch (const InputError& e) {
+      sp->at("margin").fail(e.what());
+    }
   }
   try {
     po.check();
@@ -393,6 +409,9 @@ Json run_grasp_stage(const std::string& input, const fs::path& out_dir, const Js
                         {"warm_start", !so.min_weight_warm_start      ? "none"
                                        : so.warm_start_until_feasible ? "until_feasible"
                                                                       : "converge"},
+                        // ours, not the paper's (synthesis_problem.h SupportOptions)
+                        {"support", {{"enabled", po.support.enabled}, {"margin", po.support.margin},
+                                     {"min_normal_z", po.support.min_normal_z(po.pyramid.mu)}}},
                         {"initial_guess", {{"low_approach", low_approach_name(so.guess.low_approach)},
                                            {"side_tilt_deg", so.guess.side_tilt_deg},
                                            {"top_down_height_m", so.guess.top_down_height_m},

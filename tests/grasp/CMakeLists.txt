@@ -29,3 +29,7 @@ endif()
 # Initial guesses: the low-object approach setting (top_down / sides), determinism, bad options.
 pong_add_test(grasp_initial_guess_test SOURCES initial_guess_test.cpp ${PROJECT_SOURCE_DIR}/tests/capture/test_meshes.cpp
   LIBS pong_synthesis)
+# The support constraint of synthesis (ours): its equivalent form, values and gradients, bad settings,
+# and a box grasped from above without its steep top-edge contacts.
+pong_add_test(grasp_support_test SOURCES support_test.cpp ${PROJECT_SOURCE_DIR}/tests/capture/test_meshes.cpp
+  LIBS pong_synthesis)
