@@ -5,6 +5,9 @@
 //   pong_bench_synthesis [--objects camera,teacup,...] [--starts 8] [--mode arm_hand|free_hand]
 //                        [--objectives pong,min_weight] [--seed 0] [--out synthesis.json]
 //                        [--time-limit 1] [--resamples 3] [--no-warm-start] [--warm-until-feasible]
+//                        [--support off,0.2]   support-constraint variants (synthesis_problem.h, ours):
+//                                              "off" or a margin; each run on the same starts per object,
+//                                              alternated inside each object, reported as "<objective>@<variant>"
 // Prints one JSON document (per object and objective: feasible/starts, median and all per-grasp
 // seconds (wall clock and CPU time of the solving thread), L_fc, lbar*, mean |mean curvature| and max
 // |kappa| at the contacts, and per start every attempt with the constraint classes violated at its end:
@@ -61,9 +64,13 @@ int main(int argc, char** argv) {
   // separating-axis bounds), "sphere" (bounding spheres only); several are run one after the other per
   // object and objective, on the same starts, and reported as "<objective>@<bounds>".
   std::vector<std::string> bounds = {"box"};
-  // The summary key of an objective under a broad-phase variant.
-  const auto label = [&bounds](const std::string& objective, const std::string& bound) {
-    return bounds.size() > 1 ? objective + "@" + bound : objective;
+  std::vector<std::string> supports = {"off"};
+  // The summary key of an objective under a broad-phase and a support variant.
+  const auto label = [&bounds, &supports](const std::string& objective, const std::string& bound,
+                                          const std::string& support) {
+    std::string l = bounds.size() > 1 ? objective + "@" + bound : objective;
+    if (supports.size() > 1 || supports[0] != "off") l += "@support_" + support;
+    return l;
   };
   double cutoff = grasp::DistanceOptions{}.cutoff;
   grasp::SynthesisOptions defaults;
@@ -85,6 +92,7 @@ int main(int argc, char** argv) {
     else if (a == "--time-limit") defaults.solver.time_limit_s = std::stod(next());
     else if (a == "--max-evaluations") defaults.solver.max_evaluations = std::stoi(next());
     else if (a == "--bounds") bounds = split(next());
+    else if (a == "--support") supports = split(next());
     else if (a == "--cutoff") cutoff = std::stod(next());
     else if (a == "--resamples") defaults.resamples = std::stoi(next());
     else if (a == "--no-warm-start") defaults.min_weight_warm_start = false;
@@ -94,7 +102,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "usage: pong_bench_synthesis [--objects a,b] [--starts N] [--mode arm_hand|free_hand] "
                            "[--objectives pong,min_weight] [--seed S] [--out file.json]\n"
                            "       [--time-limit S] [--max-evaluations N] [--resamples N] [--no-warm-start] "
-                           "[--warm-until-feasible | --warm-converge]\n       [--bounds box,sphere] [--cutoff M]\n");
+                           "[--warm-until-feasible | --warm-converge]\n       [--bounds box,sphere] [--cutoff M] [--support off,0.2]\n");
       return a == "--help" ? 0 : 2;
     }
   }
@@ -129,10 +137,19 @@ int main(int argc, char** argv) {
       world.set_default_table();
       const grasp::ObjectBox box = grasp::object_box(object.mesh);
       for (const std::string& objective_name : objectives)
-      for (const std::string& bound : bounds) {
+      for (const std::string& bound : bounds)
+      for (const std::string& support : supports) {
         if (bound != "box" && bound != "sphere") throw InputError("--bounds: expected box or sphere, got '" + bound + "'");
-        const std::string objective = label(objective_name, bound);
+        const std::string objective = label(objective_name, bound, support);
         grasp::ProblemOptions po;
+        if (support != "off") {
+          po.support.enabled = true;
+          try {
+            po.support.margin = std::stod(support);
+          } catch (const std::exception&) {
+            throw InputError("--support: expected off or a margin, got '" + support + "'");
+          }
+        }
         po.objective = grasp::parse_objective(objective_name);
         po.distance.box_bounds = bound == "box";
         po.distance.cutoff = cutoff;
@@ -197,7 +214,8 @@ int main(int argc, char** argv) {
     Json summary = Json::object();
     std::vector<std::string> labels;
     for (const std::string& objective : objectives)
-      for (const std::string& bound : bounds) labels.push_back(label(objective, bound));
+      for (const std::string& bound : bounds)
+        for (const std::string& support : supports) labels.push_back(label(objective, bound, support));
     for (const std::string& objective : labels) {
       const int n = total_starts[objective], f = total_feasible[objective];
       summary[objective] = {{"starts", n}, {"feasible", f}, {"feasible_fraction", n ? double(f) / n : 0.0},
@@ -219,6 +237,7 @@ int main(int argc, char** argv) {
                    {"time_limit_s", defaults.solver.time_limit_s},
                    {"max_evaluations", defaults.solver.max_evaluations},
                    {"bounds", bounds},
+                   {"support", supports},
                    {"cutoff_m", cutoff},
                    {"resamples", defaults.resamples},
                    {"min_weight_warm_start", defaults.min_weight_warm_start},
