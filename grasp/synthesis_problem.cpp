@@ -256,7 +256,7 @@ void GraspProblem::collisions(Evaluation& e, bool gradients) {
   if (names) e.inequality_names.push_back("lbar*");
   auto add = [&](const std::vector<BodyDistance>& group, const char* kind, double allowance) {
     for (const BodyDistance& b : group) {
-      if (row >= num_inequalities_) throw NumericalError("collision report grew after the problem was built");
+      if (row >= support_begin()) throw NumericalError("collision report grew after the problem was built");
       e.inequality[row] = -(b.distance + allowance);
       if (gradients && b.near && b.gradient.size() == dof()) e.inequality_jacobian.row(row) = -b.gradient.transpose();
       if (names) {
