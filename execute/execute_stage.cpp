@@ -330,9 +330,13 @@ Json run_execute_stage(const fs::path& run_dir, const Json& config) {
   if (st.trajectory) {
     if (file.mode == grasp::RobotMode::ArmHand) {
       // The first executed grasp's pick trajectory; when its pre-grasp or lift pose is out of the arm's
-      // reach or no collision-free path is found, the next feasible grasp's (execution order). Not finding
-      // one is a result of this run (recorded in sim.json and the figures), not a failure of the simulations above.
+      // reach, no collision-free path is found, or the planned trajectory fails the independent check
+      // (check_trajectory: limits, collisions per phase), the next feasible grasp's (execution order).
+      // If every planned one fails its check, the last planned is kept (its files are the ones written)
+      // with trajectory_check_ok false. Not finding one is a result of this run (recorded in sim.json and
+      // the figures), not a failure of the simulations above.
       Json attempts = Json::array();
+      Json last_checked_failed;
       for (int rank : order) {
         const GraspRecord& g = grasp_by_rank(file, rank);
         TrajectoryRequest tr;
@@ -342,14 +346,26 @@ Json run_execute_stage(const fs::path& run_dir, const Json& config) {
         tr.squeeze = rq.options.squeeze_spec();
         try {
           const Json tj = plan_trajectory_file(tr, stage.path());
-          figures["trajectory_rank"] = g.rank;
-          figures["trajectory_duration_s"] = tj["duration_s"];
-          figures["trajectory_check_ok"] = tj["check"]["ok"];
-          break;
+          if (tj["check"]["ok"].get<bool>()) {
+            figures["trajectory_rank"] = g.rank;
+            figures["trajectory_duration_s"] = tj["duration_s"];
+            figures["trajectory_check_ok"] = true;
+            break;
+          }
+          const Json& v = tj["check"]["violations"];
+          const std::string why = "independent check failed: " + (v.empty() ? std::string("(no detail)") : v[0].get<std::string>());
+          std::printf("execute: trajectory for rank %d: %s\n", g.rank, why.c_str());
+          attempts.push_back({{"rank", g.rank}, {"error", why}});
+          last_checked_failed = {{"rank", g.rank}, {"duration_s", tj["duration_s"]}};
         } catch (const NumericalError& e) {
           std::printf("execute: trajectory for rank %d: %s\n", g.rank, e.what());
           attempts.push_back({{"rank", g.rank}, {"error", e.what()}});
         }
+      }
+      if (!figures.contains("trajectory_rank") && !last_checked_failed.is_null()) {
+        figures["trajectory_rank"] = last_checked_failed["rank"];
+        figures["trajectory_duration_s"] = last_checked_failed["duration_s"];
+        figures["trajectory_check_ok"] = false;
       }
       if (!figures.contains("trajectory_rank")) {
         figures["trajectory"] = "failed: no feasible grasp has a pick trajectory";
