@@ -336,7 +336,7 @@ Json run_execute_stage(const fs::path& run_dir, const Json& config) {
       // with trajectory_check_ok false. Not finding one is a result of this run (recorded in sim.json and
       // the figures), not a failure of the simulations above.
       Json attempts = Json::array();
-      Json last_checked_failed;
+      Json chosen;  // {rank, duration_s, check_ok} of the trajectory whose files the stage keeps
       for (int rank : order) {
         const GraspRecord& g = grasp_by_rank(file, rank);
         TrajectoryRequest tr;
@@ -346,26 +346,22 @@ Json run_execute_stage(const fs::path& run_dir, const Json& config) {
         tr.squeeze = rq.options.squeeze_spec();
         try {
           const Json tj = plan_trajectory_file(tr, stage.path());
-          if (tj["check"]["ok"].get<bool>()) {
-            figures["trajectory_rank"] = g.rank;
-            figures["trajectory_duration_s"] = tj["duration_s"];
-            figures["trajectory_check_ok"] = true;
-            break;
-          }
+          const bool check_ok = tj["check"]["ok"].get<bool>();
+          chosen = {{"rank", g.rank}, {"duration_s", tj["duration_s"]}, {"check_ok", check_ok}};
+          if (check_ok) break;
           const Json& v = tj["check"]["violations"];
           const std::string why = "independent check failed: " + (v.empty() ? std::string("(no detail)") : v[0].get<std::string>());
           std::printf("execute: trajectory for rank %d: %s\n", g.rank, why.c_str());
           attempts.push_back({{"rank", g.rank}, {"error", why}});
-          last_checked_failed = {{"rank", g.rank}, {"duration_s", tj["duration_s"]}};
         } catch (const NumericalError& e) {
           std::printf("execute: trajectory for rank %d: %s\n", g.rank, e.what());
           attempts.push_back({{"rank", g.rank}, {"error", e.what()}});
         }
       }
-      if (!figures.contains("trajectory_rank") && !last_checked_failed.is_null()) {
-        figures["trajectory_rank"] = last_checked_failed["rank"];
-        figures["trajectory_duration_s"] = last_checked_failed["duration_s"];
-        figures["trajectory_check_ok"] = false;
+      if (!chosen.is_null()) {
+        figures["trajectory_rank"] = chosen["rank"];
+        figures["trajectory_duration_s"] = chosen["duration_s"];
+        figures["trajectory_check_ok"] = chosen["check_ok"];
       }
       if (!figures.contains("trajectory_rank")) {
         figures["trajectory"] = "failed: no feasible grasp has a pick trajectory";

@@ -17,14 +17,12 @@
 #include "grasp/synthesis_stage.h"
 #include "surface/mesh_sdf_surface.h"
 #include "tests/capture/test_meshes.h"
+#include "tests/grasp/table_box_scene.h"
 
 namespace pong::grasp {
 namespace {
 
-RobotModel load_robot(RobotMode mode) {
-  return RobotModel::load(mode == RobotMode::ArmHand ? default_urdf() : default_hand_urdf(),
-                          RobotConfig::from_file(default_robot_config()), mode);
-}
+using testing::load_robot;
 
 constexpr int kBoxStarts = 4;
 constexpr uint64_t kBoxSeed = 0;
@@ -160,15 +158,12 @@ TEST(Support, RowsAndGradientsMatchFiniteDifferences) {
 // whose every contact has c_i >= margin, recomputed here from the contact normals, and the
 // independent check of a support-enabled problem rejects the unconstrained grasps' steep contacts.
 TEST(Support, BoxGraspedFromAboveLosesItsSteepContacts) {
-  const TriangleMesh box = capture::testing::box(Eigen::Vector3d(-0.055, -0.035, 0), Eigen::Vector3d(0.055, 0.035, 0.065));
-  surface::MeshSdfOptions mo;
-  mo.spacing_m = 0.003;
-  const surface::MeshSdfSurface surface(box, mo);
-  const Eigen::Isometry3d T(Eigen::Translation3d(0.5, 0.0, 0.0));
-  const RobotModel robot = load_robot(RobotMode::ArmHand);
-  CollisionWorld world(robot);
-  world.set_object({box}, T);
-  world.set_default_table();
+  const testing::TableBoxScene scene(Eigen::Vector3d(-0.055, -0.035, 0), Eigen::Vector3d(0.055, 0.035, 0.065));
+  const TriangleMesh& box = scene.mesh;
+  const surface::MeshSdfSurface& surface = scene.surface;
+  const Eigen::Isometry3d& T = scene.T;
+  const RobotModel& robot = scene.robot;
+  const CollisionWorld& world = scene.world;
   SynthesisOptions so;
   so.grasps = kBoxStarts;
   so.seed = kBoxSeed;

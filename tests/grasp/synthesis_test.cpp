@@ -17,6 +17,7 @@
 #include <unistd.h>
 #include "surface/mesh_sdf_surface.h"
 #include "tests/capture/test_meshes.h"
+#include "tests/grasp/table_box_scene.h"
 
 namespace pong::grasp {
 namespace {
@@ -28,10 +29,7 @@ struct SphereScene {
   Eigen::Isometry3d T_world_object = Eigen::Isometry3d(Eigen::Translation3d(0.5, 0.0, 0.0));
 };
 
-RobotModel load_robot(RobotMode mode) {
-  return RobotModel::load(mode == RobotMode::ArmHand ? default_urdf() : default_hand_urdf(),
-                          RobotConfig::from_file(default_robot_config()), mode);
-}
+using testing::load_robot;
 
 // The arm + hand, the ball and the table, and quiet synthesis options for `grasps` starts.
 struct ArmSphere {
@@ -130,15 +128,12 @@ TEST(Synthesis, ProblemGradientsMatchFiniteDifferences) {
 TEST(Synthesis, SolverReportsConvergenceOnlyAtFeasiblePoints) {
   // A 6 cm cube on the table (ground-truth SDF of its mesh, smoothed edges): the case where SLSQP used
   // to stop early, like the Rubik's cube of the benchmark.
-  const TriangleMesh cube = capture::testing::box(Eigen::Vector3d(-0.03, -0.03, 0), Eigen::Vector3d(0.03, 0.03, 0.06));
-  surface::MeshSdfOptions mo;
-  mo.spacing_m = 0.003;
-  const surface::MeshSdfSurface surface(cube, mo);
-  const Eigen::Isometry3d T(Eigen::Translation3d(0.5, 0.0, 0.0));
-  const RobotModel robot = load_robot(RobotMode::ArmHand);
-  CollisionWorld world(robot);
-  world.set_object({cube}, T);
-  world.set_default_table();
+  const testing::TableBoxScene scene(Eigen::Vector3d(-0.03, -0.03, 0), Eigen::Vector3d(0.03, 0.03, 0.06));
+  const TriangleMesh& cube = scene.mesh;
+  const surface::MeshSdfSurface& surface = scene.surface;
+  const Eigen::Isometry3d& T = scene.T;
+  const RobotModel& robot = scene.robot;
+  const CollisionWorld& world = scene.world;
   GraspProblem problem(robot, surface, world, T, ProblemOptions{});
   Kinematics kin(robot);
   SolverOptions so;
