@@ -17,7 +17,12 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version are "errors" with exit code 0: let CLI11 print them. Every other parse
+    // error is a usage error: one line, the exit code of an InputError (2), not CLI11's own codes
+    // (105, 109, ...), so scripts see one convention for bad input.
+    if (e.get_exit_code() == 0) return app.exit(e);
+    std::fprintf(stderr, "pong: error: %s (see --help)\n", e.what());
+    return pong::InputError("").exit_code();
   } catch (const pong::Error& e) {
     std::fprintf(stderr, "pong: error: %s\n", e.what());
     return e.exit_code();

@@ -81,5 +81,23 @@ TEST_F(Commands, EveryCommandHasHelp) {
   }
 }
 
+// Usage errors (unknown flag, bad choice, missing value or subcommand) exit 2 like every other bad
+// input, with one line that names the flag, not CLI11's own codes (105, 109, ...).
+TEST_F(Commands, UsageErrorsExitTwoWithOneLine) {
+  const std::pair<const char*, const char*> cases[] = {
+      {" objects make sphere", "--out"},
+      {" objects list --no-such-flag", "--no-such-flag"},
+      {" surface extract x --field bogus", "--field"},
+      {" surface extract x --void-radius", "--void-radius"},
+      {"", "subcommand"},
+  };
+  for (const auto& [args, names] : cases) {
+    std::string out;
+    EXPECT_EQ(test::run(kPong + args, &out), 2) << args << ": " << out;
+    EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << args << ": " << out;
+    EXPECT_NE(out.find(names), std::string::npos) << args << ": " << out;
+  }
+}
+
 }  // namespace
 }  // namespace pong::datasets
