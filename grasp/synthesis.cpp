@@ -128,8 +128,11 @@ struct SolveContext {
     nlopt_force_stop(opt);
   }
 
+  int first_feasible_iteration = -1;
+
   void accepted_iterate(const Evaluation& e) {
     ++iteration;
+    if (first_feasible_iteration < 0 && feasible(e)) first_feasible_iteration = iteration;
     if (have_best && best_objective > progress_objective + options->ftol_rel * std::abs(best_objective)) {
       progress_objective = best_objective;
       progress_iteration = iteration;
@@ -215,11 +218,17 @@ Json ConstraintCheck::to_json() const {
 Json AttemptRecord::to_json() const {
   Json j{{"seed", std::to_string(seed)}, {"guess_ok", guess_ok}, {"guess_tries", guess_tries},
          {"warm_started", warm_started}, {"status", status}, {"kinds", kinds}, {"feasible", feasible},
-         {"evaluations", evaluations}, {"seconds", seconds}, {"cpu_seconds", cpu_seconds}};
+         {"evaluations", evaluations}, {"iterations", iterations},
+         {"first_feasible_iteration", first_feasible_iteration}, {"guess_cpu_seconds", guess_cpu_seconds},
+         {"seconds", seconds}, {"cpu_seconds", cpu_seconds}};
   if (!guess_ok) j["guess_reason"] = guess_reason;
+  if (!violations.empty()) j["violations"] = violations;
   if (warm_started) {
     j["warm_status"] = warm_status;
     j["warm_kinds"] = warm_kinds;
+    j["warm_evaluations"] = warm_evaluations;
+    j["warm_iterations"] = warm_iterations;
+    j["warm_cpu_seconds"] = warm_cpu_seconds;
   }
   return j;
 }
@@ -329,6 +338,8 @@ SolveResult solve_slsqp(GraspProblem& problem, const Eigen::VectorXd& q0, const 
   SolveResult out;
   out.seconds = seconds_since(ctx.start);
   out.evaluations = static_cast<int>(problem.evaluations() - evals0);
+  out.iterations = ctx.iteration;
+  out.first_feasible_iteration = ctx.first_feasible_iteration;
   out.status = ctx.timed_out ? "time limit"
                : !ctx.error.empty() ? "error: " + ctx.error
                : !ctx.converged.empty() ? ctx.converged
@@ -371,6 +382,7 @@ SynthesisResult synthesize(GraspProblem& problem, const surface::ImplicitSurface
       const InitialGuess guess = sample_initial_guess(problem.robot(), kin, surface, box, problem.T_world_object(), o.guess, rng);
       rec.guess_ok = guess.ok;
       rec.guess_tries = guess.tries;
+      rec.guess_cpu_seconds = thread_cpu_seconds() - ca;
       if (!guess.ok) {
         cand.solver_status = guess.reason;
         rec.guess_reason = guess.reason;
@@ -390,8 +402,12 @@ SynthesisResult synthesize(GraspProblem& problem, const surface::ImplicitSurface
         problem.set_objective(Objective::MinWeight);
         SolverOptions warm = o.solver;
         warm.stop_when_feasible = o.warm_start_until_feasible;
+        const double cw = thread_cpu_seconds();
         const SolveResult w = solve_slsqp(problem, start, warm);
         problem.set_objective(objective);
+        rec.warm_cpu_seconds = thread_cpu_seconds() - cw;
+        rec.warm_evaluations = w.evaluations;
+        rec.warm_iterations = w.iterations;
         cand.solver_evaluations += w.evaluations;
         cand.warm_started = true;
         start = w.q;
@@ -406,6 +422,9 @@ SynthesisResult synthesize(GraspProblem& problem, const surface::ImplicitSurface
       cand.check = check_constraints(problem, s.q, o.solver);
       rec.status = s.status;
       rec.kinds = cand.check.kinds;
+      rec.iterations = s.iterations;
+      rec.first_feasible_iteration = s.first_feasible_iteration;
+      for (size_t v = 0; v < cand.check.violations.size() && v < 4; ++v) rec.violations.push_back(cand.check.violations[v]);
       if (!cand.check.feasible && cand.warm_started) {
         // The second solve left the feasible set it started from: keep the warm start's grasp (feasible,
         // with a lower objective) rather than report none.

@@ -98,6 +98,11 @@ struct AttemptRecord {
   std::vector<std::string> kinds; // the final independent check's violated classes; {"ik"} without a guess
   bool feasible = false;
   int evaluations = 0;
+  // Profile (bench JSON): SLSQP iterations (gradient evaluations) of the warm start and the final solve,
+  // the final solve's first feasible iteration (-1: none), and the CPU time of each phase.
+  int warm_evaluations = 0, warm_iterations = 0, iterations = 0, first_feasible_iteration = -1;
+  double guess_cpu_seconds = 0, warm_cpu_seconds = 0;
+  std::vector<std::string> violations;  // the final check's violation lines (at most 4)
   double seconds = 0, cpu_seconds = 0;  // wall clock and this thread's CPU time, sampling included
   Json to_json() const;
 };
@@ -139,6 +144,8 @@ struct SolveResult {
   Eigen::VectorXd q;
   std::string status;
   int evaluations = 0;
+  int iterations = 0;                 // SLSQP iterates (evaluations with gradients)
+  int first_feasible_iteration = -1;  // the first iterate within the solver tolerances (-1: none)
   double seconds = 0;
 };
 SolveResult solve_slsqp(GraspProblem& problem, const Eigen::VectorXd& q0, const SolverOptions& options);

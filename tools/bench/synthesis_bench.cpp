@@ -164,7 +164,14 @@ int main(int argc, char** argv) {
         for (const auto& g : r.grasps) {
           Json history = Json::array();
           for (const auto& a : g.history) history.push_back(a.to_json());
+          // The smallest c_i (synthesis_problem.h support_value) at the (last) initial guess and at the result.
+          auto min_support = [](const std::vector<double>& c) {
+            return c.empty() ? 0.0 : *std::min_element(c.begin(), c.end());
+          };
+          const double support_initial =
+              g.q_initial.size() ? min_support(problem.evaluate(g.q_initial, false).support) : 0.0;
           per.push_back({{"start", g.index}, {"feasible", g.feasible}, {"attempts", g.attempts},
+                         {"min_support_initial", support_initial}, {"min_support", min_support(g.evaluation.support)},
                          {"seconds", g.solve_seconds}, {"cpu_seconds", g.cpu_seconds}, {"status", g.solver_status},
                          {"L_fc", g.evaluation.L_fc}, {"lbar_star", g.evaluation.lbar_star},
                          {"failure", g.failure_kind()}, {"warm_started", g.warm_started}, {"history", history}});
