@@ -52,6 +52,48 @@ void InitialGuessOptions::check() const {
   if (!(kappa >= 0)) throw InputError("initial_guess.kappa: must be >= 0");
   if (!(ik_accept_m > 0)) throw InputError("initial_guess.ik_accept_m: must be > 0");
   if (max_tries < 1) throw InputError("initial_guess.max_tries: must be >= 1");
+  if (std::isnan(support_min_normal_z) || support_min_normal_z > 1)
+    throw InputError("initial_guess.support_min_normal_z: must be <= 1 (or -infinity: off)");
+  if (!(support_slack >= 0 && support_slack < 1)) throw InputError("initial_guess.support_slack: must be in [0, 1)");
+  if (!(support_step_m > 0 && support_step_m < 0.05)) throw InputError("initial_guess.support_step_m: must be in (0, 0.05) m");
+}
+
+bool support_target(const surface::ImplicitSurface& surface, const Eigen::Vector3d& c, const Eigen::Vector3d& up,
+                    const Eigen::Vector3d& axis_point, double min_up, double step_m, double max_path_m,
+                    Eigen::Vector3d& point, Eigen::Vector3d& outward_normal) {
+  // n_inward . up of the projection of x; false when the projection fails.
+  auto up_of = [&](const Eigen::Vector3d& x, Eigen::Vector3d& p, Eigen::Vector3d& n) {
+    try {
+      p = surface.project(x, 1e-7, 50);
+      n = surface.gradient(p).normalized();
+    } catch (const Error&) {
+      return false;
+    }
+    return n.allFinite();
+  };
+  Eigen::Vector3d p, n;
+  if (!up_of(c, p, n)) return false;
+  if (-n.dot(up) >= min_up) {
+    point = p;
+    outward_normal = n;
+    return true;
+  }
+  Eigen::Vector3d h = c - axis_point;
+  h -= h.dot(up) * up;
+  h = h.norm() > 1e-9 ? Eigen::Vector3d(h.normalized()) : any_perpendicular(up);
+  const Eigen::Vector3d d = (h - up).normalized();
+  bool previous = false;
+  for (double t = step_m; t <= max_path_m; t += step_m) {
+    if (!up_of(c + t * d, p, n)) return false;
+    const bool ok = -n.dot(up) >= min_up;
+    if (ok && previous) {
+      point = p;
+      outward_normal = n;
+      return true;
+    }
+    previous = ok;
+  }
+  return false;
 }
 
 ObjectBox object_box(const TriangleMesh& mesh) {
@@ -134,6 +176,15 @@ InitialGuess sample_initial_guess(const RobotModel& robot, Kinematics& kin, cons
   const double height = 2 * box.half.z();
   const double r = robot.fingertip_radius();
   const Eigen::Isometry3d T_ow = T_world_object.inverse();
+  // Support-aware targets (support_target): the world's up in the object frame; the walk may cross the
+  // whole box (its diagonal plus the standoff).
+  const bool support = o.support_targets && std::isfinite(o.support_min_normal_z);
+  const Eigen::Vector3d up_object = R_wo.transpose() * Eigen::Vector3d::UnitZ();
+  const double support_path_m = 2 * box.half.norm() + o.standoff_m;
+  // The normal a target needs: z_min + slack, but never above max(z_min, 0): a vertical side face
+  // (n_z = 0) must qualify when the constraint admits it (margin <= mu), else the walk would go on to
+  // the bottom edge by the table. 1e-3 below: the side faces' n_z of a sampled SDF is 0 to ~1e-4.
+  const double support_up = std::min(o.support_min_normal_z + o.support_slack, std::max(o.support_min_normal_z, 0.0)) - 1e-3;
 
   for (out.tries = 1; out.tries <= o.max_tries; ++out.tries) {
     // Approach direction (palm normal, toward the object).
@@ -183,19 +234,29 @@ InitialGuess sample_initial_guess(const RobotModel& robot, Kinematics& kin, cons
     // Fingertip targets on the surface.
     kin.update(q);
     Eigen::Matrix3Xd targets(3, robot.num_fingertips());
-    bool projected = true;
-    for (int i = 0; i < robot.num_fingertips(); ++i) {
-      try {
-        const Eigen::Vector3d c = T_ow * kin.fingertip_centre(i);
-        const Eigen::Vector3d p = surface.project(c, 1e-7, 50);
-        const Eigen::Vector3d n = surface.gradient(p).normalized();
-        targets.col(i) = T_world_object * (p + r * n);
-      } catch (const Error&) {
-        projected = false;
+    bool projected = true, supported = true;
+    for (int i = 0; i < robot.num_fingertips() && projected && supported; ++i) {
+      const Eigen::Vector3d c = T_ow * kin.fingertip_centre(i);
+      Eigen::Vector3d p, n;
+      if (support) {
+        supported = support_target(surface, c, up_object, box.centre, support_up,
+                                   o.support_step_m, support_path_m, p, n);
+      } else {
+        try {
+          p = surface.project(c, 1e-7, 50);
+          n = surface.gradient(p).normalized();
+        } catch (const Error&) {
+          projected = false;
+        }
       }
+      targets.col(i) = T_world_object * (p + r * n);
     }
     if (!projected) {
       out.reason = "a preshape fingertip could not be projected onto the surface";
+      continue;
+    }
+    if (!supported) {
+      out.reason = "no surface point near a preshape fingertip satisfies the support constraint";
       continue;
     }
     IkOptions ik;

@@ -19,11 +19,18 @@
 //      the fingertip radius; IK (grasp/ik.h) from the preshape, the arm first brought to the palm pose
 //      by pose IK (RobotMode::ArmHand). Accepted when every tip is within `ik_accept_m` of its target
 //      and the configuration is above the table; otherwise resampled, up to `max_tries` times.
+//      With the support constraint (synthesis_problem.h SupportOptions; synthesize() sets
+//      `support_min_normal_z`), a target whose world-frame inward normal has n_z below z_min + slack
+//      (a tip projected onto a top face or a steep top edge) is moved down the surface first
+//      (support_target below), so that SLSQP starts where the constraint already holds: on a flat top
+//      face n_z = -1 has a zero gradient, and from there SLSQP had no direction towards the side faces
+//      (the constrained solves' failures of issue 7's profile, README "Session 7").
 // Deterministic for a given Rng state.
 #pragma once
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <limits>
 #include <string>
 
 #include "datasets/core/mesh.h"
@@ -58,8 +65,27 @@ struct InitialGuessOptions {
   double kappa = 20;          // von Mises concentration of the approach noise (FRoGGeR)
   double ik_accept_m = 0.01;  // fingertip IK residual accepted as a start (SLSQP closes the rest)
   int max_tries = 40;
+  // Support-aware targets (step 4). Not a config field: synthesize() copies z_min of an enabled
+  // support constraint here (-infinity: off). Targets need n_z >= min(z_min + slack, max(z_min, 0))
+  // (a side face, n_z = 0, qualifies whenever the constraint admits it).
+  double support_min_normal_z = -std::numeric_limits<double>::infinity();
+  bool support_targets = true;      // false: the plain projection even then (bench --no-support-guess)
+  double support_slack = 0.1;       // dimensionless (n_z): keeps the start off the constraint's boundary
+  double support_step_m = 0.004;    // step of the walk down the surface
   void check() const;
 };
+
+// A surface point near the fingertip centre c (object frame) whose inward normal n (= -grad s / |grad s|)
+// has up . n >= min_up, `up` the world's +z in the object frame. The projection of c when it qualifies;
+// otherwise the query point moves from c diagonally down and away from the vertical axis through `axis_point`
+// (the box centre), c + t (h - up) / sqrt(2), h the horizontal unit direction from the axis to c, in
+// steps of `step_m` up to `max_path_m`, projected onto the surface at each step; the second of two
+// consecutive qualifying projections is returned (the first may sit on a rounded edge, where n turns
+// fast). On a box the walk goes over the nearest top edge onto the side face. Returns false when no
+// point qualifies along the path (or a projection fails).
+bool support_target(const surface::ImplicitSurface& surface, const Eigen::Vector3d& c, const Eigen::Vector3d& up,
+                    const Eigen::Vector3d& axis_point, double min_up, double step_m, double max_path_m,
+                    Eigen::Vector3d& point, Eigen::Vector3d& outward_normal);
 
 struct InitialGuess {
   bool ok = false;

@@ -345,13 +345,13 @@ SolveResult solve_slsqp(GraspProblem& problem, const Eigen::VectorXd& q0, const 
                : !ctx.converged.empty() ? ctx.converged
                                         : nlopt_status(r);
   out.q = Eigen::Map<Eigen::VectorXd>(x.data(), n);
-  // Prefer the final point when it is feasible; otherwise the best feasible iterate seen.
-  ctx.track(problem.evaluate(out.q, false));
-  if (ctx.have_best) {
-    const Evaluation& fin = problem.evaluate(out.q, false);
-    const bool final_ok = ctx.best_q == out.q || fin.objective >= ctx.best_objective;
-    if (!final_ok) out.q = ctx.best_q;
-  }
+  // Prefer the final point when it is feasible and no worse; otherwise the best feasible iterate seen.
+  // The final point's objective alone is not enough: NLopt's returned x (after a forced stop, or when
+  // the evaluation budget ends) may violate the constraints with a higher objective than any feasible
+  // iterate (seen: the warm start's "feasible" stop returned a point violating the support rows).
+  const Evaluation& fin = problem.evaluate(out.q, false);
+  ctx.track(fin);
+  if (ctx.have_best && !(ctx.feasible(fin) && fin.objective >= ctx.best_objective)) out.q = ctx.best_q;
   return out;
 }
 
@@ -366,6 +366,10 @@ SynthesisResult synthesize(GraspProblem& problem, const surface::ImplicitSurface
   const auto t0 = Clock::now();
   Kinematics kin(problem.robot());
   Progress progress("grasp", "grasps", o.grasps, o.quiet);
+  // Starts where the support constraint holds (initial_guess.h, step 4), when it is enabled.
+  InitialGuessOptions guess_options = o.guess;
+  const ProblemOptions& po = problem.options();
+  if (po.support.enabled) guess_options.support_min_normal_z = po.support.min_normal_z(po.pyramid.mu);
   for (int g = 0; g < o.grasps; ++g) {
     GraspCandidate cand;
     cand.index = g;
@@ -379,7 +383,7 @@ SynthesisResult synthesize(GraspProblem& problem, const surface::ImplicitSurface
       cand.seed = mix64(o.seed ^ mix64(static_cast<uint64_t>(g) * 1000003ULL + static_cast<uint64_t>(attempt)));
       rec.seed = cand.seed;
       Rng rng(cand.seed);
-      const InitialGuess guess = sample_initial_guess(problem.robot(), kin, surface, box, problem.T_world_object(), o.guess, rng);
+      const InitialGuess guess = sample_initial_guess(problem.robot(), kin, surface, box, problem.T_world_object(), guess_options, rng);
       rec.guess_ok = guess.ok;
       rec.guess_tries = guess.tries;
       rec.guess_cpu_seconds = thread_cpu_seconds() - ca;

@@ -157,6 +157,40 @@ TEST(Synthesis, SolverReportsConvergenceOnlyAtFeasiblePoints) {
   EXPECT_GE(converged, 3);
 }
 
+// A solve that passed through a feasible iterate returns a feasible point, whatever x NLopt hands back
+// when the budget or a forced stop ends it (before, an infeasible final x with a higher objective than
+// the best feasible iterate was kept: seen on the support-constrained warm starts). Cube on the table,
+// support constraint at margin 0.45, short budgets so that many solves end mid-way.
+TEST(Synthesis, SolveThatSawAFeasibleIterateReturnsAFeasiblePoint) {
+  const testing::TableBoxScene scene(Eigen::Vector3d(-0.03, -0.03, 0), Eigen::Vector3d(0.03, 0.03, 0.06));
+  ProblemOptions po;
+  po.support.enabled = true;
+  po.support.margin = 0.45;
+  GraspProblem problem(scene.robot, scene.surface, scene.world, scene.T, po);
+  Kinematics kin(scene.robot);
+  int saw_feasible = 0;
+  for (uint64_t seed = 1; seed <= 6; ++seed) {
+    Rng rng(seed);
+    const InitialGuess guess = sample_initial_guess(scene.robot, kin, scene.surface, object_box(scene.mesh), scene.T, {}, rng);
+    if (!guess.ok) continue;
+    for (const Objective objective : {Objective::MinWeight, Objective::Pong})
+      for (const int budget : {40, 90, 160}) {
+        problem.set_objective(objective);
+        SolverOptions so;
+        so.time_limit_s = 60;
+        so.max_evaluations = budget;
+        const SolveResult r = solve_slsqp(problem, guess.q, so);
+        if (r.first_feasible_iteration < 0) continue;
+        ++saw_feasible;
+        const ConstraintCheck c = check_constraints(problem, r.q, so);
+        EXPECT_TRUE(c.feasible) << "seed " << seed << " " << objective_name(objective) << " budget " << budget << ": "
+                                << r.status << ", first feasible iteration " << r.first_feasible_iteration
+                                << (c.violations.empty() ? "" : ", " + c.violations.front());
+      }
+  }
+  EXPECT_GE(saw_feasible, 6) << "too few solves reached a feasible iterate: nothing is tested";
+}
+
 // The warm start's early stop and the progress test end a solve at a feasible point (kept as the result).
 TEST(Synthesis, EarlyStopsEndAtFeasiblePoints) {
   SphereScene scene;

@@ -8,6 +8,7 @@
 //                        [--support off,0.2]   support-constraint variants (synthesis_problem.h, ours):
 //                                              "off" or a margin; each run on the same starts per object,
 //                                              alternated inside each object, reported as "<objective>@<variant>"
+//                        [--no-support-guess]  constrained starts from the plain projection (initial_guess.h)
 // Prints one JSON document (per object and objective: feasible/starts, median and all per-grasp
 // seconds (wall clock and CPU time of the solving thread), L_fc, lbar*, mean |mean curvature| and max
 // |kappa| at the contacts, and per start every attempt with the constraint classes violated at its end:
@@ -96,13 +97,14 @@ int main(int argc, char** argv) {
     else if (a == "--cutoff") cutoff = std::stod(next());
     else if (a == "--resamples") defaults.resamples = std::stoi(next());
     else if (a == "--no-warm-start") defaults.min_weight_warm_start = false;
+    else if (a == "--no-support-guess") defaults.guess.support_targets = false;
     else if (a == "--warm-until-feasible") defaults.warm_start_until_feasible = true;
     else if (a == "--warm-converge") defaults.warm_start_until_feasible = false;
     else {
       std::fprintf(stderr, "usage: pong_bench_synthesis [--objects a,b] [--starts N] [--mode arm_hand|free_hand] "
                            "[--objectives pong,min_weight] [--seed S] [--out file.json]\n"
                            "       [--time-limit S] [--max-evaluations N] [--resamples N] [--no-warm-start] "
-                           "[--warm-until-feasible | --warm-converge]\n       [--bounds box,sphere] [--cutoff M] [--support off,0.2]\n");
+                           "[--warm-until-feasible | --warm-converge]\n       [--bounds box,sphere] [--cutoff M] [--support off,0.2] [--no-support-guess]\n");
       return a == "--help" ? 0 : 2;
     }
   }
@@ -249,6 +251,7 @@ int main(int argc, char** argv) {
                    {"resamples", defaults.resamples},
                    {"min_weight_warm_start", defaults.min_weight_warm_start},
                    {"warm_start_until_feasible", defaults.warm_start_until_feasible},
+                   {"support_guess", defaults.guess.support_targets},
                    {"summary", summary},
                    {"results", results}};
     if (!out.empty()) write_json_atomic(out, doc);
