@@ -216,6 +216,11 @@ StageSettings parse_settings(const JsonReader& cfg) {
   for (const auto& k : cfg.keys())
     if (!kKeys.count(k)) cfg.at(k).fail("unknown field");
   StageSettings st;
+  // The stage's default: the support constraint on at margin 0.45 (README "Execute", Session 7: on the sim5
+  // ground truth 95/100 feasible and a higher shaky-pickup success than without it). The library's
+  // SupportOptions default stays off; {"support": {"enabled": false}} switches it off here.
+  st.po.support.enabled = true;
+  st.po.support.margin = kDefaultSupportMargin;
   st.mode_name = cfg.string_or("mode", "arm_hand");
   if (st.mode_name != "arm_hand" && st.mode_name != "free_hand") cfg.at("mode").fail("expected arm_hand or free_hand");
   st.mode = st.mode_name == "arm_hand" ? RobotMode::ArmHand : RobotMode::FreeHand;
@@ -250,7 +255,7 @@ StageSettings parse_settings(const JsonReader& cfg) {
     for (const auto& k : sp->keys())
       if (!keys.count(k)) sp->at(k).fail("unknown field");
     po.support.enabled = !sp->has("enabled") || sp->at("enabled").boolean();
-    po.support.margin = sp->number_or("margin", po.support.margin);
+    po.support.margin = sp->number_or("margin", kDefaultSupportMargin);
     try {
       po.support.check();
     } catch (const InputError& e) {

@@ -32,6 +32,10 @@
 //        distance of its mesh.ply (default; distance-like at the fingertip centres) or on the density
 //    "initial_guess": {"low_approach": "top_down" | "sides", "side_tilt_deg": 30,   grasp/initial_guess.h
 //                      "top_down_height_m": 0.10, "standoff_m": 0.05},
+//    "support": {"enabled": true, "margin": 0.45},   the support constraint (synthesis_problem.h
+//        SupportOptions, ours): ON by default in this stage (kDefaultSupportMargin; the library's
+//        SupportOptions default is off); {"enabled": false} switches it off, {"enabled": true} alone
+//        takes the default margin,
 //    "preview": true, "quiet": false}
 #pragma once
 
@@ -46,6 +50,9 @@
 namespace pong::grasp {
 
 namespace fs = std::filesystem;
+
+// The stage's support-constraint margin when the config says nothing (c_i >= 0.45: n_z >= -0.23 at mu 0.7).
+inline constexpr double kDefaultSupportMargin = 0.45;
 
 // Convex pieces for collision checking from an object mesh: our concavity-driven decomposition
 // (surface/concavity_decomposition.h, or HACD) of a copy decimated to `max_faces` (the pieces bound the

@@ -208,6 +208,30 @@ TEST(Support, BoxGraspedFromAboveLosesItsSteepContacts) {
   EXPECT_GE(feasible_on, kBoxStarts - 1);
 }
 
+// The grasp stage's default (kDefaultSupportMargin: on at 0.45, Session 7) and the switch that turns it off,
+// as recorded in grasps.json; "enabled" alone takes the default margin.
+TEST(Support, StageDefaultIsOnAtItsMarginAndCanBeSwitchedOff) {
+  namespace fs = std::filesystem;
+  const fs::path base = fs::temp_directory_path() / ("pong_support_default_" + std::to_string(::getpid()));
+  const fs::path object_dir = base.string() + "_object";
+  datasets::BuiltinOptions bo;
+  bo.resolution = 32;
+  datasets::save_object(datasets::make_builtin_object("sphere", bo), object_dir);
+  auto recorded = [&](const Json& extra, const std::string& name) {
+    Json cfg{{"grasps", 1}, {"mode", "free_hand"}, {"quiet", true}, {"preview", false}, {"max_evaluations", 60}};
+    for (const auto& [k, v] : extra.items()) cfg[k] = v;
+    const fs::path out = base / name;
+    run_grasp_stage(object_dir.string(), out, cfg);
+    const JsonReader s = JsonReader::from_file(out / "grasps.json").at("options").at("support");
+    return std::make_pair(s.at("enabled").boolean(), s.at("margin").number());
+  };
+  EXPECT_EQ(recorded(Json::object(), "default"), std::make_pair(true, kDefaultSupportMargin));
+  EXPECT_EQ(recorded(Json{{"support", {{"enabled", true}}}}, "enabled"), std::make_pair(true, kDefaultSupportMargin));
+  EXPECT_FALSE(recorded(Json{{"support", {{"enabled", false}}}}, "off").first);
+  fs::remove_all(base);
+  fs::remove_all(object_dir);
+}
+
 // The stage records the setting and each contact's c_i in grasps.json.
 TEST(Support, StageRecordsTheSettingAndEachContactsReach) {
   namespace fs = std::filesystem;
