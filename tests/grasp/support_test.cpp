@@ -218,7 +218,8 @@ TEST(Support, StageDefaultIsOnAtItsMarginAndCanBeSwitchedOff) {
   bo.resolution = 32;
   datasets::save_object(datasets::make_builtin_object("sphere", bo), object_dir);
   auto recorded = [&](const Json& extra, const std::string& name) {
-    Json cfg{{"grasps", 1}, {"mode", "free_hand"}, {"quiet", true}, {"preview", false}, {"max_evaluations", 60}};
+    Json cfg{{"grasps", 1}, {"mode", "free_hand"}, {"quiet", true}, {"preview", false}, {"max_evaluations", 60},
+             {"pieces", 1}};
     for (const auto& [k, v] : extra.items()) cfg[k] = v;
     const fs::path out = base / name;
     run_grasp_stage(object_dir.string(), out, cfg);
