@@ -2,7 +2,7 @@
 # normals, principal curvatures and directions, the eq. 12 sigma field), for density grids and for
 # ground-truth meshes; level selection; the marching-cubes mesh; the convex decomposition.
 # VTK, CGAL, Bullet's HACD and TBB stay inside the .cpp files.
-find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel FiltersCore)
+find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel FiltersCore)  # FiltersCore: flying edges, windowed sinc
 find_path(HACD_INCLUDE_DIR hacdHACD.h PATH_SUFFIXES bullet/HACD REQUIRED)
 find_library(HACD_LIBRARY HACD REQUIRED)  # Debian libbullet-extras-dev (Mamou's HACD, Real = double)
 if(NOT TARGET HACD)
@@ -21,6 +21,8 @@ add_library(pong_surface
   enclosed_voids.cpp        # filling the density's enclosed voids (the unobserved inside of a fit)
   level_selection.cpp       # user level, automatic level (silhouettes / gradient criterion)
   marching_cubes.cpp        # vtkFlyingEdges3D + cleaning + curvature PLY
+  mesh_smoothing.cpp        # feature-preserving mesh denoising (VTK windowed sinc, CGAL, bilateral normals)
+  support_plane.cpp         # cutting the field below the table plane a synthetic capture records
   convex_decomposition.cpp  # HACD baseline + metrics
   concavity_decomposition.cpp  # our decomposition: voxel cuts by Hausdorff-type concavity, merging
   extract.cpp               # the `surface extract` pipeline and surface loading

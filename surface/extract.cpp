@@ -35,8 +35,9 @@ struct Built {
   datasets::Object object;
 };
 
-Built build(const std::string& input, const ExtractOptions& o) {
+Built build(const std::string& input, const ExtractOptions& options) {
   Built b;
+  ExtractOptions o = options;
   const fs::path path(input);
   b.summary["format"] = "pong.surface";
   b.summary["version"] = 1;
@@ -61,6 +62,12 @@ Built build(const std::string& input, const ExtractOptions& o) {
         }
       }
     }
+    std::string support_source = o.support_z_m ? "given" : "none";
+    if (!o.support_z_m && o.support_from_capture) {
+      const fs::path cp = !o.capture.empty() ? o.capture : grid_dir(path).parent_path() / "capture";
+      o.support_z_m = capture_support_z(cp);
+      if (o.support_z_m) support_source = "capture " + (cp / "synthetic.json").string();
+    }
     DensityChoice dc =
         choose_density_surface(std::move(samples), gf.grid.density_scale, o, cap ? &*cap : nullptr, !o.capture.empty());
     if (!dc.note.empty()) capture_note = dc.note;
@@ -77,6 +84,10 @@ Built build(const std::string& input, const ExtractOptions& o) {
     b.summary["field_level"] = dc.field_level;
     b.summary["void_radius_voxels"] = dc.voids.radius_voxels;
     b.summary["void_filled_points"] = dc.voids.filled_points;
+    b.summary["support_plane"] = {{"source", support_source}};
+    if (dc.support)
+      b.summary["support_plane"].update({{"z_m", dc.support->z_m}, {"changed_points", dc.support->changed_points},
+                                         {"field_gradient", dc.support->gradient}});
     b.summary["gradient_scale"] = ds->gradient_scale();
     b.summary["function"] = dc.field == DensityField::kRaw
                                 ? "s(x) = (softplus^-1(level / density_scale) - raw_smoothed(x)) / gradient_scale, tricubic natural B-spline"
@@ -131,6 +142,7 @@ DensityChoice choose_density_surface(ScalarGrid samples, double density_scale, c
   r.field_level = o.field == DensityField::kRaw ? raw_level(r.level.level, density_scale) : r.level.level;
   r.voids.radius_voxels = -1;
   if (o.void_radius_voxels >= 0) r.voids = fill_enclosed_voids(smoothed, r.field_level, o.void_radius_voxels);
+  if (o.support_z_m) r.support = cut_below_support_plane(smoothed, r.field_level, *o.support_z_m);
   r.surface = std::make_unique<DensitySurface>(std::move(smoothed), r.field_level, smoothing, true);
   return r;
 }
@@ -153,6 +165,11 @@ std::unique_ptr<ImplicitSurface> load_surface(const std::string& spec, const Ext
       if (auto f = r.find("field")) o.field = parse_density_field(f->string());
       o.void_radius_voxels = -1;
       if (auto v = r.find("void_radius_voxels")) o.void_radius_voxels = int(v->integer());
+      // The support cut as recorded (surfaces written before it had none).
+      o.support_from_capture = false;
+      o.support_z_m.reset();
+      if (auto sp = r.find("support_plane"))
+        if (auto z = sp->find("z_m")) o.support_z_m = z->number();
     } else if (kind == "object") {
       source = src.at("spec").string();
       if (auto s = r.find("sdf_spacing_m")) o.object_spacing_m = s->number();
@@ -169,9 +186,11 @@ ExtractResult extract_surface(const std::string& input, const fs::path& out_dir,
   const auto t0 = std::chrono::steady_clock::now();
   o.sigma.validate();
   if (o.target_faces < 0) throw InputError("--faces must be >= 0");
+  o.mesh_smoothing.validate();
   Built b = build(input, o);
   MeshOptions mo;
   mo.target_faces = o.target_faces;
+  mo.smoothing = o.mesh_smoothing;
   MeshStats st;
   TriangleMesh mesh;
   if (b.density) {
@@ -194,6 +213,14 @@ ExtractResult extract_surface(const std::string& input, const fs::path& out_dir,
                        {"volume_m3", datasets::mesh_volume(mesh)}, {"area_m2", datasets::mesh_area(mesh)},
                        {"seconds", {{"contour", st.seconds_contour}, {"clean", st.seconds_clean},
                                     {"decimate", st.seconds_decimate}, {"check", st.seconds_check}}}};
+  Json smoothing = b.density ? o.mesh_smoothing.to_json() : Json{{"method", "none"}, {"reason", "object mesh: the truth"}};
+  if (b.density && o.mesh_smoothing.method != MeshSmoothing::kNone) {
+    smoothing["seconds"] = st.smoothing.seconds;
+    smoothing["max_displacement_m"] = st.smoothing.max_displacement_m;
+    smoothing["mean_displacement_m"] = st.smoothing.mean_displacement_m;
+    if (st.smoothing.radius_m > 0) smoothing["radius_used_m"] = st.smoothing.radius_m;
+  }
+  b.summary["mesh"]["smoothing"] = smoothing;
   b.summary["sigma"] = {{"model", sigma_model_name(o.sigma.model)}, {"k_curv_m", o.sigma.k_curv_m},
                         {"sigma0", o.sigma.sigma0}, {"epsilon", o.sigma.epsilon}, {"sigma_min", o.sigma.sigma_min}};
   b.summary["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -24,6 +24,8 @@
 #include "surface/implicit_surface.h"
 #include "surface/level_selection.h"
 #include "surface/marching_cubes.h"
+#include "surface/mesh_smoothing.h"
+#include "surface/support_plane.h"
 
 namespace pong::surface {
 
@@ -40,6 +42,13 @@ struct ExtractOptions {
   // 0 gave the same meshes as no filling there (README Surface) and still closes truly enclosed voids.
   int void_radius_voxels = 0;
   int64_t target_faces = 0;        // mesh simplification; 0: keep the marching-cubes resolution
+  // grids: denoising of the marching-cubes mesh (mesh_smoothing.h), after the Newton projection and
+  // before simplification; objects' meshes are the truth and are never smoothed.
+  MeshSmoothingOptions mesh_smoothing;
+  // grids: cut the field below the support plane z = support_z_m (support_plane.h). Unset and
+  // support_from_capture: the table height the capture records (synthetic.json), if it has one.
+  std::optional<double> support_z_m;
+  bool support_from_capture = false;
   fs::path capture;                // capture for silhouettes; empty: <grid dir>/../capture if present
   bool use_capture = true;         // false: never use silhouettes
   double object_spacing_m = 0;     // objects: SDF grid spacing (0: diagonal / 160)
@@ -64,6 +73,7 @@ struct DensityChoice {
   DensityField field = DensityField::kActivated;
   double field_level = 0;          // the surface's level: = level.level, or its raw level
   VoidFilling voids;               // radius_voxels -1: not filled
+  std::optional<SupportCut> support;  // when options.support_z_m was set
   std::string note;                // why the capture was not used, if it was not
 };
 DensityChoice choose_density_surface(ScalarGrid samples, double density_scale, const ExtractOptions& options,

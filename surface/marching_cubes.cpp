@@ -77,6 +77,7 @@ TriangleMesh extract_mesh(const ScalarGrid& field, double level, bool inside_gre
     throw InputError(buf);
   }
   if (o.target_faces < 0) throw InputError("mesh extraction: target faces must be >= 0");
+  o.smoothing.validate();
   // VTK image: x fastest, padded by one layer on every side with an outside value.
   const Eigen::Vector3i n = field.dims, p = n + Eigen::Vector3i::Constant(2);
   const double range = *hi_it - *lo_it;
@@ -189,6 +190,7 @@ TriangleMesh extract_mesh(const ScalarGrid& field, double level, bool inside_gre
       }
     });
   }
+  st.smoothing = smooth_mesh(mesh, o.smoothing);
   if (signed_volume(mesh) < 0) {
     mesh.faces.col(1).swap(mesh.faces.col(2));
     st.flipped = 1;

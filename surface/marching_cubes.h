@@ -3,8 +3,9 @@
 //   1. the field is padded with one layer of "outside" values, so the contour is closed by
 //      construction (no holes can reach the grid border); values equal to the level are nudged
 //      off it (no zero-area triangles at grid points);
-//   2. vertices are optionally moved onto the smooth (B-spline) level set by one Newton step;
-//   3. only the largest connected component (by faces) is kept: floaters and internal voids go;
+//   2. only the largest connected component (by faces) is kept: floaters and internal voids go;
+//   3. vertices are optionally moved onto the smooth (B-spline) level set by one Newton step, then
+//      optionally denoised (mesh_smoothing.h: vertices move, faces stay);
 //   4. faces are oriented outward (signed volume > 0);
 //   5. optional quadric decimation to `target_faces` (datasets::decimate_mesh);
 //   6. datasets::check_mesh: the result must be closed, manifold, consistently and outwardly
@@ -20,6 +21,7 @@
 #include "surface/bspline_grid.h"
 #include "surface/curvature_sigma.h"
 #include "surface/implicit_surface.h"
+#include "surface/mesh_smoothing.h"
 
 namespace pong::surface {
 
@@ -27,6 +29,7 @@ struct MeshOptions {
   int64_t target_faces = 0;       // > 0: decimate to about this many triangles
   bool largest_component = true;
   bool check = true;              // run datasets::check_mesh at the end (CGAL; the slowest step)
+  MeshSmoothingOptions smoothing; // after the Newton projection (step 3)
 };
 
 struct MeshStats {
@@ -37,6 +40,7 @@ struct MeshStats {
   int64_t flipped = 0;            // 1 when orientation was flipped
   bool watertight = false;        // check_mesh ok (only when options.check)
   double seconds_contour = 0, seconds_clean = 0, seconds_decimate = 0, seconds_check = 0;
+  MeshSmoothingStats smoothing;   // seconds_clean includes smoothing.seconds
 };
 
 // Meshes {field = level} with the solid on the side `inside_greater` (true: field > level is
