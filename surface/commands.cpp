@@ -2,6 +2,7 @@
 // Errors derived from pong::Error reach tools/pong_main.cpp (one line, exit code per kind).
 #include "surface/commands.h"
 
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -58,6 +59,9 @@ void add_extract(CLI::App& group) {
     int void_radius = ExtractOptions{}.void_radius_voxels;
     bool no_capture = false;
     SigmaArgs sigma;
+    MeshSmoothingOptions smooth = ExtractOptions{}.mesh_smoothing;
+    std::string smooth_method = mesh_smoothing_name(ExtractOptions{}.mesh_smoothing.method);
+    std::string support = ExtractOptions{}.support_from_capture ? "capture" : "none";
   };
   auto a = std::make_shared<Args>();
   auto* c = group.add_subcommand(
@@ -79,9 +83,43 @@ void add_extract(CLI::App& group) {
   c->add_option("--capture", a->capture, "capture for silhouette level selection (default: <grid>/../capture)");
   c->add_flag("--no-capture", a->no_capture, "never use silhouettes");
   c->add_option("--sdf-spacing", a->spacing, "objects: SDF grid spacing (m; 0 = diagonal / 160)");
+  c->add_option("--smooth", a->smooth_method, "grids: denoising of the mesh (mesh_smoothing.h): none, windowed_sinc "
+                                              "(VTK, Taubin), cgal_shape, cgal_angle_area, bilateral_normal (Zheng 2011)")
+      ->capture_default_str();
+  c->add_option("--smooth-iterations", a->smooth.iterations, "sinc polynomial degree / CGAL iterations / bilateral vertex updates")
+      ->capture_default_str();
+  c->add_option("--smooth-passband", a->smooth.passband, "windowed_sinc pass band in (0, 2); lower = smoother")->capture_default_str();
+  c->add_option("--smooth-feature-edges", a->smooth.feature_edges, "windowed_sinc: smooth sharp edges only along themselves")
+      ->capture_default_str();
+  c->add_option("--smooth-feature-angle", a->smooth.feature_angle_deg, "windowed_sinc: dihedral angle of a sharp edge (deg)")
+      ->capture_default_str();
+  c->add_option("--smooth-time-step", a->smooth.time_step, "cgal_shape: flow time per iteration")->capture_default_str();
+  c->add_option("--smooth-normal-iterations", a->smooth.normal_iterations, "bilateral_normal: normal filtering passes")
+      ->capture_default_str();
+  c->add_option("--smooth-radius", a->smooth.radius_m, "bilateral_normal: neighbourhood radius (m); 0 = 2 mean edge lengths")
+      ->capture_default_str();
+  c->add_option("--smooth-sigma-r", a->smooth.sigma_r, "bilateral_normal: normal-difference width (smaller keeps sharper edges)")
+      ->capture_default_str();
+  c->add_option("--support-plane", a->support, "grids: cut the solid below the table plane (support_plane.h): capture "
+                                              "(the table a synthetic capture records, if any), none, or a height z (m)")
+      ->capture_default_str();
   a->sigma.add(c);
   c->callback([a] {
     ExtractOptions o;
+    o.support_from_capture = a->support == "capture";
+    if (a->support != "capture" && a->support != "none") {
+      size_t used = 0;
+      double z = NAN;
+      try {
+        z = std::stod(a->support, &used);
+      } catch (const std::exception&) {
+      }
+      if (used != a->support.size() || !std::isfinite(z))
+        throw InputError("--support-plane: expected capture, none or a height in m, got '" + a->support + "'");
+      o.support_z_m = z;
+    }
+    o.mesh_smoothing = a->smooth;
+    o.mesh_smoothing.method = parse_mesh_smoothing(a->smooth_method);
     const double l = parse_level(a->level);
     if (!std::isnan(l)) o.level = l;
     o.smoothing_m = a->smoothing;

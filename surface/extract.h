@@ -43,12 +43,24 @@ struct ExtractOptions {
   int void_radius_voxels = 0;
   int64_t target_faces = 0;        // mesh simplification; 0: keep the marching-cubes resolution
   // grids: denoising of the marching-cubes mesh (mesh_smoothing.h), after the Newton projection and
-  // before simplification; objects' meshes are the truth and are never smoothed.
-  MeshSmoothingOptions mesh_smoothing;
+  // before simplification; objects' meshes are the truth and are never smoothed. Windowed sinc, 10
+  // iterations, pass band 0.01: screened on the 9 reconstructed objects and on the truth as a density
+  // through the same path (README Surface), 20 iterations lowered the fits' normal errors a little
+  // more but took the Rubik's cube's and the tape dispenser's floor over the 3 degree target (1.8 ->
+  // 3.8, 2.5 -> 3.3 deg: the grooves and edges get rounded); bilateral normal filtering was no better
+  // and 5-50x slower; CGAL smooth_shape collapsed thin parts.
+  MeshSmoothingOptions mesh_smoothing = [] {
+    MeshSmoothingOptions m;
+    m.method = MeshSmoothing::kWindowedSinc;
+    m.iterations = 10;
+    m.passband = 0.01;
+    return m;
+  }();
   // grids: cut the field below the support plane z = support_z_m (support_plane.h). Unset and
-  // support_from_capture: the table height the capture records (synthetic.json), if it has one.
+  // support_from_capture: the table height the capture records (synthetic.json), if it has one
+  // (real captures record none: no cut).
   std::optional<double> support_z_m;
-  bool support_from_capture = false;
+  bool support_from_capture = true;
   fs::path capture;                // capture for silhouettes; empty: <grid dir>/../capture if present
   bool use_capture = true;         // false: never use silhouettes
   double object_spacing_m = 0;     // objects: SDF grid spacing (0: diagonal / 160)

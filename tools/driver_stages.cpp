@@ -313,6 +313,10 @@ Json surface_defaults_json() {
           {"field", surface::density_field_name(e.field)},
           {"void_radius", e.void_radius_voxels},
           {"smoothing_m", e.smoothing_m},
+          // Denoising of the marching-cubes mesh (mesh_smoothing.h; `pong surface extract --smooth ...`).
+          {"mesh_smoothing", e.mesh_smoothing.to_json()},
+          // Cut below the table plane (support_plane.h): "capture" (a synthetic capture's table), "none", or z in m.
+          {"support_plane", e.support_from_capture ? "capture" : "none"},
           {"faces", e.target_faces},
           {"sigma_model", surface::sigma_model_name(e.sigma.model)},
           {"k_curv_m", e.sigma.k_curv_m},
@@ -331,7 +335,7 @@ Json surface_defaults_json() {
 
 SurfaceSettings surface_settings(const StageContext& c) {
   const JsonReader s = c.section("surface");
-  refuse_unknown(s, {"level", "field", "void_radius", "method", "voxels", "smoothing_m", "faces", "sigma_model", "k_curv_m", "sigma0", "decompose", "pieces",
+  refuse_unknown(s, {"level", "field", "void_radius", "method", "voxels", "smoothing_m", "mesh_smoothing", "support_plane", "faces", "sigma_model", "k_curv_m", "sigma0", "decompose", "pieces",
                      "hull_vertices", "concavity", "decompose_faces", "metrics_samples", "ground_truth_samples"});
   SurfaceSettings r;
   const JsonReader level = s.at("level");
@@ -347,6 +351,17 @@ SurfaceSettings surface_settings(const StageContext& c) {
   }
   r.extract.void_radius_voxels = int(s.at("void_radius").integer());  // < 0: no void filling
   r.extract.smoothing_m = s.at("smoothing_m").number();
+  r.extract.mesh_smoothing = surface::mesh_smoothing_from_json(s.at("mesh_smoothing"), surface::ExtractOptions{}.mesh_smoothing);
+  {
+    const JsonReader sp = s.at("support_plane");
+    r.extract.support_from_capture = false;
+    if (sp.raw().is_string()) {
+      if (sp.string() == "capture") r.extract.support_from_capture = true;
+      else if (sp.string() != "none") sp.fail("expected \"capture\", \"none\" or a height in m, got '" + sp.string() + "'");
+    } else {
+      r.extract.support_z_m = sp.number();
+    }
+  }
   r.extract.target_faces = s.at("faces").integer();
   if (r.extract.target_faces < 0) s.at("faces").fail("must be >= 0");
   r.extract.sigma.model = surface::parse_sigma_model(s.at("sigma_model").string());
@@ -463,6 +478,7 @@ StageResult run_surface(const StageContext& c) {
   r.figures = {{"level", sj["level"]["value"]},
                {"level_method", sj["level"]["method"]},
                {"smoothing_m", sj["smoothing_m"]},
+               {"mesh_smoothing", sj["mesh"]["smoothing"]["method"]},
                {"triangles", sj["mesh"]["faces"]},
                {"vertices", sj["mesh"]["vertices"]},
                {"watertight", sj["mesh"]["watertight"]},

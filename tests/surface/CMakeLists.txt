@@ -22,3 +22,8 @@ pong_add_test(decomposition_test
 if(TARGET pong)
   add_dependencies(decomposition_test pong)
 endif()
+
+# Mesh denoising (windowed sinc, CGAL, bilateral normal filtering) on a noisy sphere and cube.
+pong_add_test(mesh_smoothing_test
+  SOURCES mesh_smoothing_test.cpp
+  LIBS pong_surface TBB::tbb)

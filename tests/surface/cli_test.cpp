@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <fstream>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 #include "datasets/core/json_io.h"
 #include "reconstruct/grid_io.h"
@@ -47,6 +49,9 @@ TEST(SurfaceCli, ExtractQueryDecompose) {
   EXPECT_EQ(j.at("level").at("method").string(), "gradient");  // no capture in this run folder
   EXPECT_EQ(j.at("field").string(), "raw");                    // the defaults, recorded
   EXPECT_EQ(j.at("void_radius_voxels").integer(), 0);
+  EXPECT_EQ(j.at("mesh").at("smoothing").at("method").string(), "windowed_sinc");
+  EXPECT_EQ(j.at("mesh").at("smoothing").at("iterations").integer(), 10);
+  EXPECT_EQ(j.at("support_plane").at("source").string(), "none");  // no capture: no table
   EXPECT_GT(j.at("level").at("value").number(), 0);
   EXPECT_TRUE(j.at("mesh").at("watertight").boolean());
   EXPECT_TRUE(fs::exists(out / "mesh.ply"));
@@ -109,6 +114,20 @@ TEST(SurfaceCli, BadInputsFailWithOneLineAndNoOutput) {
   EXPECT_NE(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("--void-radius"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(dir / "s4"));
+  // Bad mesh smoothing / support options: one line naming the flag, no output.
+  const std::vector<std::pair<std::string, std::string>> bad_options = {
+      {"--smooth taubin", "--smooth"},
+      {"--smooth-passband 0", "--smooth-passband"},
+      {"--smooth bilateral_normal --smooth-sigma-r 0", "--smooth-sigma-r"},
+      {"--smooth-iterations 0", "--smooth-iterations"},
+      {"--support-plane table", "--support-plane"}};
+  for (const auto& [bad, flag] : bad_options) {
+    r = run_pong("surface extract " + (dir / "grid").string() + " --out " + (dir / "s5").string() + " " + bad);
+    EXPECT_EQ(r.code, 2) << bad << ": " << r.out;
+    EXPECT_NE(r.out.find(flag), std::string::npos) << r.out;
+    EXPECT_EQ(lines(r.out), 1) << r.out;
+    EXPECT_FALSE(fs::exists(dir / "s5"));
+  }
   // N = 0 pieces.
   r = run_pong("surface decompose sphere --out " + (dir / "h").string() + " --pieces 0");
   EXPECT_EQ(r.code, 2) << r.out;

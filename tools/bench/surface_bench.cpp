@@ -15,6 +15,7 @@
 #include "surface/convex_decomposition.h"
 #include "surface/density_surface.h"
 #include "surface/enclosed_voids.h"
+#include "surface/extract.h"
 #include "surface/marching_cubes.h"
 #include "surface/mesh_sdf_surface.h"
 
@@ -51,12 +52,13 @@ const DensitySurface& blob_surface(int cells) {
 }
 
 // Marching cubes + cleaning (largest component, Newton projection, orientation); arg 1: with the
-// CGAL watertight check.
+// CGAL watertight check; arg 2: with the extraction's default mesh smoothing (ExtractOptions, 0: none).
 void BM_MarchingCubes(benchmark::State& state) {
   const int n = int(state.range(0));
   const DensitySurface& s = blob_surface(n);
   MeshOptions o;
   o.check = state.range(1) != 0;
+  if (state.range(2) != 0) o.smoothing = ExtractOptions{}.mesh_smoothing;
   MeshStats st;
   for (auto _ : state) {
     TriangleMesh m = extract_mesh(s.smoothed_density(), 50.0, true, o, &s, &st);
@@ -66,8 +68,12 @@ void BM_MarchingCubes(benchmark::State& state) {
   state.counters["contour_s"] = st.seconds_contour;
   state.counters["clean_s"] = st.seconds_clean;
   state.counters["check_s"] = st.seconds_check;
+  state.counters["smooth_s"] = st.smoothing.seconds;
 }
-BENCHMARK(BM_MarchingCubes)->Args({128, 0})->Args({128, 1})->Args({256, 0})->Args({256, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_MarchingCubes)
+    ->Args({128, 0, 0})->Args({128, 1, 0})->Args({256, 0, 0})->Args({256, 1, 0})
+    ->Args({128, 0, 1})->Args({256, 0, 1})->Args({256, 1, 1})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Filling the enclosed voids of the blob's smoothed density (enclosed_voids.h, radius 2 voxels, the
 // extract default) at 128^3 and 256^3: the step the surface stage runs before marching cubes.
