@@ -24,6 +24,8 @@
 #include "surface/implicit_surface.h"
 #include "surface/level_selection.h"
 #include "surface/marching_cubes.h"
+#include "surface/mesh_smoothing.h"
+#include "surface/support_plane.h"
 
 namespace pong::surface {
 
@@ -40,6 +42,25 @@ struct ExtractOptions {
   // 0 gave the same meshes as no filling there (README Surface) and still closes truly enclosed voids.
   int void_radius_voxels = 0;
   int64_t target_faces = 0;        // mesh simplification; 0: keep the marching-cubes resolution
+  // grids: denoising of the marching-cubes mesh (mesh_smoothing.h), after the Newton projection and
+  // before simplification; objects' meshes are the truth and are never smoothed. Windowed sinc, 10
+  // iterations, pass band 0.01: screened on the 9 reconstructed objects and on the truth as a density
+  // through the same path (README Surface), 20 iterations lowered the fits' normal errors a little
+  // more but took the Rubik's cube's and the tape dispenser's floor over the 3 degree target (1.8 ->
+  // 3.8, 2.5 -> 3.3 deg: the grooves and edges get rounded); bilateral normal filtering was no better
+  // and 5-50x slower; CGAL smooth_shape collapsed thin parts.
+  MeshSmoothingOptions mesh_smoothing = [] {
+    MeshSmoothingOptions m;
+    m.method = MeshSmoothing::kWindowedSinc;
+    m.iterations = 10;
+    m.passband = 0.01;
+    return m;
+  }();
+  // grids: cut the field below the support plane z = support_z_m (support_plane.h). Unset and
+  // support_from_capture: the table height the capture records (synthetic.json), if it has one
+  // (real captures record none: no cut).
+  std::optional<double> support_z_m;
+  bool support_from_capture = true;
   fs::path capture;                // capture for silhouettes; empty: <grid dir>/../capture if present
   bool use_capture = true;         // false: never use silhouettes
   double object_spacing_m = 0;     // objects: SDF grid spacing (0: diagonal / 160)
@@ -64,6 +85,7 @@ struct DensityChoice {
   DensityField field = DensityField::kActivated;
   double field_level = 0;          // the surface's level: = level.level, or its raw level
   VoidFilling voids;               // radius_voxels -1: not filled
+  std::optional<SupportCut> support;  // when options.support_z_m was set
   std::string note;                // why the capture was not used, if it was not
 };
 DensityChoice choose_density_surface(ScalarGrid samples, double density_scale, const ExtractOptions& options,
