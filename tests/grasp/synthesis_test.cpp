@@ -79,8 +79,11 @@ TEST(Synthesis, FindsFeasibleGraspsOnASphere) {
     EXPECT_GT(g.evaluation.L_fc, 0.05);  // a ball is easy: the bound is well above zero
   }
   // Ranked: feasible first, by objective.
-  for (size_t i = 1; i < r.grasps.size(); ++i)
-    if (r.grasps[i].feasible) EXPECT_GE(r.grasps[i - 1].evaluation.objective, r.grasps[i].evaluation.objective);
+  for (size_t i = 1; i < r.grasps.size(); ++i) {
+    if (r.grasps[i].feasible) {
+      EXPECT_GE(r.grasps[i - 1].evaluation.objective, r.grasps[i].evaluation.objective);
+    }
+  }
 }
 
 TEST(Synthesis, ProblemGradientsMatchFiniteDifferences) {
