@@ -627,6 +627,39 @@ class Decomposer {
   Scratch& scratch() const { return scratch_.local(); }
 };
 
+// How far a hull bulges out of the mesh, exactly: the largest exact signed distance to the mesh
+// (AABB tree) over 7 points per hull face (centroid, edge midpoints, halfway from the centroid to each
+// vertex), the target the issue sets ("no piece surface > 2% of D outside"; decomposition_metrics
+// samples vertices, centroids and edge midpoints). Why not the voxel estimate (Decomposer::outside_of)
+// here: it reads a trilinear interpolation of the voxel distances, which is off by up to about
+// sqrt(3) h, and h is ~1.5% of D at 48 voxels: too coarse to rank merges against a 2% target.
+// Cost: the voxel estimate is exact at the voxel centres near the surface and an overestimate (chamfer)
+// farther out, so it is within `slack` = 1.8 h above the true value; points are queried in decreasing
+// estimate and the scan stops once estimate + slack cannot beat the running maximum.
+double exact_outside(const Hull& hull, const Voxels& g, const datasets::GroundTruthSurface& gt) {
+  std::vector<std::pair<double, Vector3d>> pts;
+  pts.reserve(hull.faces.size() * 7);
+  for (const auto& f : hull.faces) {
+    const Vector3d &a = hull.vertices[size_t(f[0])], &b = hull.vertices[size_t(f[1])], &c = hull.vertices[size_t(f[2])];
+    const Vector3d m = (a + b + c) / 3;
+    for (const Vector3d& x : {m, Vector3d(0.5 * (a + b)), Vector3d(0.5 * (b + c)), Vector3d(0.5 * (c + a)), Vector3d(0.5 * (m + a)),
+                              Vector3d(0.5 * (m + b)), Vector3d(0.5 * (m + c))})
+      pts.emplace_back(g.sd_at(x), x);
+  }
+  // Decreasing estimate; ties by position, so the order (and the result) does not depend on the run.
+  std::sort(pts.begin(), pts.end(), [](const auto& p, const auto& q) {
+    if (p.first != q.first) return p.first > q.first;
+    return lex_less(p.second, q.second);
+  });
+  const double slack = 1.8 * g.h;
+  double best = 0;
+  for (const auto& [estimate, x] : pts) {
+    if (estimate + slack <= best) break;
+    best = std::max(best, gt.query(x).signed_distance);
+  }
+  return best;
+}
+
 // ---- The tree of cuts, replayed on the full mesh -----------------------------------------------------
 
 // Node: either a leaf (a part at the end of cutting) or cut by `plane` into children; each child keeps
@@ -779,7 +812,16 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
   Decomposer dec(g, o);
   std::vector<Node> nodes(1);
   nodes[0].voxels = g.solid;
+  // The parts that are kept (not the candidates) get the exact outside term, so the part cut next and
+  // the stop test follow the target's measure; candidate planes are still ranked on the voxel estimate.
+  auto exact = [&](std::vector<Part>& ps) {
+    tbb::parallel_for(size_t(0), ps.size(), [&](size_t i) {
+      ps[i].outside = std::max(ps[i].outside, exact_outside(ps[i].hull, g, gt));
+      ps[i].concavity = dec.concavity_of(ps[i]);
+    });
+  };
   std::vector<Part> parts = dec.components(g.solid, dec.scratch());
+  exact(parts);
   for (auto& p : parts) {
     p.node = int(nodes.size());
     nodes[0].children.push_back(p.node);
@@ -788,7 +830,7 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
     nodes.push_back(std::move(nd));
   }
   std::vector<char> done(parts.size(), 0);  // no plane improves it
-  const int max_parts = o.max_cut_parts > 0 ? o.max_cut_parts : 3 * o.max_pieces;
+  const int max_parts = o.max_cut_parts > 0 ? o.max_cut_parts : 5 * o.max_pieces;
   while (int(parts.size()) < max_parts) {
     int worst = -1;
     for (size_t i = 0; i < parts.size(); ++i)
@@ -805,6 +847,7 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
       done[size_t(worst)] = 1;
       continue;
     }
+    exact(s.pos), exact(s.neg);
     ++st.cuts;
     const int parent = parts[size_t(worst)].node;
     nodes[size_t(parent)].cut = true;
@@ -828,12 +871,28 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
   for (size_t i = 0; i < parts.size(); ++i) nodes[size_t(parts[i].node)].leaf = int(i);
   st.seconds_cutting = since(t1);
 
-  // Merging: groups of leaves; cost of a pair = concavity of the merged part.
+  // The leaves on the full mesh: every triangle clipped down the tree (replay), plus the cap voxel
+  // centres (inside the mesh) that keep the pieces solid. Done before merging so the merges are judged
+  // on the hulls the pieces will have (the hulls of the mesh's own polygons, not of voxel samples).
+  const auto t3 = Clock::now();
+  std::vector<std::vector<Vector3d>> leaf_points(parts.size());
+  replay(mesh, nodes, g, leaf_points);
+  for (size_t i = 0; i < parts.size(); ++i)
+    for (const auto& x : parts[i].points)
+      if (g.sd[size_t(g.voxel_at(x))] < 0 && g.sample_of[size_t(g.voxel_at(x))] < 0) leaf_points[i].push_back(x);
+  st.seconds_pieces = since(t3);
+
+  // Merging: groups of leaves; cost of a pair = concavity of the merged part, its outside term exact.
   const auto t2 = Clock::now();
   std::vector<int> owner_of(g.sd.size(), -1);
   for (size_t i = 0; i < parts.size(); ++i)
     for (int v : parts[i].voxels) owner_of[size_t(v)] = int(i);
   std::vector<Part> group = parts;  // group i starts as leaf i; merged groups are emptied
+  tbb::parallel_for(size_t(0), group.size(), [&](size_t i) {
+    group[i].hull = hull_of(leaf_points[i]);
+    group[i].outside = exact_outside(group[i].hull, g, gt);
+    group[i].concavity = dec.concavity_of(group[i]);
+  });
   std::vector<int> group_of(parts.size());
   std::iota(group_of.begin(), group_of.end(), 0);
   std::vector<char> alive(parts.size(), 1);
@@ -847,7 +906,7 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
     m.volume = group[size_t(a)].volume + group[size_t(b)].volume;
     m.hull = hull_of(m.points);
     m.depth = m.hull.max_depth(m.samples.size(), 2, [&](size_t i) { return g.samples[size_t(m.samples[i])]; });
-    m.outside = dec.outside_of(m.hull);
+    m.outside = exact_outside(m.hull, g, gt);
     m.concavity = dec.concavity_of(m);
     return m;
   };
@@ -904,16 +963,12 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
   }
   st.seconds_merging = since(t2);
 
-  // Pieces on the full mesh.
-  const auto t3 = Clock::now();
-  std::vector<std::vector<Vector3d>> leaf_points(parts.size());
-  replay(mesh, nodes, g, leaf_points);
+  // Pieces on the full mesh: the hull of each group's leaf points.
+  const auto t4 = Clock::now();
   std::vector<std::vector<Vector3d>> group_points(parts.size());
   for (size_t i = 0; i < parts.size(); ++i) {
     auto& gp = group_points[size_t(group_of[i])];
     gp.insert(gp.end(), leaf_points[i].begin(), leaf_points[i].end());
-    for (const auto& x : parts[i].points)  // cap voxel centres (inside the mesh) keep the pieces solid
-      if (g.sd[size_t(g.voxel_at(x))] < 0 && g.sample_of[size_t(g.voxel_at(x))] < 0) gp.push_back(x);
   }
   std::vector<ConvexPiece> pieces;
   for (size_t i = 0; i < group_points.size(); ++i) {
@@ -929,7 +984,7 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
       pieces.push_back(piece_of(pts));
     }
   }
-  st.seconds_pieces = since(t3);
+  st.seconds_pieces += since(t4);
   if (pieces.empty()) throw NumericalError("convex decomposition: no piece has volume");
   if (seconds) *seconds = since(t0);
   if (stats_out) *stats_out = st;

@@ -25,15 +25,20 @@
 //     hull bulges out of the mesh, the "piece surface outside" target); depth = max over the part's samples of the distance to the boundary of the
 //     hull (the hull is CGAL convex_hull_3 of the samples plus the centres of the part's inside voxels
 //     next to a cut, so cut caps are in it). Candidates are evaluated in parallel (TBB), the choice is
-//     made in candidate order, so results do not depend on the thread count. Cutting stops when every
-//     part has c <= concavity * D or there are `max_cut_parts` parts.
-//  3. Merging: adjacent parts (26-neighbouring voxels) are merged, cheapest merged concavity first,
-//     while there are more than N parts or the merged concavity stays <= merge_concavity * D (the
-//     merged depth is judged on every second sample).
-//  4. Pieces on the full mesh: every triangle of the input is clipped down the tree of cuts
-//     (Sutherland-Hodgman) and each clipped polygon is given to one part; a piece is the convex hull of
-//     its polygons' vertices (plus the cap voxel centres). So the union of the pieces contains every
-//     mesh triangle: coverage holds by construction, whatever the voxel size.
+//     made in candidate order, so results do not depend on the thread count. The parts that are kept
+//     (not the candidates) get the exact outside instead: the exact signed distance of the mesh (AABB
+//     tree) at the same hull points (the voxel estimate is off by up to ~sqrt(3) h, about 2% of D at
+//     48 voxels, as large as the target), so which part is cut next and when to stop follow the target's
+//     own measure. Cutting stops when every part has c <= concavity * D or there are `max_cut_parts` parts.
+//  3. Leaves on the full mesh: every triangle of the input is clipped down the tree of cuts
+//     (Sutherland-Hodgman) and each clipped polygon is given to one part; a leaf's hull is the convex
+//     hull of its polygons' vertices (plus the cap voxel centres). So the union of the pieces contains
+//     every mesh triangle: coverage holds by construction, whatever the voxel size.
+//  4. Merging: adjacent parts (26-neighbouring voxels) are merged, cheapest merged concavity first,
+//     while there are more than N parts or the merged concavity stays <= merge_concavity * D. A merge
+//     is judged on the hull the piece will have (the hull of the two leaf hulls' vertices) with the
+//     exact outside term (the merged depth is judged on every second sample). A piece is the hull of
+//     its group's leaf points.
 #pragma once
 
 #include <cstdint>
@@ -47,7 +52,7 @@ namespace pong::surface {
 struct ConcavityOptions {
   int max_pieces = 16;             // N; >= 1
   int voxels = 48;                 // voxels along the longest side of the bounding box; >= 8
-  int max_cut_parts = 0;           // stop cutting at this many parts; 0 = 3 N
+  int max_cut_parts = 0;           // stop cutting at this many parts; 0 = 5 N
   double concavity = 0.005;        // stop cutting a part below this concavity (fraction of D)
   double merge_concavity = 0.002;  // keep merging below N while the merged concavity stays below this
   double volume_weight = 0.15;     // k in c = max(depth, outside, k cbrt(excess volume)) (CoACD's R_v weight)

@@ -55,9 +55,9 @@ TriangleMesh l_shape() {
   return prism({{0, 0}, {2 * a, 0}, {2 * a, a}, {a, a}, {a, 2 * a}, {0, 2 * a}}, 0.04, 3);
 }
 
-TriangleMesh builtin(const std::string& name, int faces) {
+TriangleMesh builtin(const std::string& name, int faces, int resolution = 48) {
   datasets::BuiltinOptions bo;
-  bo.resolution = 48;
+  bo.resolution = resolution;
   bo.target_faces = faces;
   return datasets::make_builtin_object(name, bo).mesh;
 }
@@ -122,6 +122,21 @@ TEST(ConcavityDecomposition, BuiltinObjectIsCoveredWithLittleExcess) {
   // Fewer pieces allowed: never more than N.
   o.max_pieces = 3;
   EXPECT_LE(decompose_concavity(m, o).size(), 3u);
+}
+
+// The outside target (c) on the camera as the benchmark builds it (resolution 64, 2000
+// triangles): the barrel's front is a 4 mm deep lens recess inside an annulus, and a piece of that
+// annulus bridges the recess by its inner sagitta. With the voxel estimate of "outside" (trilinear,
+// off by up to ~sqrt(3) h) ranking the parts and 3 N cut parts, a 2.46%-of-D piece was left; with
+// the exact outside on the kept parts and merges and 5 N cut parts it is 1.91%.
+TEST(ConcavityDecomposition, CameraPiecesStayWithinTheOutsideTarget) {
+  const TriangleMesh m = builtin("camera", 2000, 64);
+  const auto pieces = decompose_concavity(m, ConcavityOptions{});
+  const DecompositionMetrics q = decomposition_metrics(m, pieces);
+  EXPECT_LE(q.pieces, 16);
+  EXPECT_LE(q.outside_pct, 2.0);     // (c)
+  EXPECT_LE(q.uncovered_pct, 1e-6);  // (a), by construction
+  EXPECT_LE(q.excess_volume, 0.10);  // (b)
 }
 
 // Two runs in one process, and runs on 1 and 2 threads, give bit-identical pieces. (They used to

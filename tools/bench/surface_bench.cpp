@@ -136,7 +136,8 @@ void set_counters(benchmark::State& state, const TriangleMesh& mesh, const std::
 
 // Convex decomposition with 16 pieces on builtin objects decimated to `faces` triangles (arg 0),
 // HACD baseline (arg 1 = 0) or ours (arg 1 = 1); metrics as counters. Both methods run in one
-// process on the same meshes, so their times compare under the same load.
+// process on the same meshes, so their times compare under the same load. cpu_time is the process's
+// CPU time (all threads), the fairer figure on a loaded machine.
 void BM_Decompose(benchmark::State& state, const std::string& name) {
   const TriangleMesh& mesh = decimated(name, int(state.range(0)));
   std::vector<ConvexPiece> pieces;
@@ -157,7 +158,7 @@ void BM_Decompose(benchmark::State& state, const std::string& name) {
 #define DECOMPOSE_CASE(obj)                                                                                    \
   BENCHMARK_CAPTURE(BM_Decompose, obj, std::string(#obj))                                                      \
       ->ArgNames({"faces", "ours"})->Args({2000, 0})->Args({2000, 1})->Args({100000, 1})                       \
-      ->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime()
+      ->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime()->MeasureProcessCPUTime()
 DECOMPOSE_CASE(camera);
 DECOMPOSE_CASE(teacup);
 DECOMPOSE_CASE(rubiks_cube);
