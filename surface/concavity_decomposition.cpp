@@ -452,6 +452,10 @@ class Decomposer {
     return std::max({p.depth, p.outside, o_.volume_weight * std::cbrt(excess)});
   }
 
+  double concavity_without_outside(const Part& p) const {
+    return std::max(p.depth, o_.volume_weight * std::cbrt(std::max(0.0, p.hull.volume - p.volume)));
+  }
+
   // The largest signed distance to the mesh over 7 points per hull face (centroid, edge midpoints,
   // points halfway from the centroid to the vertices); hull vertices are on the mesh.
   double outside_of(const Hull& hull) const {
@@ -635,8 +639,10 @@ class Decomposer {
 // sqrt(3) h, and h is ~1.5% of D at 48 voxels: too coarse to rank merges against a 2% target.
 // Cost: the voxel estimate is exact at the voxel centres near the surface and an overestimate (chamfer)
 // farther out, so it is within `slack` = 1.8 h above the true value; points are queried in decreasing
-// estimate and the scan stops once estimate + slack cannot beat the running maximum.
-double exact_outside(const Hull& hull, const Voxels& g, const datasets::GroundTruthSurface& gt) {
+// estimate and the scan stops once estimate + slack cannot beat the running maximum, nor `floor` (the
+// other terms of the concavity: below them the outside term does not change the concavity, and
+// without a floor a hull lying close to the mesh everywhere would query all its points).
+double exact_outside(const Hull& hull, const Voxels& g, const datasets::GroundTruthSurface& gt, double floor) {
   std::vector<std::pair<double, Vector3d>> pts;
   pts.reserve(hull.faces.size() * 7);
   for (const auto& f : hull.faces) {
@@ -654,7 +660,7 @@ double exact_outside(const Hull& hull, const Voxels& g, const datasets::GroundTr
   const double slack = 1.8 * g.h;
   double best = 0;
   for (const auto& [estimate, x] : pts) {
-    if (estimate + slack <= best) break;
+    if (estimate + slack <= std::max(best, floor)) break;
     best = std::max(best, gt.query(x).signed_distance);
   }
   return best;
@@ -816,7 +822,7 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
   // the stop test follow the target's measure; candidate planes are still ranked on the voxel estimate.
   auto exact = [&](std::vector<Part>& ps) {
     tbb::parallel_for(size_t(0), ps.size(), [&](size_t i) {
-      ps[i].outside = std::max(ps[i].outside, exact_outside(ps[i].hull, g, gt));
+      ps[i].outside = exact_outside(ps[i].hull, g, gt, dec.concavity_without_outside(ps[i]));
       ps[i].concavity = dec.concavity_of(ps[i]);
     });
   };
@@ -890,7 +896,7 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
   std::vector<Part> group = parts;  // group i starts as leaf i; merged groups are emptied
   tbb::parallel_for(size_t(0), group.size(), [&](size_t i) {
     group[i].hull = hull_of(leaf_points[i]);
-    group[i].outside = exact_outside(group[i].hull, g, gt);
+    group[i].outside = exact_outside(group[i].hull, g, gt, dec.concavity_without_outside(group[i]));
     group[i].concavity = dec.concavity_of(group[i]);
   });
   std::vector<int> group_of(parts.size());
@@ -906,7 +912,7 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
     m.volume = group[size_t(a)].volume + group[size_t(b)].volume;
     m.hull = hull_of(m.points);
     m.depth = m.hull.max_depth(m.samples.size(), 2, [&](size_t i) { return g.samples[size_t(m.samples[i])]; });
-    m.outside = exact_outside(m.hull, g, gt);
+    m.outside = exact_outside(m.hull, g, gt, dec.concavity_without_outside(m));
     m.concavity = dec.concavity_of(m);
     return m;
   };
