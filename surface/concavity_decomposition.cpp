@@ -11,6 +11,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -29,6 +30,9 @@ using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 using Point = K::Point_3;
 using Eigen::Vector3d;
 using Clock = std::chrono::steady_clock;
+
+// Merging: how many inexact pairs are made exact at once (in parallel).
+constexpr size_t kParallelExact = 4;
 
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
@@ -214,6 +218,66 @@ ConvexPiece piece_of(const std::vector<Vector3d>& points) {
   return piece;
 }
 
+// ---- Merge hulls of bounded size ---------------------------------------------------------------------
+
+// A Fibonacci lattice of `count` unit directions on the sphere (deterministic, nearly uniform: the
+// largest angle from any direction to the nearest one is about 2 / sqrt(count) rad).
+std::vector<Vector3d> fibonacci_directions(int count) {
+  std::vector<Vector3d> dirs;
+  dirs.reserve(size_t(count));
+  const double golden = M_PI * (3 - std::sqrt(5.0));
+  for (int i = 0; i < count; ++i) {
+    const double z = 1 - (2 * i + 1) / double(count), r = std::sqrt(std::max(0.0, 1 - z * z)), phi = golden * i;
+    dirs.emplace_back(r * std::cos(phi), r * std::sin(phi), z);
+  }
+  return dirs;
+}
+
+// A point set reduced to its extreme points in fixed directions u_k: per direction, the point with the
+// largest u_k.x (the first of ties) and that value. Why: a merge is judged on the hull the piece will
+// have, the hull of its leaves' mesh polygons, and on a 100k-triangle mesh a leaf hull has thousands
+// of vertices. The hull of the extreme points lies inside it and within about R theta^2 / 2 of it (R
+// the piece's radius, theta the largest angle from a direction to its nearest u_k: ~0.2% of R for
+// 1024 directions), whatever the mesh resolution. The extremes of a union are the better of the two
+// sets' extremes per direction, so a merged group's are computed in O(directions) from its two
+// groups', never from the polygons again.
+struct Extremes {
+  std::vector<Vector3d> point;  // per direction
+  std::vector<double> value;    // u_k . point[k]
+  bool empty() const { return point.empty(); }
+};
+
+Extremes extremes_of(const std::vector<Vector3d>& points, const std::vector<Vector3d>& dirs) {
+  Extremes e;
+  if (points.empty()) return e;
+  e.point.assign(dirs.size(), points[0]);
+  e.value.assign(dirs.size(), -1e300);
+  for (const Vector3d& x : points)
+    for (size_t k = 0; k < dirs.size(); ++k) {
+      const double t = dirs[k].dot(x);
+      if (t > e.value[k]) e.value[k] = t, e.point[k] = x;
+    }
+  return e;
+}
+
+// The extremes of the union (a's point on ties, so the result does not depend on anything but a, b).
+Extremes union_of(const Extremes& a, const Extremes& b) {
+  if (a.empty()) return b;
+  if (b.empty()) return a;
+  Extremes e = a;
+  for (size_t k = 0; k < e.point.size(); ++k)
+    if (b.value[k] > e.value[k]) e.value[k] = b.value[k], e.point[k] = b.point[k];
+  return e;
+}
+
+// The distinct extreme points, in lexicographic order (the hull input of a judged merge).
+std::vector<Vector3d> distinct_points(const Extremes& e) {
+  std::vector<Vector3d> out = e.point;
+  std::sort(out.begin(), out.end(), lex_less);
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
 // ---- Voxels -----------------------------------------------------------------------------------------
 
 struct Voxels {
@@ -222,6 +286,7 @@ struct Voxels {
   int nx = 0, ny = 0, nz = 0;
   std::vector<int> solid;            // ids of solid voxels (ascending)
   std::vector<float> sd;             // signed distance at every voxel centre
+  std::vector<char> band;            // per voxel: sd is exact (centre within 2 h of a triangle's box)
   std::vector<int> sample_of;        // per voxel: its surface sample or -1
   std::vector<Vector3d> samples;     // closest mesh points of the solid voxels near the surface
   std::vector<int> offsets26;        // neighbour id offsets
@@ -250,6 +315,25 @@ struct Voxels {
     const double c00 = at(0, 0, 0) * (1 - u) + at(1, 0, 0) * u, c10 = at(0, 1, 0) * (1 - u) + at(1, 1, 0) * u;
     const double c01 = at(0, 0, 1) * (1 - u) + at(1, 0, 1) * u, c11 = at(0, 1, 1) * (1 - u) + at(1, 1, 1) * u;
     return (c00 * (1 - v) + c10 * v) * (1 - w) + (c01 * (1 - v) + c11 * v) * w;
+  }
+  // An upper bound of the exact signed distance at x. The distance is 1-Lipschitz, so sd(x) <= ub(c) +
+  // |x - c| for each of the 8 voxel centres c around x, with ub(c) an upper bound at c: the exact value
+  // in the band; outside it the chamfer value (an overestimate, the sign being exact); inside it -2 h
+  // (off the band a centre is more than 2 h from every triangle). Near the surface this is within a
+  // fraction of h of the truth, where the trilinear estimate can be off by ~sqrt(3) h either way.
+  double sd_upper(const Vector3d& x) const {
+    const Vector3d gx = (x - origin) / h;
+    const int i = std::clamp(int(std::floor(gx.x())), 0, nx - 2), j = std::clamp(int(std::floor(gx.y())), 0, ny - 2),
+              k = std::clamp(int(std::floor(gx.z())), 0, nz - 2);
+    double best = 1e300;
+    for (int a = 0; a < 2; ++a)
+      for (int b = 0; b < 2; ++b)
+        for (int c = 0; c < 2; ++c) {
+          const int v = id(i + a, j + b, k + c);
+          const double sv = band[size_t(v)] || sd[size_t(v)] > 0 ? double(sd[size_t(v)]) : -2 * h;
+          best = std::min(best, sv + (x - centre(v)).norm());
+        }
+    return best + 1e-6 * h;  // sd is stored in float (relative rounding ~6e-8)
   }
   double volume_share(int v) const { return std::clamp(0.5 - double(sd[size_t(v)]) / h, 0.0, 1.0) * h * h * h; }
 };
@@ -399,6 +483,7 @@ Voxels voxelise(const TriangleMesh& mesh, const datasets::GroundTruthSurface& gt
     for (size_t v = 0; v < total; ++v)
       if (!near[v]) g.sd[v] = inside[v] ? -m[v] : m[v];
   }
+  g.band = near;
   const double band = 0.5 * std::sqrt(3.0) * g.h;
   g.sample_of.assign(total, -1);
   for (size_t v = 0; v < total; ++v) {
@@ -433,6 +518,7 @@ struct Part {
   double volume = 0;  // voxel estimate of the mesh volume in the part (m^3)
   double depth = 0, outside = 0, concavity = 0;
   int node = -1;  // its node in the cut tree
+  Extremes extremes;  // merging: the extreme points of its leaves' polygons (empty: judged on all hull vertices)
 };
 
 // Per-thread scratch: a stamp per voxel marks membership without clearing.
@@ -637,30 +723,39 @@ class Decomposer {
 // samples vertices, centroids and edge midpoints). Why not the voxel estimate (Decomposer::outside_of)
 // here: it reads a trilinear interpolation of the voxel distances, which is off by up to about
 // sqrt(3) h, and h is ~1.5% of D at 48 voxels: too coarse to rank merges against a 2% target.
-// Cost: the voxel estimate is exact at the voxel centres near the surface and an overestimate (chamfer)
-// farther out, so it is within `slack` = 1.8 h above the true value; points are queried in decreasing
-// estimate and the scan stops once estimate + slack cannot beat the running maximum, nor `floor` (the
-// other terms of the concavity: below them the outside term does not change the concavity, and
-// without a floor a hull lying close to the mesh everywhere would query all its points).
+// Cost: every point gets an upper bound of its distance outside, and points are queried in decreasing
+// bound until the bound cannot beat the running maximum, nor `floor` (the other terms of the
+// concavity: below them the outside term does not change the concavity). Two bounds, the smaller
+// wins, both from the distance being 1-Lipschitz: (1) Voxels::sd_upper, from the 8 voxel centres
+// around the point (within a fraction of h of the truth near the surface; the former bound, the
+// trilinear estimate + 1.8 h, was 2-4% of D above it, and not a proven bound); (2) the distance to the nearest vertex of its
+// face: every hull vertex is a point of the solid (a mesh point or an inside voxel centre), so a point
+// within r of one is at most r outside. (2) is what makes fine hulls cheap: with hundreds of vertices
+// most faces are a few mm across. Without them nearly every point of a hull lying close to the mesh
+// was queried (about 90% of the 100k-triangle camera's time).
 double exact_outside(const Hull& hull, const Voxels& g, const datasets::GroundTruthSurface& gt, double floor) {
   std::vector<std::pair<double, Vector3d>> pts;
-  pts.reserve(hull.faces.size() * 7);
+  Eigen::AlignedBox3d box;
+  for (const auto& v : hull.vertices) box.extend(v);
+  const double jitter = hull.vertices.empty() ? 0.0 : 4e-9 * box.sizes().maxCoeff();  // hull_of moves its points by ~1e-9
   for (const auto& f : hull.faces) {
     const Vector3d &a = hull.vertices[size_t(f[0])], &b = hull.vertices[size_t(f[1])], &c = hull.vertices[size_t(f[2])];
     const Vector3d m = (a + b + c) / 3;
     for (const Vector3d& x : {m, Vector3d(0.5 * (a + b)), Vector3d(0.5 * (b + c)), Vector3d(0.5 * (c + a)), Vector3d(0.5 * (m + a)),
-                              Vector3d(0.5 * (m + b)), Vector3d(0.5 * (m + c))})
-      pts.emplace_back(g.sd_at(x), x);
+                              Vector3d(0.5 * (m + b)), Vector3d(0.5 * (m + c))}) {
+      const double near = std::sqrt(std::min({(x - a).squaredNorm(), (x - b).squaredNorm(), (x - c).squaredNorm()})) + jitter;
+      const double bound = std::min(near, g.sd_upper(x));
+      if (bound > floor) pts.emplace_back(bound, x);  // else it can never be queried
+    }
   }
-  // Decreasing estimate; ties by position, so the order (and the result) does not depend on the run.
+  // Decreasing bound; ties by position, so the order (and the result) does not depend on the run.
   std::sort(pts.begin(), pts.end(), [](const auto& p, const auto& q) {
     if (p.first != q.first) return p.first > q.first;
     return lex_less(p.second, q.second);
   });
-  const double slack = 1.8 * g.h;
   double best = 0;
-  for (const auto& [estimate, x] : pts) {
-    if (estimate + slack <= std::max(best, floor)) break;
+  for (const auto& [bound, x] : pts) {
+    if (bound <= std::max(best, floor)) break;
     best = std::max(best, gt.query(x).signed_distance);
   }
   return best;
@@ -793,7 +888,8 @@ void replay(const TriangleMesh& mesh, const std::vector<Node>& nodes, const Voxe
 
 Json ConcavityStats::to_json() const {
   return {{"voxels_solid", voxels_solid},         {"surface_samples", surface_samples},   {"cuts", cuts},
-          {"parts_after_cutting", parts_after_cutting}, {"merges", merges},            {"seconds_voxels", seconds_voxels},
+          {"parts_after_cutting", parts_after_cutting}, {"merges", merges}, {"merge_hull_points_max", merge_hull_points_max},
+          {"exact_merge_evaluations", exact_merge_evaluations},            {"seconds_voxels", seconds_voxels},
           {"seconds_cutting", seconds_cutting},   {"seconds_merging", seconds_merging}, {"seconds_pieces", seconds_pieces}};
 }
 
@@ -802,6 +898,10 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
   if (o.max_pieces < 1)
     throw InputError("convex decomposition: the number of pieces must be at least 1 (got " + std::to_string(o.max_pieces) + ")");
   if (o.voxels < 8) throw InputError("convex decomposition: voxels must be at least 8 (got " + std::to_string(o.voxels) + ")");
+  if (o.merge_directions < 0)
+    throw InputError("convex decomposition: merge directions must be >= 0 (got " + std::to_string(o.merge_directions) + ")");
+  if (o.merge_exact_points < 0)
+    throw InputError("convex decomposition: merge exact points must be >= 0 (got " + std::to_string(o.merge_exact_points) + ")");
   if (mesh.num_faces() == 0 || mesh.num_vertices() == 0) throw InputError("convex decomposition: input mesh: empty mesh");
   datasets::require_watertight(mesh, "convex decomposition: input mesh");
   const auto t0 = Clock::now();
@@ -889,32 +989,85 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
   st.seconds_pieces = since(t3);
 
   // Merging: groups of leaves; cost of a pair = concavity of the merged part, its outside term exact.
+  // The exact outside term (AABB distance queries) is most of the cost, and only the cheapest pair is
+  // merged each time, so it is computed lazily: every pair first gets the other terms (hull, depth,
+  // volume), a lower bound of its concavity; the pair with the smallest key is made exact until the
+  // smallest is exact. That is the pair a full evaluation would pick (the smallest (cost, pair): every
+  // other pair's cost is >= its key >= this one), so the result does not change, only its cost.
   const auto t2 = Clock::now();
   std::vector<int> owner_of(g.sd.size(), -1);
   for (size_t i = 0; i < parts.size(); ++i)
     for (int v : parts[i].voxels) owner_of[size_t(v)] = int(i);
   std::vector<Part> group = parts;  // group i starts as leaf i; merged groups are emptied
+  const std::vector<Vector3d> directions = fibonacci_directions(o.merge_directions);
   tbb::parallel_for(size_t(0), group.size(), [&](size_t i) {
     group[i].hull = hull_of(leaf_points[i]);
-    group[i].outside = exact_outside(group[i].hull, g, gt, dec.concavity_without_outside(group[i]));
-    group[i].concavity = dec.concavity_of(group[i]);
+    if (!directions.empty()) group[i].extremes = extremes_of(group[i].hull.vertices, directions);
   });
+  std::atomic<size_t> judged_points_max{0};
   std::vector<int> group_of(parts.size());
   std::iota(group_of.begin(), group_of.end(), 0);
   std::vector<char> alive(parts.size(), 1);
-  std::map<std::pair<int, int>, double> pair_cost;
+  // The merged part of a pair without its outside term (concavity = the lower bound).
   auto merged = [&](int a, int b) {
     Part m;
-    m.points = group[size_t(a)].hull.vertices;
-    m.points.insert(m.points.end(), group[size_t(b)].hull.vertices.begin(), group[size_t(b)].hull.vertices.end());
+    const size_t both = group[size_t(a)].hull.vertices.size() + group[size_t(b)].hull.vertices.size();
+    if (!directions.empty()) m.extremes = union_of(group[size_t(a)].extremes, group[size_t(b)].extremes);  // kept for later merges
+    if (directions.empty() || both <= size_t(o.merge_exact_points)) {  // exact: every vertex of the two hulls
+      m.points = group[size_t(a)].hull.vertices;
+      m.points.insert(m.points.end(), group[size_t(b)].hull.vertices.begin(), group[size_t(b)].hull.vertices.end());
+    } else {
+      m.points = distinct_points(m.extremes);
+    }
+    for (size_t seen = judged_points_max.load(); m.points.size() > seen && !judged_points_max.compare_exchange_weak(seen, m.points.size());) {
+    }
     m.samples = group[size_t(a)].samples;
     m.samples.insert(m.samples.end(), group[size_t(b)].samples.begin(), group[size_t(b)].samples.end());
     m.volume = group[size_t(a)].volume + group[size_t(b)].volume;
     m.hull = hull_of(m.points);
     m.depth = m.hull.max_depth(m.samples.size(), 2, [&](size_t i) { return g.samples[size_t(m.samples[i])]; });
-    m.outside = exact_outside(m.hull, g, gt, dec.concavity_without_outside(m));
-    m.concavity = dec.concavity_of(m);
+    m.outside = 0;
+    m.concavity = dec.concavity_without_outside(m);
     return m;
+  };
+  struct Candidate {
+    Part part;
+    bool exact = false;  // part.concavity is the cost (else a lower bound of it)
+  };
+  std::map<std::pair<int, int>, Candidate> pairs;
+  auto bound = [&](const std::vector<std::pair<int, int>>& todo) {
+    std::vector<Part> ms(todo.size());
+    tbb::parallel_for(size_t(0), todo.size(), [&](size_t i) { ms[i] = merged(todo[i].first, todo[i].second); });
+    for (size_t i = 0; i < todo.size(); ++i) pairs[todo[i]] = Candidate{std::move(ms[i]), false};
+  };
+  // The pairs ordered by (key, pair): the first is the one to merge once it is exact.
+  auto smallest = [&](size_t count) {
+    std::vector<std::map<std::pair<int, int>, Candidate>::iterator> order;
+    for (auto it = pairs.begin(); it != pairs.end(); ++it) order.push_back(it);
+    count = std::min(count, order.size());
+    std::partial_sort(order.begin(), order.begin() + std::ptrdiff_t(count), order.end(), [](const auto& x, const auto& y) {
+      if (x->second.part.concavity != y->second.part.concavity) return x->second.part.concavity < y->second.part.concavity;
+      return x->first < y->first;
+    });
+    order.resize(count);
+    return order;
+  };
+  // Makes the smallest pair exact; the next few inexact ones too, in parallel (likely needed next).
+  auto cheapest_exact = [&] {
+    while (true) {
+      auto order = smallest(2 * kParallelExact);
+      if (order.front()->second.exact) return order.front();
+      std::vector<Candidate*> todo;
+      for (auto& it : order)
+        if (!it->second.exact && todo.size() < kParallelExact) todo.push_back(&it->second);
+      tbb::parallel_for(size_t(0), todo.size(), [&](size_t i) {
+        Part& m = todo[i]->part;
+        m.outside = exact_outside(m.hull, g, gt, m.concavity);
+        m.concavity = dec.concavity_of(m);
+        todo[i]->exact = true;
+      });
+      st.exact_merge_evaluations += int(todo.size());
+    }
   };
   std::vector<std::pair<int, int>> todo;
   for (int v : g.solid)
@@ -924,28 +1077,21 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
     }
   std::sort(todo.begin(), todo.end());
   todo.erase(std::unique(todo.begin(), todo.end()), todo.end());
-  auto evaluate = [&](const std::vector<std::pair<int, int>>& pairs) {
-    std::vector<double> c(pairs.size());
-    tbb::parallel_for(size_t(0), pairs.size(), [&](size_t i) { c[i] = merged(pairs[i].first, pairs[i].second).concavity; });
-    for (size_t i = 0; i < pairs.size(); ++i) pair_cost[pairs[i]] = c[i];
-  };
-  evaluate(todo);
+  bound(todo);
   int n_alive = int(parts.size());
   while (n_alive > 1) {
-    if (pair_cost.empty()) {  // separate mesh components: allow any pair
+    if (pairs.empty()) {  // separate mesh components: allow any pair
       if (n_alive <= o.max_pieces) break;
       std::vector<std::pair<int, int>> all;
       for (int a = 0; a < int(group.size()); ++a)
         for (int b = a + 1; b < int(group.size()); ++b)
           if (alive[size_t(a)] && alive[size_t(b)]) all.emplace_back(a, b);
-      evaluate(all);
+      bound(all);
     }
-    auto best = pair_cost.begin();
-    for (auto it = pair_cost.begin(); it != pair_cost.end(); ++it)
-      if (it->second < best->second) best = it;
-    if (n_alive <= o.max_pieces && best->second > o.merge_concavity * diag) break;
+    const auto best = cheapest_exact();
+    if (n_alive <= o.max_pieces && best->second.part.concavity > o.merge_concavity * diag) break;
     const auto [a, b] = best->first;
-    group[size_t(a)] = merged(a, b);
+    group[size_t(a)] = std::move(best->second.part);
     group[size_t(b)] = Part{};
     alive[size_t(b)] = 0;
     --n_alive;
@@ -953,21 +1099,22 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
     for (auto& go : group_of)
       if (go == b) go = a;
     std::vector<std::pair<int, int>> again;
-    for (auto it = pair_cost.begin(); it != pair_cost.end();) {
+    for (auto it = pairs.begin(); it != pairs.end();) {
       auto [x, y] = it->first;
       if (x == a || y == a || x == b || y == b) {
         const int u = (x == b ? a : x), w = (y == b ? a : y);
         if (u != w) again.emplace_back(std::min(u, w), std::max(u, w));
-        it = pair_cost.erase(it);
+        it = pairs.erase(it);
       } else {
         ++it;
       }
     }
     std::sort(again.begin(), again.end());
     again.erase(std::unique(again.begin(), again.end()), again.end());
-    evaluate(again);
+    bound(again);
   }
   st.seconds_merging = since(t2);
+  st.merge_hull_points_max = int(judged_points_max.load());
 
   // Pieces on the full mesh: the hull of each group's leaf points.
   const auto t4 = Clock::now();

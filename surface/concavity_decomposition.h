@@ -57,10 +57,16 @@ struct ConcavityOptions {
   double merge_concavity = 0.002;  // keep merging below N while the merged concavity stays below this
   double volume_weight = 0.15;     // k in c = max(depth, outside, k cbrt(excess volume)) (CoACD's R_v weight)
   int candidates_per_axis = 7;     // plane positions per direction (6 directions)
+  int merge_directions = 256;      // a merge of two hulls with more than merge_exact_points vertices is
+  int merge_exact_points = 1024;   // judged on the hull of their extreme points in merge_directions
+                                   // directions (bounded, whatever the mesh resolution), a smaller one on
+                                   // all of them; merge_directions 0: always on all (slow on fine meshes)
 };
 
 struct ConcavityStats {
   int voxels_solid = 0, surface_samples = 0, cuts = 0, parts_after_cutting = 0, merges = 0;
+  int merge_hull_points_max = 0;    // the most points a judged merge hull was built from
+  int exact_merge_evaluations = 0;  // merge candidates whose exact outside term was computed
   double seconds_voxels = 0, seconds_cutting = 0, seconds_merging = 0, seconds_pieces = 0;
   Json to_json() const;
 };

@@ -139,6 +139,35 @@ TEST(ConcavityDecomposition, CameraPiecesStayWithinTheOutsideTarget) {
   EXPECT_LE(q.excess_volume, 0.10);  // (b)
 }
 
+// A merge of two hulls with more than `merge_exact_points` vertices is judged on the hull of their
+// extreme points in `merge_directions` fixed directions, so no judged hull has more points than the
+// larger of the two, whatever the mesh resolution (on a 100k-triangle mesh the leaf hulls of the
+// mesh's polygons have thousands of vertices: judging on them took 176 s on the camera). Small bounds
+// here so both kinds of merge happen on a 2000-triangle mesh, and a group merged exactly is later
+// merged on its extreme points: those must cover all of its leaves (they once held only the last
+// bounded merge's, and the camera got 13% excess volume and a piece 8.9% of D outside). The camera's
+// targets hold as with exact judging (which sees more points than the bound); coverage does not depend
+// on the judging (the pieces are the hulls of all the leaves' polygons).
+TEST(ConcavityDecomposition, MergesAreJudgedOnBoundedHulls) {
+  const TriangleMesh m = builtin("camera", 2000, 64);
+  ConcavityOptions o;
+  o.merge_directions = 0;
+  ConcavityStats exact, bounded;
+  decompose_concavity(m, o, nullptr, &exact);
+  EXPECT_GT(exact.merge_hull_points_max, 200);
+  o.merge_directions = 64;
+  o.merge_exact_points = 200;
+  const auto pieces = decompose_concavity(m, o, nullptr, &bounded);
+  ASSERT_GE(bounded.merges, 1);
+  EXPECT_GE(bounded.merge_hull_points_max, 4);
+  EXPECT_LE(bounded.merge_hull_points_max, 200);
+  const DecompositionMetrics q = decomposition_metrics(m, pieces);
+  EXPECT_LE(q.pieces, 16);
+  EXPECT_LE(q.outside_pct, 2.0);     // (c)
+  EXPECT_LE(q.excess_volume, 0.10);  // (b)
+  EXPECT_LE(q.uncovered_pct, 1e-6);  // (a)
+}
+
 // Two runs in one process, and runs on 1 and 2 threads, give bit-identical pieces. (They used to
 // differ in the merges: CGAL's convex_hull_3 returns its vertices and faces in an order that depends
 // on heap addresses, and the hulls were used in that order.)
@@ -151,7 +180,9 @@ TEST(ConcavityDecomposition, IsDeterministic) {
   auto run = [&](int threads) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
     Run r;
-    r.pieces = decompose_concavity(m, {}, nullptr, &r.stats);
+    ConcavityOptions o;
+    o.merge_exact_points = 200;  // both kinds of merge judging (see MergesAreJudgedOnBoundedHulls)
+    r.pieces = decompose_concavity(m, o, nullptr, &r.stats);
     return r;
   };
   const Run a = run(2), b = run(2), one = run(1);
@@ -214,6 +245,12 @@ TEST(ConcavityDecomposition, BadInputsGiveClearErrors) {
   }
   o = {};
   o.voxels = 2;
+  EXPECT_THROW(decompose_concavity(m, o), InputError);
+  o = {};
+  o.merge_directions = -1;
+  EXPECT_THROW(decompose_concavity(m, o), InputError);
+  o = {};
+  o.merge_exact_points = -1;
   EXPECT_THROW(decompose_concavity(m, o), InputError);
   try {
     decompose_concavity(TriangleMesh{});

@@ -1,45 +1,122 @@
-// throwaway diagnostics (not committed)
+// pong_decomp_diag: one run of our convex decomposition on a builtin object, with its stage times, the
+// process CPU time, the metrics and every piece's own outside distance and box (JSON on stdout). A dev
+// tool for finding which piece misses a target and what a setting costs; the benchmark
+// (pong_bench_surface BM_Decompose) gives the table rows.
+//
+//   pong_decomp_diag OBJECT FACES [--pieces 16] [--directions 256] [--exact-points 1024] [--cut-parts 0] [--concavity 0.005]
+//                    [--voxels 48] [--cache DIR]
+//
+// FACES: the builtin object decimated to about that many triangles (resolution 64 below 50,000, the
+// full-resolution generator above, as the benchmark builds them). --cache DIR keeps the generated mesh
+// as DIR/OBJECT_FACES.ply (a 100k-triangle object takes minutes to generate).
 #include <cstdio>
-#include <cstdlib>
-#include <string>
 #include <ctime>
-#include "datasets/object.h"
-#include "datasets/mesh_io.h"
 #include <filesystem>
+#include <iostream>
+#include <string>
+#include <algorithm>
+
+#include "datasets/core/error.h"
+#include "datasets/core/json_io.h"
+#include "datasets/mesh_io.h"
+#include "datasets/object.h"
 #include "surface/concavity_decomposition.h"
 #include "surface/convex_decomposition.h"
+
 using namespace pong;
 using namespace pong::surface;
-int main(int argc, char** argv) {
-  std::string name = argv[1];
-  int faces = std::atoi(argv[2]);
-  ConcavityOptions o;
-  o.max_pieces = argc > 3 ? std::atoi(argv[3]) : 16;
-  if (argc > 4) o.max_cut_parts = std::atoi(argv[4]);
-  if (argc > 5) o.concavity = std::atof(argv[5]);
-  if (argc > 6) o.voxels = std::atoi(argv[6]);
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kUsage =
+    "usage: pong_decomp_diag OBJECT FACES [--pieces N] [--directions K] [--exact-points E] [--cut-parts P] [--concavity C]\n"
+    "                        [--voxels V] [--cache DIR]\n";
+
+TriangleMesh object_mesh(const std::string& name, int faces, const std::string& cache) {
+  const fs::path file = cache.empty() ? fs::path() : fs::path(cache) / (name + "_" + std::to_string(faces) + ".ply");
+  if (!cache.empty() && fs::exists(file)) return datasets::read_mesh(file);
   datasets::BuiltinOptions bo;
   bo.resolution = faces >= 50000 ? 0 : 64;
   bo.target_faces = faces;
-  const std::string cache = "/tmp/decomp6_" + name + "_" + std::to_string(faces) + ".ply";
-  TriangleMesh mesh;
-  if (std::filesystem::exists(cache)) mesh = datasets::read_mesh(cache);
-  else { mesh = datasets::make_builtin_object(name, bo).mesh; datasets::write_ply(mesh, cache); }
-  double secs = 0;
+  TriangleMesh mesh = datasets::make_builtin_object(name, bo).mesh;
+  if (!cache.empty()) {
+    fs::create_directories(cache);
+    datasets::write_ply(mesh, file);
+  }
+  return mesh;
+}
+
+// The largest exact signed distance to the mesh over a piece's vertices, face centroids and edge
+// midpoints (decomposition_metrics' outside samples), in % of the mesh's diagonal.
+double piece_outside_pct(const datasets::GroundTruthSurface& gt, const TriangleMesh& piece, double diagonal) {
+  double worst = 0;
+  const TriangleMesh& p = piece;
+  for (Eigen::Index i = 0; i < p.num_vertices(); ++i) worst = std::max(worst, gt.signed_distance(p.vertices.row(i)));
+  for (Eigen::Index f = 0; f < p.num_faces(); ++f) {
+    const Eigen::Vector3d a = p.vertices.row(p.faces(f, 0)), b = p.vertices.row(p.faces(f, 1)), c = p.vertices.row(p.faces(f, 2));
+    worst = std::max({worst, gt.signed_distance((a + b + c) / 3), gt.signed_distance(0.5 * (a + b))});
+  }
+  return 100 * worst / diagonal;
+}
+
+Json box_mm(const TriangleMesh& m) {
+  const Eigen::Vector3d lo = 1e3 * m.bbox_min(), hi = 1e3 * m.bbox_max();
+  return {{lo.x(), lo.y(), lo.z()}, {hi.x(), hi.y(), hi.z()}};
+}
+
+int run(int argc, char** argv) {
+  if (argc < 3 || std::string(argv[1]) == "--help") {
+    std::cout << kUsage;
+    return argc < 3 ? 2 : 0;
+  }
+  const std::string name = argv[1];
+  const int faces = std::stoi(argv[2]);
+  ConcavityOptions o;
+  std::string cache;
+  for (int i = 3; i < argc; i += 2) {
+    const std::string key = argv[i];
+    if (i + 1 >= argc) throw InputError("pong_decomp_diag: " + key + " needs a value");
+    const std::string value = argv[i + 1];
+    if (key == "--pieces") o.max_pieces = std::stoi(value);
+    else if (key == "--directions") o.merge_directions = std::stoi(value);
+    else if (key == "--exact-points") o.merge_exact_points = std::stoi(value);
+    else if (key == "--cut-parts") o.max_cut_parts = std::stoi(value);
+    else if (key == "--concavity") o.concavity = std::stod(value);
+    else if (key == "--voxels") o.voxels = std::stoi(value);
+    else if (key == "--cache") cache = value;
+    else throw InputError("pong_decomp_diag: unknown option " + key);
+  }
+  const TriangleMesh mesh = object_mesh(name, faces, cache);
+  double wall = 0;
   ConcavityStats st;
-  std::clock_t c0 = std::clock();
-  auto pieces = decompose_concavity(mesh, o, &secs, &st);
-  double cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
-  std::printf("decomposed: wall %.2f s, process cpu %.2f s, %zu pieces %s\n", secs, cpu, pieces.size(), st.to_json().dump().c_str());
-  std::fflush(stdout);
-  auto m = decomposition_metrics(mesh, pieces);
-  std::printf("%s faces=%lld pieces=%d excess=%.2f%% missing=%.2f%% uncov=%.3g outside=%.2f wall=%.2f cpu=%.2f meshvol=%.4g\n", name.c_str(),
-              (long long)mesh.num_faces(), m.pieces, 100 * m.excess_volume, 100 * m.missing_volume, m.uncovered_pct, m.outside_pct, secs, cpu, m.mesh_volume_m3);
-  { Eigen::Vector3d lo = mesh.bbox_min(), hi = mesh.bbox_max(); std::printf("  mesh box [%.1f %.1f %.1f]-[%.1f %.1f %.1f] mm diag %.1f mm\n", 1e3*lo.x(),1e3*lo.y(),1e3*lo.z(),1e3*hi.x(),1e3*hi.y(),1e3*hi.z(), 1e3*(hi-lo).norm()); }
-  std::printf("  %s\n", st.to_json().dump().c_str());
-  for (size_t i = 0; i < pieces.size() && faces < 50000; ++i) {
-    auto mi = decomposition_metrics(mesh, {pieces[i]});
-    Eigen::Vector3d lo = pieces[i].mesh.bbox_min(), hi = pieces[i].mesh.bbox_max();
-    std::printf("  piece %zu verts %lld vol %.3g outside %.2f box [%.1f %.1f %.1f]-[%.1f %.1f %.1f] mm\n", i, (long long)pieces[i].mesh.num_vertices(), pieces[i].volume_m3, mi.outside_pct, 1e3*lo.x(),1e3*lo.y(),1e3*lo.z(),1e3*hi.x(),1e3*hi.y(),1e3*hi.z());
+  const std::clock_t c0 = std::clock();
+  const std::vector<ConvexPiece> pieces = decompose_concavity(mesh, o, &wall, &st);
+  const double cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;  // the process's CPU time, all threads
+  std::cerr << "decomposed " << name << ": " << pieces.size() << " pieces, wall " << wall << " s, process CPU " << cpu << " s, "
+            << st.to_json().dump() << "\n";  // before the metrics, which take longer on a fine mesh
+  const DecompositionMetrics m = decomposition_metrics(mesh, pieces);
+  Json out = {{"object", name},          {"triangles", mesh.num_faces()}, {"wall_s", wall},   {"process_cpu_s", cpu},
+              {"stats", st.to_json()},   {"metrics", m.to_json()},        {"mesh_box_mm", box_mm(mesh)}};
+  const datasets::GroundTruthSurface gt(mesh);
+  Json list = Json::array();
+  for (const auto& p : pieces)
+    list.push_back({{"vertices", p.mesh.num_vertices()},
+                    {"volume_m3", p.volume_m3},
+                    {"outside_pct_of_diagonal", piece_outside_pct(gt, p.mesh, m.diagonal_m)},
+                    {"box_mm", box_mm(p.mesh)}});
+  out["pieces"] = list;
+  std::cout << out.dump(1) << "\n";
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "pong_decomp_diag: " << e.what() << "\n";
+    return 1;
   }
 }

@@ -13,7 +13,10 @@ if(TARGET pong_surface)
   add_executable(pong_bench_surface_accuracy ${CMAKE_CURRENT_LIST_DIR}/surface_accuracy.cpp)
   target_link_libraries(pong_bench_surface_accuracy PRIVATE pong_surface pong_capture TBB::tbb pong_warnings)
 endif()
+# pong_decomp_diag: one decomposition of a builtin object with stage times, process CPU, metrics and
+# every piece's outside distance (JSON on stdout; a dev tool, see its header):
+#   pong_decomp_diag tape_dispenser 2000 [--directions 1024] [--cache DIR]
 if(TARGET pong_surface)
   add_executable(pong_decomp_diag ${CMAKE_CURRENT_LIST_DIR}/decomp_diag.cpp)
-  target_link_libraries(pong_decomp_diag PRIVATE pong_surface)
+  target_link_libraries(pong_decomp_diag PRIVATE pong_surface pong_warnings)
 endif()
