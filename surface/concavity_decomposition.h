@@ -36,9 +36,14 @@
 //     every mesh triangle: coverage holds by construction, whatever the voxel size.
 //  4. Merging: adjacent parts (26-neighbouring voxels) are merged, cheapest merged concavity first,
 //     while there are more than N parts or the merged concavity stays <= merge_concavity * D. A merge
-//     is judged on the hull the piece will have (the hull of the two leaf hulls' vertices) with the
-//     exact outside term (the merged depth is judged on every second sample). A piece is the hull of
-//     its group's leaf points.
+//     is judged on the hull the piece will have (the hull of the two groups' hull vertices) with the
+//     exact outside term (the merged depth is judged on every second sample); when the two hulls have
+//     more than merge_exact_points vertices (fine meshes), on the hull of their extreme points in
+//     merge_directions fixed directions instead (inside the true hull and close to it; bounded cost).
+//     Merges are evaluated lazily: every pair gets its cheap terms, a lower bound of its cost, and the
+//     exact outside term only when it is the cheapest (same merges as a full evaluation). The exact
+//     outside queries only the points whose proven upper bound (1-Lipschitz distance) can still win.
+//     A piece is the hull of its group's leaf points.
 #pragma once
 
 #include <cstdint>
