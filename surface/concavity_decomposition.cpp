@@ -237,8 +237,8 @@ std::vector<Vector3d> fibonacci_directions(int count) {
 // largest u_k.x (the first of ties) and that value. Why: a merge is judged on the hull the piece will
 // have, the hull of its leaves' mesh polygons, and on a 100k-triangle mesh a leaf hull has thousands
 // of vertices. The hull of the extreme points lies inside it and within about R theta^2 / 2 of it (R
-// the piece's radius, theta the largest angle from a direction to its nearest u_k: ~0.2% of R for
-// 1024 directions), whatever the mesh resolution. The extremes of a union are the better of the two
+// the piece's radius, theta the largest angle from a direction to its nearest u_k: ~0.8% of R for
+// the default 256 directions, ~0.2% for 1024), whatever the mesh resolution. The extremes of a union are the better of the two
 // sets' extremes per direction, so a merged group's are computed in O(directions) from its two
 // groups', never from the polygons again.
 struct Extremes {
@@ -728,9 +728,9 @@ class Decomposer {
 // concavity: below them the outside term does not change the concavity). Two bounds, the smaller
 // wins, both from the distance being 1-Lipschitz: (1) Voxels::sd_upper, from the 8 voxel centres
 // around the point (within a fraction of h of the truth near the surface; the former bound, the
-// trilinear estimate + 1.8 h, was 2-4% of D above it, and not a proven bound); (2) the distance to the nearest vertex of its
-// face: every hull vertex is a point of the solid (a mesh point or an inside voxel centre), so a point
-// within r of one is at most r outside. (2) is what makes fine hulls cheap: with hundreds of vertices
+// trilinear estimate + 1.8 h, was 2-4% of D above it, and not a proven bound); (2) the distance to
+// the nearest vertex of its face: every hull vertex is a point of the solid (a mesh point or an inside
+// voxel centre), so a point within r of one is at most r outside. (2) is what makes fine hulls cheap: with hundreds of vertices
 // most faces are a few mm across. Without them nearly every point of a hull lying close to the mesh
 // was queried (about 90% of the 100k-triangle camera's time).
 double exact_outside(const Hull& hull, const Voxels& g, const datasets::GroundTruthSurface& gt, double floor) {
