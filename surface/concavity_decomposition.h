@@ -25,15 +25,25 @@
 //     hull bulges out of the mesh, the "piece surface outside" target); depth = max over the part's samples of the distance to the boundary of the
 //     hull (the hull is CGAL convex_hull_3 of the samples plus the centres of the part's inside voxels
 //     next to a cut, so cut caps are in it). Candidates are evaluated in parallel (TBB), the choice is
-//     made in candidate order, so results do not depend on the thread count. Cutting stops when every
-//     part has c <= concavity * D or there are `max_cut_parts` parts.
-//  3. Merging: adjacent parts (26-neighbouring voxels) are merged, cheapest merged concavity first,
-//     while there are more than N parts or the merged concavity stays <= merge_concavity * D (the
-//     merged depth is judged on every second sample).
-//  4. Pieces on the full mesh: every triangle of the input is clipped down the tree of cuts
-//     (Sutherland-Hodgman) and each clipped polygon is given to one part; a piece is the convex hull of
-//     its polygons' vertices (plus the cap voxel centres). So the union of the pieces contains every
-//     mesh triangle: coverage holds by construction, whatever the voxel size.
+//     made in candidate order, so results do not depend on the thread count. The parts that are kept
+//     (not the candidates) get the exact outside instead: the exact signed distance of the mesh (AABB
+//     tree) at the same hull points (the voxel estimate is off by up to ~sqrt(3) h, about 2% of D at
+//     48 voxels, as large as the target), so which part is cut next and when to stop follow the target's
+//     own measure. Cutting stops when every part has c <= concavity * D or there are `max_cut_parts` parts.
+//  3. Leaves on the full mesh: every triangle of the input is clipped down the tree of cuts
+//     (Sutherland-Hodgman) and each clipped polygon is given to one part; a leaf's hull is the convex
+//     hull of its polygons' vertices (plus the cap voxel centres). So the union of the pieces contains
+//     every mesh triangle: coverage holds by construction, whatever the voxel size.
+//  4. Merging: adjacent parts (26-neighbouring voxels) are merged, cheapest merged concavity first,
+//     while there are more than N parts or the merged concavity stays <= merge_concavity * D. A merge
+//     is judged on the hull the piece will have (the hull of the two groups' hull vertices) with the
+//     exact outside term (the merged depth is judged on every second sample); when the two hulls have
+//     more than merge_exact_points vertices (fine meshes), on the hull of their extreme points in
+//     merge_directions fixed directions instead (inside the true hull and close to it; bounded cost).
+//     Merges are evaluated lazily: every pair gets its cheap terms, a lower bound of its cost, and the
+//     exact outside term only when it is the cheapest (same merges as a full evaluation). The exact
+//     outside queries only the points whose proven upper bound (1-Lipschitz distance) can still win.
+//     A piece is the hull of its group's leaf points.
 #pragma once
 
 #include <cstdint>
@@ -47,15 +57,21 @@ namespace pong::surface {
 struct ConcavityOptions {
   int max_pieces = 16;             // N; >= 1
   int voxels = 48;                 // voxels along the longest side of the bounding box; >= 8
-  int max_cut_parts = 0;           // stop cutting at this many parts; 0 = 3 N
+  int max_cut_parts = 0;           // stop cutting at this many parts; 0 = 5 N
   double concavity = 0.005;        // stop cutting a part below this concavity (fraction of D)
   double merge_concavity = 0.002;  // keep merging below N while the merged concavity stays below this
   double volume_weight = 0.15;     // k in c = max(depth, outside, k cbrt(excess volume)) (CoACD's R_v weight)
   int candidates_per_axis = 7;     // plane positions per direction (6 directions)
+  int merge_directions = 256;      // a merge of two hulls with more than merge_exact_points vertices is
+  int merge_exact_points = 1024;   // judged on the hull of their extreme points in merge_directions
+                                   // directions (bounded, whatever the mesh resolution), a smaller one on
+                                   // all of them; merge_directions 0: always on all (slow on fine meshes)
 };
 
 struct ConcavityStats {
   int voxels_solid = 0, surface_samples = 0, cuts = 0, parts_after_cutting = 0, merges = 0;
+  int merge_hull_points_max = 0;    // the most points a judged merge hull was built from
+  int exact_merge_evaluations = 0;  // merge candidates whose exact outside term was computed
   double seconds_voxels = 0, seconds_cutting = 0, seconds_merging = 0, seconds_pieces = 0;
   Json to_json() const;
 };

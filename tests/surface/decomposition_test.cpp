@@ -55,9 +55,9 @@ TriangleMesh l_shape() {
   return prism({{0, 0}, {2 * a, 0}, {2 * a, a}, {a, a}, {a, 2 * a}, {0, 2 * a}}, 0.04, 3);
 }
 
-TriangleMesh builtin(const std::string& name, int faces) {
+TriangleMesh builtin(const std::string& name, int faces, int resolution = 48) {
   datasets::BuiltinOptions bo;
-  bo.resolution = 48;
+  bo.resolution = resolution;
   bo.target_faces = faces;
   return datasets::make_builtin_object(name, bo).mesh;
 }
@@ -124,6 +124,50 @@ TEST(ConcavityDecomposition, BuiltinObjectIsCoveredWithLittleExcess) {
   EXPECT_LE(decompose_concavity(m, o).size(), 3u);
 }
 
+// The outside target (c) on the camera as the benchmark builds it (resolution 64, 2000
+// triangles): the barrel's front is a 4 mm deep lens recess inside an annulus, and a piece of that
+// annulus bridges the recess by its inner sagitta. With the voxel estimate of "outside" (trilinear,
+// off by up to ~sqrt(3) h) ranking the parts and 3 N cut parts, a 2.46%-of-D piece was left; with
+// the exact outside on the kept parts and merges and 5 N cut parts it is 1.91%.
+TEST(ConcavityDecomposition, CameraPiecesStayWithinTheOutsideTarget) {
+  const TriangleMesh m = builtin("camera", 2000, 64);
+  const auto pieces = decompose_concavity(m, ConcavityOptions{});
+  const DecompositionMetrics q = decomposition_metrics(m, pieces);
+  EXPECT_LE(q.pieces, 16);
+  EXPECT_LE(q.outside_pct, 2.0);     // (c)
+  EXPECT_LE(q.uncovered_pct, 1e-6);  // (a), by construction
+  EXPECT_LE(q.excess_volume, 0.10);  // (b)
+}
+
+// A merge of two hulls with more than `merge_exact_points` vertices is judged on the hull of their
+// extreme points in `merge_directions` fixed directions, so no judged hull has more points than the
+// larger of the two, whatever the mesh resolution (on a 100k-triangle mesh the leaf hulls of the
+// mesh's polygons have thousands of vertices: judging on them took 176 s on the camera). Small bounds
+// here so both kinds of merge happen on a 2000-triangle mesh, and a group merged exactly is later
+// merged on its extreme points: those must cover all of its leaves (they once held only the last
+// bounded merge's, and the camera got 13% excess volume and a piece 8.9% of D outside). The camera's
+// targets hold as with exact judging (which sees more points than the bound); coverage does not depend
+// on the judging (the pieces are the hulls of all the leaves' polygons).
+TEST(ConcavityDecomposition, MergesAreJudgedOnBoundedHulls) {
+  const TriangleMesh m = builtin("camera", 2000, 64);
+  ConcavityOptions o;
+  o.merge_directions = 0;
+  ConcavityStats exact, bounded;
+  decompose_concavity(m, o, nullptr, &exact);
+  EXPECT_GT(exact.merge_hull_points_max, 200);
+  o.merge_directions = 64;
+  o.merge_exact_points = 200;
+  const auto pieces = decompose_concavity(m, o, nullptr, &bounded);
+  ASSERT_GE(bounded.merges, 1);
+  EXPECT_GE(bounded.merge_hull_points_max, 4);
+  EXPECT_LE(bounded.merge_hull_points_max, 200);
+  const DecompositionMetrics q = decomposition_metrics(m, pieces);
+  EXPECT_LE(q.pieces, 16);
+  EXPECT_LE(q.outside_pct, 2.0);     // (c)
+  EXPECT_LE(q.excess_volume, 0.10);  // (b)
+  EXPECT_LE(q.uncovered_pct, 1e-6);  // (a)
+}
+
 // Two runs in one process, and runs on 1 and 2 threads, give bit-identical pieces. (They used to
 // differ in the merges: CGAL's convex_hull_3 returns its vertices and faces in an order that depends
 // on heap addresses, and the hulls were used in that order.)
@@ -136,7 +180,9 @@ TEST(ConcavityDecomposition, IsDeterministic) {
   auto run = [&](int threads) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
     Run r;
-    r.pieces = decompose_concavity(m, {}, nullptr, &r.stats);
+    ConcavityOptions o;
+    o.merge_exact_points = 200;  // both kinds of merge judging (see MergesAreJudgedOnBoundedHulls)
+    r.pieces = decompose_concavity(m, o, nullptr, &r.stats);
     return r;
   };
   const Run a = run(2), b = run(2), one = run(1);
@@ -199,6 +245,12 @@ TEST(ConcavityDecomposition, BadInputsGiveClearErrors) {
   }
   o = {};
   o.voxels = 2;
+  EXPECT_THROW(decompose_concavity(m, o), InputError);
+  o = {};
+  o.merge_directions = -1;
+  EXPECT_THROW(decompose_concavity(m, o), InputError);
+  o = {};
+  o.merge_exact_points = -1;
   EXPECT_THROW(decompose_concavity(m, o), InputError);
   try {
     decompose_concavity(TriangleMesh{});
