@@ -8,13 +8,14 @@ target_link_libraries(pong_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_jso
 
 # pong_datasets: the object library (procedural objects, imports, ground-truth surfaces), mesh I/O.
 find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel FiltersCore)
-# VTK, CGAL, TBB and assimp stay inside the .cpp files (mesher, mesh_check/ground_truth, mesh_io).
+# VTK, CGAL, TBB and assimp stay inside the .cpp files (mesher, vtk_mesh, mesh_check/ground_truth, mesh_io).
 add_library(pong_datasets
   object.cpp
   builtin.cpp
   sdf.cpp
   texture.cpp
   mesher.cpp
+  vtk_mesh.cpp
   mesh_check.cpp
   ground_truth.cpp
   mesh_io.cpp

@@ -8,8 +8,6 @@
 #include <CGAL/Surface_mesh.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <vtkCellArray.h>
-#include <vtkPoints.h>
 #include <vtkPolyData.h>
 #include <vtkSmartPointer.h>
 #include <vtkWindowedSincPolyDataFilter.h>
@@ -21,6 +19,7 @@
 #include <vector>
 
 #include "datasets/core/error.h"
+#include "datasets/vtk_mesh.h"
 
 namespace pong::surface {
 
@@ -30,18 +29,7 @@ using Eigen::Vector3d;
 using Rows = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
 
 void windowed_sinc(TriangleMesh& m, const MeshSmoothingOptions& o) {
-  auto pts = vtkSmartPointer<vtkPoints>::New();
-  pts->SetDataTypeToDouble();
-  pts->SetNumberOfPoints(m.num_vertices());
-  for (Eigen::Index i = 0; i < m.num_vertices(); ++i) pts->SetPoint(i, m.vertices(i, 0), m.vertices(i, 1), m.vertices(i, 2));
-  auto polys = vtkSmartPointer<vtkCellArray>::New();
-  for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
-    const vtkIdType ids[3] = {m.faces(f, 0), m.faces(f, 1), m.faces(f, 2)};
-    polys->InsertNextCell(3, ids);
-  }
-  auto pd = vtkSmartPointer<vtkPolyData>::New();
-  pd->SetPoints(pts);
-  pd->SetPolys(polys);
+  const vtkSmartPointer<vtkPolyData> pd = datasets::to_polydata(m);
   auto ws = vtkSmartPointer<vtkWindowedSincPolyDataFilter>::New();
   ws->SetInputData(pd);
   ws->SetNumberOfIterations(o.iterations);

@@ -40,8 +40,9 @@ Vector3d face_normal(const TriangleMesh& m, Eigen::Index f, Vector3d* centroid =
   return (b - a).cross(c - a).normalized();
 }
 
-// A sphere of radius 5 cm meshed by marching cubes of its distance on a 2 mm grid (~15k faces).
-TriangleMesh sphere_mesh() {
+// The distance to a sphere of radius 5 cm on a 2 mm grid, its radius modulated by `bump_m` at a
+// wavelength of a few cells (0: the plain sphere).
+ScalarGrid sphere_grid(double bump_m) {
   ScalarGrid g;
   g.spacing = 0.002;
   g.origin = Vector3d::Constant(-0.06);
@@ -49,9 +50,15 @@ TriangleMesh sphere_mesh() {
   g.values.resize(g.num_points());
   for (int i = 0; i < 61; ++i)
     for (int j = 0; j < 61; ++j)
-      for (int k = 0; k < 61; ++k) g.values[g.index(i, j, k)] = g.position(i, j, k).norm() - kRadius;
-  return extract_mesh(g, 0.0, false);
+      for (int k = 0; k < 61; ++k) {
+        const Vector3d p = g.position(i, j, k);
+        g.values[g.index(i, j, k)] = p.norm() - kRadius - bump_m * std::sin(400 * p.x()) * std::sin(400 * p.y());
+      }
+  return g;
 }
+
+// The plain sphere meshed by marching cubes (~15k faces).
+TriangleMesh sphere_mesh() { return extract_mesh(sphere_grid(0.0), 0.0, false); }
 
 double sphere_normal_error(const TriangleMesh& m) {
   std::vector<double> e(m.num_faces());
@@ -253,18 +260,8 @@ TEST(MeshSmoothing, RejectsBadOptions) {
 }
 
 TEST(MeshSmoothing, ExtractMeshAppliesAndReportsIt) {
-  ScalarGrid g;
-  g.spacing = 0.002;
-  g.origin = Vector3d::Constant(-0.06);
-  g.dims = Eigen::Vector3i::Constant(61);
-  g.values.resize(g.num_points());
-  for (int i = 0; i < 61; ++i)
-    for (int j = 0; j < 61; ++j)
-      for (int k = 0; k < 61; ++k) {
-        const Vector3d p = g.position(i, j, k);
-        // A bumpy sphere: radius modulated by 0.6 mm at a wavelength of a few cells.
-        g.values[g.index(i, j, k)] = p.norm() - kRadius - 6e-4 * std::sin(400 * p.x()) * std::sin(400 * p.y());
-      }
+  // A bumpy sphere: radius modulated by 0.6 mm.
+  const ScalarGrid g = sphere_grid(6e-4);
   MeshOptions o;
   MeshStats plain, smoothed;
   const TriangleMesh a = extract_mesh(g, 0.0, false, o, nullptr, &plain);
