@@ -22,6 +22,7 @@
 namespace pong::grasp {
 namespace {
 
+using testing::evaluate_around;
 using testing::load_robot;
 
 constexpr int kBoxStarts = 4;
@@ -133,11 +134,7 @@ TEST(Support, RowsAndGradientsMatchFiniteDifferences) {
   ASSERT_GT(spread, 0.1) << "the rows do not depend on q: nothing is tested";
   const double h = 1e-6;
   for (int j = 0; j < problem.dof(); ++j) {
-    Eigen::VectorXd qp = q, qm = q;
-    qp[j] += h;
-    qm[j] -= h;
-    const Evaluation ep = problem.evaluate(qp, false);
-    const Evaluation em = problem.evaluate(qm, false);
+    const auto [em, ep] = evaluate_around(problem, q, j, h);
     for (int i = sb; i < e.inequality.size(); ++i) {
       const double fd = (ep.inequality[i] - em.inequality[i]) / (2 * h);
       EXPECT_NEAR(e.inequality_jacobian(i, j), fd, 1e-6 * std::max(1.0, std::abs(fd)))

@@ -29,6 +29,7 @@ struct SphereScene {
   Eigen::Isometry3d T_world_object = Eigen::Isometry3d(Eigen::Translation3d(0.5, 0.0, 0.0));
 };
 
+using testing::evaluate_around;
 using testing::load_robot;
 
 // The arm + hand, the ball and the table, and quiet synthesis options for `grasps` starts.
@@ -108,11 +109,7 @@ TEST(Synthesis, ProblemGradientsMatchFiniteDifferences) {
   ASSERT_TRUE(e.objective_gradient_valid) << e.objective_note;
   const double h = 1e-6;
   for (int j = 0; j < problem.dof(); ++j) {
-    Eigen::VectorXd qp = q, qm = q;
-    qp[j] += h;
-    qm[j] -= h;
-    const Evaluation ep = problem.evaluate(qp, false);
-    const Evaluation em = problem.evaluate(qm, false);
+    const auto [em, ep] = evaluate_around(problem, q, j, h);
     const double fd = (ep.objective - em.objective) / (2 * h);
     EXPECT_NEAR(e.objective_gradient[j], fd, 1e-4 * std::max(1.0, std::abs(fd))) << "dL_fc/dq_" << j;
     for (int i = 0; i < e.equality.size(); ++i) {

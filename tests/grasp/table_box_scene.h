@@ -21,6 +21,21 @@ inline surface::MeshSdfOptions table_box_sdf_options() {
   return mo;
 }
 
+// The problem evaluated at q -+ h e_j (no derivatives; copies, since evaluate() returns its cache), for
+// central-difference checks of the analytic Jacobians: d/dq_j ~ (plus - minus) / (2 h).
+struct CentralDifference {
+  Evaluation minus, plus;
+};
+inline CentralDifference evaluate_around(GraspProblem& problem, const Eigen::VectorXd& q, int j, double h) {
+  Eigen::VectorXd qp = q, qm = q;
+  qp[j] += h;
+  qm[j] -= h;
+  CentralDifference d;
+  d.minus = problem.evaluate(qm, false);
+  d.plus = problem.evaluate(qp, false);
+  return d;
+}
+
 // Members in construction order: world refers to robot.
 struct TableBoxScene {
   TableBoxScene(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi)
