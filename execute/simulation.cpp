@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <cmath>
 #include <cstdio>
@@ -266,6 +267,7 @@ Json PickupOptions::to_json() const {
           {"fail_angle_deg", fail_angle_deg},
           {"penetration_bound_m", penetration_bound_m},
           {"record_rate_hz", record_rate_hz},
+          {"record_trace", record_trace},
           {"stop_on_failure", stop_on_failure},
           {"seed", seed},
           {"model", model.to_json()}};
@@ -318,6 +320,7 @@ PickupOptions PickupOptions::from_json(const Json& j, PickupOptions o) {
   num("penetration_bound_m", o.penetration_bound_m);
   num("record_rate_hz", o.record_rate_hz);
   flag("stop_on_failure", o.stop_on_failure);
+  flag("record_trace", o.record_trace);
   if (j.contains("seed")) {
     if (!j["seed"].is_number_unsigned()) throw InputError("pickup option seed: expected a non-negative integer");
     o.seed = j["seed"].get<uint64_t>();
@@ -368,6 +371,39 @@ PickupOptions PickupOptions::from_json(const Json& j, PickupOptions o) {
 
 // ---- PickupResult -------------------------------------------------------------------------------------------
 
+namespace {
+Json vec_or_null(const Eigen::Vector3d& v) { return v.allFinite() ? vec_json(v) : Json(nullptr); }
+Json per_tip(const std::vector<std::vector<Eigen::Vector3d>>& x) {
+  Json a = Json::array();
+  for (const auto& s : x) {
+    Json row = Json::array();
+    for (const auto& v : s) row.push_back(vec_or_null(v));
+    a.push_back(row);
+  }
+  return a;
+}
+Json per_sample(const std::vector<Eigen::Vector3d>& x) {
+  Json a = Json::array();
+  for (const auto& v : x) a.push_back(vec_json(v));
+  return a;
+}
+}  // namespace
+
+Json PickupResult::Trace::to_json() const {
+  return {{"frames", "world z up; palm = the simulated palm link; object = the grasp file's object frame"},
+          {"tip_force_world_N", per_tip(tip_force_world_N)},
+          {"tip_friction_use", tip_friction_use},
+          {"tip_contact_object_m", per_tip(tip_contact_object_m)},
+          {"tip_normal_object", per_tip(tip_normal_object)},
+          {"tip_piece", tip_piece},
+          {"tip_in_palm_m", per_tip(tip_in_palm_m)},
+          {"tip_in_object_m", per_tip(tip_in_object_m)},
+          {"object_in_palm_m", per_sample(object_in_palm_m)},
+          {"object_in_palm_rotvec_rad", per_sample(object_in_palm_rotvec_rad)},
+          {"wrist_angle_error_deg", wrist_angle_error_deg},
+          {"hand_joint_error_rad", hand_joint_error_rad}};
+}
+
 Json PickupResult::to_json() const {
   Json traj = {{"t_s", t_s}, {"position_m", Json::array()}, {"rotvec_rad", Json::array()},
                {"rigid_carry_position_error_m", position_error_m}, {"rigid_carry_angle_error_deg", angle_error_deg},
@@ -412,7 +448,8 @@ Json PickupResult::to_json() const {
              for (const auto& f : hand_force_on_object_N) grip["hand_force_on_object_N"].push_back(vec_json(f));
              return grip;
            }()},
-          {"frames", fr}};
+          {"frames", fr},
+          {"trace", trace.empty() ? Json(nullptr) : trace.to_json()}};
 }
 
 // ---- the simulation -----------------------------------------------------------------------------------------
@@ -598,7 +635,13 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
   Eigen::Isometry3d carry = Eigen::Isometry3d::Identity();  // T_obj(t_lift) relative to W(t_lift)
   std::vector<Eigen::Vector3d> tip_at_lift(ntips, Eigen::Vector3d::Zero());  // tip centres, object frame
   bool lifted = false;
-  double pos_err = 0, ang_err = 0, wrist_err = 0, wrist_sq = 0;
+  double pos_err = 0, ang_err = 0, wrist_err = 0, wrist_sq = 0, wrist_ang = 0;
+  // Object piece index of each geom (-1: not a piece), for the trace.
+  std::vector<int> piece_of_geom(m->ngeom, -1);
+  for (int g = 0; g < m->ngeom; ++g) {
+    const char* gn = mj_id2name(m, mjOBJ_GEOM, g);
+    if (gn && m->geom_bodyid[g] == object_body && std::strncmp(gn, "piece_", 6) == 0) piece_of_geom[g] = std::atoi(gn + 6);
+  }
   std::vector<long> saturated(hand_acts.size(), 0);
   res.max_hand_torque_Nm.assign(hand_acts.size(), 0.0);
   long after_lift = 0;
@@ -620,6 +663,10 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
     res.wrist_position_error_m.push_back(wrist_err);
     // Normal forces on the object per fingertip and from the rest of the hand.
     std::vector<double> tips(ntips, 0.0);
+    const Eigen::Vector3d nan3 = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+    std::vector<Eigen::Vector3d> tip_force(ntips, Eigen::Vector3d::Zero()), tip_point(ntips, nan3), tip_normal(ntips, nan3);
+    std::vector<double> tip_use(ntips, 0.0), tip_strongest(ntips, 0.0);
+    std::vector<int> tip_piece(ntips, -1);
     double other = 0, table = 0;
     Eigen::Vector3d on_object = Eigen::Vector3d::Zero();
     for (int c = 0; c < d->ncon; ++c) {
@@ -639,8 +686,26 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
       for (int k = 0; k < 3; ++k) w += f[k] * Eigen::Vector3d(fr[3 * k], fr[3 * k + 1], fr[3 * k + 2]);
       on_object += b2 == object_body ? w : Eigen::Vector3d(-w);
       const auto it = std::find(tip_body.begin(), tip_body.end(), rb);
-      if (it != tip_body.end()) tips[it - tip_body.begin()] += f[0];
-      else other += f[0];
+      if (it != tip_body.end()) {
+        const int k = static_cast<int>(it - tip_body.begin());
+        tips[k] += f[0];
+        if (o.record_trace) {
+          tip_force[k] += b2 == object_body ? w : Eigen::Vector3d(-w);
+          if (f[0] > tip_strongest[k]) {  // the strongest contact of this tip: its point, normal, piece
+            const mjContact& con = d->contact[c];
+            tip_strongest[k] = f[0];
+            const double mu = con.friction[0];
+            tip_use[k] = mu > 0 ? std::hypot(f[1], f[2]) / (mu * f[0]) : 0.0;
+            const Eigen::Vector3d n(fr[0], fr[1], fr[2]);  // geom1 -> geom2
+            const Eigen::Isometry3d Tinv = T.inverse();
+            tip_point[k] = Tinv * Eigen::Vector3d(con.pos[0], con.pos[1], con.pos[2]);
+            tip_normal[k] = Tinv.linear() * (b2 == object_body ? n : Eigen::Vector3d(-n));  // into the object
+            tip_piece[k] = piece_of_geom[b2 == object_body ? con.geom2 : con.geom1];
+          }
+        }
+      } else {
+        other += f[0];
+      }
     }
     res.tip_normal_force_N.push_back(tips);
     res.other_normal_force_N.push_back(other);
@@ -653,6 +718,31 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
         slip[f] = (x - tip_at_lift[f]).norm();
       }
     res.tip_slip_m.push_back(slip);
+    if (o.record_trace) {
+      PickupResult::Trace& tr = res.trace;
+      const Eigen::Isometry3d P = body_pose(d, palm_body);
+      std::vector<Eigen::Vector3d> in_palm(ntips), in_object(ntips);
+      for (int f = 0; f < ntips; ++f) {
+        const Eigen::Vector3d x(d->xpos[3 * tip_body[f]], d->xpos[3 * tip_body[f] + 1], d->xpos[3 * tip_body[f] + 2]);
+        in_palm[f] = P.inverse() * x;
+        in_object[f] = T.inverse() * x;
+      }
+      const Eigen::Isometry3d rel = P.inverse() * T;
+      const Eigen::AngleAxisd rel_aa(rel.linear());
+      std::vector<double> joint_err;
+      for (int a : hand_acts) joint_err.push_back(d->ctrl[a] - d->qpos[m->jnt_qposadr[m->actuator_trnid[2 * a]]]);
+      tr.tip_force_world_N.push_back(tip_force);
+      tr.tip_friction_use.push_back(tip_use);
+      tr.tip_contact_object_m.push_back(tip_point);
+      tr.tip_normal_object.push_back(tip_normal);
+      tr.tip_piece.push_back(tip_piece);
+      tr.tip_in_palm_m.push_back(in_palm);
+      tr.tip_in_object_m.push_back(in_object);
+      tr.object_in_palm_m.push_back(rel.translation());
+      tr.object_in_palm_rotvec_rad.push_back(rel_aa.angle() * rel_aa.axis());
+      tr.wrist_angle_error_deg.push_back(wrist_ang);
+      tr.hand_joint_error_rad.push_back(joint_err);
+    }
   };
   auto render_due = [&]() {
     while (renderer && next_frame < frame_times.size() && d->time + 0.5 * dt >= frame_times[next_frame]) {
@@ -695,7 +785,8 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
       wrist_err = (P.translation() - W.translation()).norm();
       wrist_sq += wrist_err * wrist_err;
       res.max_wrist_position_error_m = std::max(res.max_wrist_position_error_m, wrist_err);
-      res.max_wrist_angle_error_deg = std::max(res.max_wrist_angle_error_deg, rotation_angle_deg(W.linear().transpose() * P.linear()));
+      wrist_ang = rotation_angle_deg(W.linear().transpose() * P.linear());
+      res.max_wrist_angle_error_deg = std::max(res.max_wrist_angle_error_deg, wrist_ang);
     }
     double pen = 0;
     for (int c = 0; c < d->ncon; ++c) pen = std::max(pen, -d->contact[c].dist);

@@ -78,6 +78,9 @@ struct PickupOptions {
   double fail_angle_deg = 30.0;
   double penetration_bound_m = 0.015;
   double record_rate_hz = 100.0;      // object trajectory samples in sim.json
+  // Per record sample and fingertip, the contact detail of PickupResult::trace (sim.json "trace"): off by
+  // default (it is ~20x the size of the rest); for diagnosing a release (README Execute, Session 8).
+  bool record_trace = false;
   bool stop_on_failure = true;
   uint64_t seed = 0;
   SimModelOptions model;
@@ -132,6 +135,23 @@ struct PickupResult {
   std::vector<std::vector<double>> tip_slip_m;          // [sample][tip], 0 before t_lift
   std::vector<std::string> hand_joint_names;
   std::vector<double> max_hand_torque_Nm, hand_torque_limit_Nm, hand_saturated_fraction;  // per hand joint, after t_lift
+  // record_trace: per record sample (same times as t_s). Frames: world (z up); palm = the simulated palm
+  // link's frame; object = the object body's frame (= the grasp file's object frame: pieces are placed
+  // with T_world_object). Per fingertip (tip order above):
+  struct Trace {
+    std::vector<std::vector<Eigen::Vector3d>> tip_force_world_N;   // contact force of the tip ON the object
+    std::vector<std::vector<double>> tip_friction_use;            // |f_t| / (mu f_n) of its strongest contact, 0 if none
+    std::vector<std::vector<Eigen::Vector3d>> tip_contact_object_m;  // strongest contact's point (NaN if none)
+    std::vector<std::vector<Eigen::Vector3d>> tip_normal_object;     // its normal, unit, into the object (NaN if none)
+    std::vector<std::vector<int>> tip_piece;                         // its object piece index, -1 if none
+    std::vector<std::vector<Eigen::Vector3d>> tip_in_palm_m;         // fingertip link origin in the palm frame
+    std::vector<std::vector<Eigen::Vector3d>> tip_in_object_m;       // ... in the object frame
+    std::vector<Eigen::Vector3d> object_in_palm_m, object_in_palm_rotvec_rad;  // T_palm^-1 T_object
+    std::vector<double> wrist_angle_error_deg;                       // simulated palm vs the commanded path
+    std::vector<std::vector<double>> hand_joint_error_rad;           // ctrl - q per hand joint (eq. 15: tau = kp x this)
+    bool empty() const { return object_in_palm_m.empty(); }
+    Json to_json() const;
+  } trace;
   std::vector<std::filesystem::path> frames;
   // Where the time went (not in to_json(): not deterministic): per-step means of the contact count and the
   // constraint rows (these ARE deterministic), and MuJoCo's cumulative timers (mjData::timer, seconds) by

@@ -286,3 +286,72 @@ TEST(ExecuteSimulation, ArmModeBadInputs) {
   s.q_arm_star.resize(3);
   EXPECT_THROW(simulate_pickup(s, PickupOptions{}), pong::InputError);
 }
+
+// The contact trace (record_trace, README Execute "Session 8"): off by default; when on, consistent with the
+// grip fields it refines and with the sphere's geometry.
+TEST(ExecuteSimulation, ContactTraceMatchesTheGripAndTheSphere) {
+  const auto tg = test_support::make_sphere_grasp(temp_dir("trace"));
+  const auto l = load(tg);
+  PickupOptions o;
+  o.hold_duration_s = 0.3;
+  const PickupResult plain = simulate_pickup(l->prepared.scene, o);
+  EXPECT_TRUE(plain.trace.empty());
+  EXPECT_TRUE(plain.to_json()["trace"].is_null());
+  o.record_trace = true;
+  EXPECT_TRUE(o.to_json()["record_trace"].get<bool>());
+  EXPECT_TRUE(PickupOptions::from_json(pong::Json{{"record_trace", true}}).record_trace);
+  EXPECT_THROW(PickupOptions::from_json(pong::Json{{"record_trace", 1}}), pong::InputError);
+  const PickupResult r = simulate_pickup(l->prepared.scene, o);
+  // The trace does not change the simulation.
+  EXPECT_EQ(r.to_json()["object_trajectory"].dump(), plain.to_json()["object_trajectory"].dump());
+  const auto& tr = r.trace;
+  ASSERT_EQ(tr.object_in_palm_m.size(), r.t_s.size());
+  ASSERT_EQ(tr.tip_force_world_N.size(), r.t_s.size());
+  const Eigen::Vector3d centre_object = l->prepared.scene.T_world_object.inverse() * tg.centre_world;
+  int checked = 0;
+  double min_dot = 1;
+  for (size_t i = 0; i < r.t_s.size(); ++i) {
+    ASSERT_EQ(tr.tip_force_world_N[i].size(), 4u);
+    ASSERT_EQ(tr.hand_joint_error_rad[i].size(), r.hand_joint_names.size());
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 4; ++k) {
+      sum += tr.tip_force_world_N[i][k];
+      if (tr.tip_piece[i][k] < 0) {
+        EXPECT_EQ(r.tip_normal_force_N[i][k], 0.0);
+        EXPECT_FALSE(tr.tip_contact_object_m[i][k].allFinite());
+        continue;
+      }
+      ASSERT_GT(r.tip_normal_force_N[i][k], 0.0);
+      EXPECT_EQ(tr.tip_piece[i][k], 0);  // one piece
+      // The contact lies on the sphere (within the soft-contact penetration and the hull's facets) and its
+      // normal points into it, towards the centre: within the angle of a facet of the simulated polytope
+      // (the 240-vertex sphere hull cut to <= 128 vertices: facets span up to ~30 deg, so a facet normal is
+      // up to ~15 deg from the radial direction at a point of it; measured 15.5 deg).
+      const Eigen::Vector3d p = tr.tip_contact_object_m[i][k], n = tr.tip_normal_object[i][k];
+      EXPECT_NEAR((p - centre_object).norm(), tg.radius_m, 2.5e-3);
+      EXPECT_NEAR(n.norm(), 1.0, 1e-9);
+      EXPECT_GT(n.dot((centre_object - p).normalized()), std::cos(20.0 * M_PI / 180.0));
+      // Not the outward normal (a sign error would give ~ -1).
+      min_dot = std::min(min_dot, n.dot((centre_object - p).normalized()));
+      // The tip's force on the object has the recorded normal force along that normal (its largest contact).
+      EXPECT_GE(tr.tip_force_world_N[i][k].norm(), 0.99 * r.tip_normal_force_N[i][k] - 1e-9);
+      EXPECT_GE(tr.tip_friction_use[i][k], 0.0);
+      EXPECT_LE(tr.tip_friction_use[i][k], 1.0 + 1e-6);  // inside the friction cone
+      ++checked;
+    }
+    // No other hand contact on the sphere: the tips' forces are the hand's net force.
+    if (r.other_normal_force_N[i] == 0.0) EXPECT_LT((sum - r.hand_force_on_object_N[i]).norm(), 1e-6);
+    // The tip frames agree with the slip field after the lift.
+    if (r.t_s[i] > o.squeeze_duration_s + 0.011) {
+      const size_t il = static_cast<size_t>(std::lround(o.squeeze_duration_s * o.record_rate_hz));
+      for (int k = 0; k < 4; ++k)
+        EXPECT_NEAR((tr.tip_in_object_m[i][k] - tr.tip_in_object_m[il][k]).norm(), r.tip_slip_m[i][k], 2e-4);
+    }
+  }
+  EXPECT_GT(checked, 100);
+  std::printf("trace: %d tip contacts, largest normal deviation from radial %.1f deg\n", checked,
+              std::acos(std::min(1.0, min_dot)) * 180.0 / M_PI);
+  // At the end of the hold the object is carried: its pose in the palm moved by less than 1 cm.
+  EXPECT_LT((tr.object_in_palm_m.back() - tr.object_in_palm_m.front()).norm(), 0.01);
+  EXPECT_LT(tr.wrist_angle_error_deg.back(), 5.0);
+}
