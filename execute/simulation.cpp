@@ -396,6 +396,7 @@ Json PickupResult::Trace::to_json() const {
           {"tip_contact_object_m", per_tip(tip_contact_object_m)},
           {"tip_normal_object", per_tip(tip_normal_object)},
           {"tip_piece", tip_piece},
+          {"tip_penetration_m", tip_penetration_m},
           {"tip_in_palm_m", per_tip(tip_in_palm_m)},
           {"tip_in_object_m", per_tip(tip_in_object_m)},
           {"object_in_palm_m", per_sample(object_in_palm_m)},
@@ -665,7 +666,7 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
     std::vector<double> tips(ntips, 0.0);
     const Eigen::Vector3d nan3 = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
     std::vector<Eigen::Vector3d> tip_force(ntips, Eigen::Vector3d::Zero()), tip_point(ntips, nan3), tip_normal(ntips, nan3);
-    std::vector<double> tip_use(ntips, 0.0), tip_strongest(ntips, 0.0);
+    std::vector<double> tip_use(ntips, 0.0), tip_strongest(ntips, 0.0), tip_depth(ntips, 0.0);
     std::vector<int> tip_piece(ntips, -1);
     double other = 0, table = 0;
     Eigen::Vector3d on_object = Eigen::Vector3d::Zero();
@@ -701,6 +702,7 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
             tip_point[k] = Tinv * Eigen::Vector3d(con.pos[0], con.pos[1], con.pos[2]);
             tip_normal[k] = Tinv.linear() * (b2 == object_body ? n : Eigen::Vector3d(-n));  // into the object
             tip_piece[k] = piece_of_geom[b2 == object_body ? con.geom2 : con.geom1];
+            tip_depth[k] = -con.dist;
           }
         }
       } else {
@@ -736,6 +738,7 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
       tr.tip_contact_object_m.push_back(tip_point);
       tr.tip_normal_object.push_back(tip_normal);
       tr.tip_piece.push_back(tip_piece);
+      tr.tip_penetration_m.push_back(tip_depth);
       tr.tip_in_palm_m.push_back(in_palm);
       tr.tip_in_object_m.push_back(in_object);
       tr.object_in_palm_m.push_back(rel.translation());

@@ -144,6 +144,7 @@ struct PickupResult {
     std::vector<std::vector<Eigen::Vector3d>> tip_contact_object_m;  // strongest contact's point (NaN if none)
     std::vector<std::vector<Eigen::Vector3d>> tip_normal_object;     // its normal, unit, into the object (NaN if none)
     std::vector<std::vector<int>> tip_piece;                         // its object piece index, -1 if none
+    std::vector<std::vector<double>> tip_penetration_m;              // its depth (-mjContact::dist), 0 if none
     std::vector<std::vector<Eigen::Vector3d>> tip_in_palm_m;         // fingertip link origin in the palm frame
     std::vector<std::vector<Eigen::Vector3d>> tip_in_object_m;       // ... in the object frame
     std::vector<Eigen::Vector3d> object_in_palm_m, object_in_palm_rotvec_rad;  // T_palm^-1 T_object

@@ -319,6 +319,7 @@ TEST(ExecuteSimulation, ContactTraceMatchesTheGripAndTheSphere) {
       if (tr.tip_piece[i][k] < 0) {
         EXPECT_EQ(r.tip_normal_force_N[i][k], 0.0);
         EXPECT_FALSE(tr.tip_contact_object_m[i][k].allFinite());
+        EXPECT_EQ(tr.tip_penetration_m[i][k], 0.0);
         continue;
       }
       ASSERT_GT(r.tip_normal_force_N[i][k], 0.0);
@@ -335,6 +336,8 @@ TEST(ExecuteSimulation, ContactTraceMatchesTheGripAndTheSphere) {
       min_dot = std::min(min_dot, n.dot((centre_object - p).normalized()));
       // The tip's force on the object has the recorded normal force along that normal (its largest contact).
       EXPECT_GE(tr.tip_force_world_N[i][k].norm(), 0.99 * r.tip_normal_force_N[i][k] - 1e-9);
+      EXPECT_GT(tr.tip_penetration_m[i][k], -1e-4);  // touching (MuJoCo's contacts start at dist <= 0)
+      EXPECT_LT(tr.tip_penetration_m[i][k], 2e-3);   // soft contact: sub-mm under a few N
       EXPECT_GE(tr.tip_friction_use[i][k], 0.0);
       EXPECT_LE(tr.tip_friction_use[i][k], 1.0 + 1e-6);  // inside the friction cone
       ++checked;
