@@ -13,8 +13,14 @@
 namespace pong::execute {
 namespace {
 
+// A copied run folder's grasp file names robot files of the machine that planned it (grasp_input.h RobotFiles).
+void add_robot_file_options(CLI::App* c, std::string& urdf, std::string& config) {
+  c->add_option("--robot-urdf", urdf, "robot URDF replacing the grasp file's robot.urdf (same joints; for a copied run folder)");
+  c->add_option("--robot-config", config, "robot config JSON replacing the grasp file's robot.config");
+}
+
 struct SimArgs {
-  std::string grasps, pieces, object, out, options_file, frequency, robot;
+  std::string grasps, pieces, object, out, options_file, frequency, robot, robot_urdf, robot_config;
   int rank = 0;
   bool ground_truth = false, perturb = false, frames = false;
   std::optional<double> mass_kg, density, amplitude, lift, kp, squeeze_depth;
@@ -30,6 +36,7 @@ void add_simulate(CLI::App& group) {
       "Simulate the pick of one grasp in MuJoCo (squeeze 1 cm in by eq. 14 + IK, P control eq. 15, lift, optional "
       "shaky pickup) and score it with FRoGGeR's test; writes <out>/sim.json, model.xml, frames/");
   c->add_option("--grasps", a->grasps, "grasps.json (format pong.grasps v1)")->required();
+  add_robot_file_options(c, a->robot_urdf, a->robot_config);
   c->add_option("--rank", a->rank, "rank of the grasp to simulate")->capture_default_str();
   c->add_option("--pieces", a->pieces, "convex pieces folder (default: the grasp file's object.hulls)");
   c->add_flag("--ground-truth", a->ground_truth,
@@ -57,6 +64,7 @@ void add_simulate(CLI::App& group) {
   c->callback([a] {
     SimulateRequest rq;
     rq.grasps = a->grasps;
+    rq.robot_files = {a->robot_urdf, a->robot_config};
     rq.rank = a->rank;
     rq.pieces = a->pieces;
     rq.pieces_source = a->ground_truth ? "ground_truth" : "given";
@@ -91,7 +99,7 @@ void add_simulate(CLI::App& group) {
 }
 
 struct TrajArgs {
-  std::string grasps, pieces, out;
+  std::string grasps, pieces, out, robot_urdf, robot_config;
   int rank = 0;
   double rate = 100, hand_rate = 100, velocity_scale = 0.4, lift = 0.2, backoff = 0.1, planning_time = 5;
   uint64_t seed = 1;
@@ -105,6 +113,7 @@ void add_trajectory(CLI::App& group) {
       "with FCL distances, trapezoidal time parameterisation), check it independently and write "
       "<out>/trajectory.csv and trajectory.json (ROS JointTrajectory + Allegro joint_cmd stream)");
   c->add_option("--grasps", a->grasps, "grasps.json (format pong.grasps v1, mode arm_hand)")->required();
+  add_robot_file_options(c, a->robot_urdf, a->robot_config);
   c->add_option("--rank", a->rank, "rank of the grasp")->capture_default_str();
   c->add_option("--pieces", a->pieces, "convex pieces folder (default: the grasp file's object.hulls)");
   c->add_option("--out", a->out, "output folder")->required();
@@ -118,6 +127,7 @@ void add_trajectory(CLI::App& group) {
   c->callback([a] {
     TrajectoryRequest rq;
     rq.grasps = a->grasps;
+    rq.robot_files = {a->robot_urdf, a->robot_config};
     rq.rank = a->rank;
     rq.pieces = a->pieces;
     rq.hand_rate_hz = a->hand_rate;
@@ -138,7 +148,7 @@ void add_trajectory(CLI::App& group) {
 
 
 struct RunArgs {
-  std::string run_dir, grasps, pieces, pieces_source, object, config_file, robot;
+  std::string run_dir, grasps, pieces, pieces_source, object, config_file, robot, robot_urdf, robot_config;
   int count = 1;
   bool all = false, ground_truth = false, no_perturbed = false, no_frames = false, no_trajectory = false;
   std::optional<double> mass_kg, kp, squeeze_depth;
@@ -156,6 +166,7 @@ void add_run(CLI::App& group) {
       "perturbed (and plan the best one's trajectory); writes RUN/execute/sim.json with the success rates");
   c->add_option("run", a->run_dir, "run folder (RUN/grasp/grasps.json; pieces default RUN/surface/hulls)")->required();
   c->add_option("--grasps", a->grasps, "grasp file instead of RUN/grasp/grasps.json");
+  add_robot_file_options(c, a->robot_urdf, a->robot_config);
   c->add_option("--count", a->count, "simulate the N best feasible grasps")->capture_default_str();
   c->add_flag("--all", a->all, "simulate every feasible grasp (overrides --count)");
   c->add_option("--pieces", a->pieces,
@@ -178,6 +189,8 @@ void add_run(CLI::App& group) {
     Json cfg = a->config_file.empty() ? Json::object() : JsonReader::from_file(a->config_file).raw();
     if (!cfg.is_object()) throw InputError(a->config_file + ": expected a JSON object of execute config keys");
     if (!a->grasps.empty()) cfg["grasps"] = a->grasps;
+    if (!a->robot_urdf.empty()) cfg["robot_urdf"] = a->robot_urdf;
+    if (!a->robot_config.empty()) cfg["robot_config"] = a->robot_config;
     if (a->count < 1) throw InputError("--count: must be >= 1 (got " + std::to_string(a->count) + ")");
     // --all: every grasp of the file is a candidate; the stage keeps the feasible ones.
     cfg["count"] = a->all ? 1000000 : a->count;

@@ -115,7 +115,7 @@ Json simulate_loaded(const SimulateRequest& rq, const GraspsFile& file, std::vec
 
 Json simulate_grasp_file(const SimulateRequest& rq, const fs::path& out_dir, PickupResult* result_out) {
   require_file(rq.grasps, "grasp file");
-  const GraspsFile file = read_grasps_file(rq.grasps);
+  const GraspsFile file = read_grasps_file(rq.grasps, rq.robot_files);
   const fs::path pieces_dir = pieces_folder(rq, file);
   return simulate_loaded(rq, file, load_convex_pieces(pieces_dir), pieces_dir, out_dir, result_out);
 }
@@ -126,7 +126,7 @@ namespace pong::execute {
 
 Json plan_trajectory_file(const TrajectoryRequest& rq, const fs::path& out_dir) {
   require_file(rq.grasps, "grasp file");
-  const GraspsFile file = read_grasps_file(rq.grasps);
+  const GraspsFile file = read_grasps_file(rq.grasps, rq.robot_files);
   if (file.mode != grasp::RobotMode::ArmHand)
     throw InputError(rq.grasps.string() + ": robot.mode: the pick trajectory needs an arm_hand grasp (this file is free_hand)");
   const GraspRecord& g = grasp_by_rank(file, rq.rank);
@@ -162,7 +162,7 @@ ExecuteSettings parse_execute_settings(const fs::path& run_dir, const Json& conf
   if (!config.is_object()) cfg.fail("expected an object");
   static const std::vector<std::string> known = {"grasps", "pieces", "pieces_source", "object", "mass_kg", "density_kg_m3",
                                                  "frames", "trajectory", "pickup", "count", "perturbed", "order",
-                                                 "capacity_threshold"};
+                                                 "capacity_threshold", "robot_urdf", "robot_config"};
   for (const auto& k : cfg.keys())
     if (std::find(known.begin(), known.end(), k) == known.end()) cfg.at(k).fail("unknown field");
   ExecuteSettings st;
@@ -173,6 +173,8 @@ ExecuteSettings parse_execute_settings(const fs::path& run_dir, const Json& conf
   if (cfg.has("mass_kg")) rq.mass_kg = cfg.at("mass_kg").number();
   if (cfg.has("density_kg_m3")) rq.density_kg_m3 = cfg.at("density_kg_m3").number();
   rq.object = cfg.string_or("object", "");
+  rq.robot_files.urdf = cfg.string_or("robot_urdf", "");
+  rq.robot_files.config = cfg.string_or("robot_config", "");
   if (cfg.has("pickup")) rq.options = PickupOptions::from_json(config["pickup"]);
   st.frames = !cfg.has("frames") || cfg.at("frames").boolean();
   st.perturbed = !cfg.has("perturbed") || cfg.at("perturbed").boolean();
@@ -260,7 +262,7 @@ Json run_execute_stage(const fs::path& run_dir, const Json& config) {
   const int count = st.count;
   const bool perturbed = st.perturbed;
 
-  const GraspsFile file = read_grasps_file(rq.grasps);
+  const GraspsFile file = read_grasps_file(rq.grasps, rq.robot_files);
   std::vector<int> feasible;
   for (const GraspRecord& g : file.grasps)
     if (g.feasible) feasible.push_back(g.rank);
@@ -341,6 +343,7 @@ Json run_execute_stage(const fs::path& run_dir, const Json& config) {
         const GraspRecord& g = grasp_by_rank(file, rank);
         TrajectoryRequest tr;
         tr.grasps = rq.grasps;
+        tr.robot_files = rq.robot_files;
         tr.rank = g.rank;
         tr.pieces = rq.pieces;
         tr.squeeze = rq.options.squeeze_spec();

@@ -28,6 +28,7 @@ namespace fs = std::filesystem;
 
 struct SimulateRequest {
   fs::path grasps;                 // grasps.json
+  RobotFiles robot_files;          // replace the file's recorded robot.urdf / robot.config (grasp_input.h)
   int rank = 0;
   fs::path pieces;                 // convex pieces folder; empty = the grasp file's object.hulls
   std::string pieces_source = "given";  // recorded: "ground_truth" when the pieces are the true object's
@@ -48,6 +49,7 @@ Json simulate_grasp_file(const SimulateRequest& request, const fs::path& out_dir
 // returns the check. Throws InputError for a free_hand grasp file, NumericalError when planning fails.
 struct TrajectoryRequest {
   fs::path grasps;
+  RobotFiles robot_files;          // as SimulateRequest
   int rank = 0;
   fs::path pieces;                 // empty = the grasp file's object.hulls
   SqueezeSpec squeeze;             // q_new: eq. 14 (uniform 1 cm) or balanced depths (squeeze.h)
@@ -73,7 +75,7 @@ double predicted_capacity(const SimulateRequest& request, const GraspsFile& file
 // (default 1) unperturbed and perturbed, writes run_dir/execute/ (sim.json with every run + success rates,
 // per-run folders, frames of the first simulated grasp unperturbed, and trajectory.csv/.json when the grasp is ArmHand), and
 // returns the figures for run.json. Config keys (all optional): grasps, pieces, pieces_source, object,
-// mass_kg, density_kg_m3, frames (true), trajectory (true), pickup {PickupOptions keys}, order ("rank" |
+// mass_kg, density_kg_m3, robot_urdf / robot_config (replace the grasp file's robot files), frames (true), trajectory (true), pickup {PickupOptions keys}, order ("rank" |
 // "static_capacity" | "squeeze_capacity", default squeeze_capacity), capacity_threshold (3). The summary records the order, and for
 // the capacity orders each grasp's predicted capacity and the executed (first) rank.
 Json run_execute_stage(const fs::path& run_dir, const Json& config);

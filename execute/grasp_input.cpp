@@ -80,15 +80,15 @@ GraspRecord read_grasp(const JsonReader& g, int dof) {
 
 }  // namespace
 
-GraspsFile read_grasps_file(const fs::path& path) {
+GraspsFile read_grasps_file(const fs::path& path, const RobotFiles& robot_files) {
   const JsonReader r = JsonReader::from_file(path);
   GraspsFile f;
   f.path = path;
   if (r.string_or("format", "") != "pong.grasps") r.at("format").fail("expected \"pong.grasps\"");
   if (r.at("version").integer() != 1) r.at("version").fail("unsupported version (this build reads 1)");
   const JsonReader robot = r.at("robot");
-  f.urdf = resolve_path(path, robot.at("urdf").string());
-  f.config = resolve_path(path, robot.at("config").string());
+  f.urdf = robot_files.urdf.empty() ? resolve_path(path, robot.at("urdf").string()) : robot_files.urdf;
+  f.config = robot_files.config.empty() ? resolve_path(path, robot.at("config").string()) : robot_files.config;
   const std::string mode = robot.at("mode").string();
   if (mode == "arm_hand")
     f.mode = grasp::RobotMode::ArmHand;
@@ -110,8 +110,9 @@ GraspsFile read_grasps_file(const fs::path& path) {
 }
 
 grasp::RobotModel load_grasp_robot(const GraspsFile& file) {
-  require_file(file.urdf, "robot URDF");
-  require_file(file.config, "robot config");
+  // The hint names the flag: a missing recorded path is most often a run folder copied from elsewhere.
+  require_file(file.urdf, "robot URDF of " + file.path.string() + " (robot.urdf; re-point with --robot-urdf)");
+  require_file(file.config, "robot config of " + file.path.string() + " (robot.config; re-point with --robot-config)");
   grasp::RobotModel model =
       grasp::RobotModel::load(file.urdf, grasp::RobotConfig::from_file(file.config), file.mode);
   const auto& names = model.joint_names();

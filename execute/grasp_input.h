@@ -63,7 +63,15 @@ struct GraspsFile {
 // Parses and validates (InputError "<file>: grasps[2].q[5]: not a finite number", IoError for a missing
 // file). Checks: format/version, mode, 4x4 rigid T_world_object, per grasp q length = the joint count of
 // the mode (joint_names.size() + 6 for FreeHand), finite q, one contact per fingertip with unit normals.
-GraspsFile read_grasps_file(const fs::path& path);
+//
+// robot_files: robot description files that replace the ones the file records. The grasp stage records
+// them as absolute paths of the machine (and checkout) that planned the grasps, so a run folder copied
+// elsewhere needs them re-pointed (CLI --robot-urdf / --robot-config); empty members keep the recorded
+// path. load_grasp_robot still checks the joint names, so a different robot is caught.
+struct RobotFiles {
+  fs::path urdf, config;
+};
+GraspsFile read_grasps_file(const fs::path& path, const RobotFiles& robot_files = {});
 
 // The robot the file names, in the file's mode, after checking joint_names against the model's
 // (InputError "<file>: robot.joint_names[3]: 'x' but <urdf> has 'y'"). FreeHand: the nominal palm pose

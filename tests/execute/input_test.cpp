@@ -97,6 +97,33 @@ TEST(ExecuteInput, MissingFilesAreIoErrors) {
   EXPECT_NE(m3.find("missing.urdf"), std::string::npos) << m3;
 }
 
+// A run folder copied to another machine: its grasp file names robot files that are not there. The error
+// names the grasp file and the flag; RobotFiles re-points them, and the joint-name check still applies.
+TEST(ExecuteInput, RecordedRobotFilesCanBeRepointed) {
+  const Json& original = fixture().grasps;
+  Json j = original;
+  j["robot"]["urdf"] = (fixture().dir / "elsewhere" / "fr3_allegro.urdf").string();
+  j["robot"]["config"] = (fixture().dir / "elsewhere" / "fr3_allegro.json").string();
+  const fs::path p = write_variant("copied_run", j);
+  const std::string m = error_of<pong::IoError>([&] { load_grasp_robot(read_grasps_file(p)); });
+  EXPECT_NE(m.find("copied_run.json"), std::string::npos) << m;
+  EXPECT_NE(m.find("--robot-urdf"), std::string::npos) << m;
+  const RobotFiles here{original["robot"]["urdf"].get<std::string>(), original["robot"]["config"].get<std::string>()};
+  const GraspsFile f = read_grasps_file(p, here);
+  EXPECT_EQ(f.urdf, here.urdf);
+  EXPECT_EQ(f.config, here.config);
+  EXPECT_EQ(load_grasp_robot(f).joint_names().size(), f.joint_names.size());
+  // Only the config given: the URDF stays the recorded (missing) one.
+  const std::string m2 = error_of<pong::IoError>([&] { load_grasp_robot(read_grasps_file(p, {{}, here.config})); });
+  EXPECT_NE(m2.find("elsewhere"), std::string::npos) << m2;
+  // Re-pointed to a robot with other joints: still refused.
+  Json other = original;
+  other["robot"]["joint_names"][3] = "finger_joint_3";
+  const fs::path po = write_variant("copied_other_robot", other);
+  const std::string m3 = error_of<pong::InputError>([&] { load_grasp_robot(read_grasps_file(po, here)); });
+  EXPECT_NE(m3.find("another robot"), std::string::npos) << m3;
+}
+
 TEST(ExecuteInput, BadFormatTransformAndRank) {
   Json j = fixture().grasps;
   j["format"] = "something.else";

@@ -343,7 +343,9 @@ TEST(ExecuteSimulation, ContactTraceMatchesTheGripAndTheSphere) {
       ++checked;
     }
     // No other hand contact on the sphere: the tips' forces are the hand's net force.
-    if (r.other_normal_force_N[i] == 0.0) EXPECT_LT((sum - r.hand_force_on_object_N[i]).norm(), 1e-6);
+    if (r.other_normal_force_N[i] == 0.0) {
+      EXPECT_LT((sum - r.hand_force_on_object_N[i]).norm(), 1e-6);
+    }
     // The tip frames agree with the slip field after the lift.
     if (r.t_s[i] > o.squeeze_duration_s + 0.011) {
       const size_t il = static_cast<size_t>(std::lround(o.squeeze_duration_s * o.record_rate_hz));
