@@ -57,6 +57,8 @@ void add_extract(CLI::App& group) {
     double smoothing = -1, spacing = 0;
     int64_t faces = 0;
     int void_radius = ExtractOptions{}.void_radius_voxels;
+    CavityFillOptions cavity = ExtractOptions{}.cavity_fill;
+    std::string cavity_fill = ExtractOptions{}.cavity_fill.enabled ? "on" : "off";
     bool no_capture = false;
     SigmaArgs sigma;
     MeshSmoothingOptions smooth = ExtractOptions{}.mesh_smoothing;
@@ -79,6 +81,20 @@ void add_extract(CLI::App& group) {
   c->add_option("--void-radius", a->void_radius, "grids: fill the density's enclosed voids (the unobserved inside of a "
                                                "fit) with a ball of this many voxels; -1 = no filling")
       ->check(CLI::Range(-1, 64))->capture_default_str();
+  c->add_option("--cavity-fill", a->cavity_fill, "grids: fill cavities the fit's level set encloses once the support "
+                                                  "plane closes it from below and a smoother copy closes holes a few voxels "
+                                                  "wide (inner sheets behind the unseen bottom; enclosed_voids.h)")
+      ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
+  c->add_option("--cavity-guide", a->cavity.guide_sigma_voxels,
+                "grids: cavity filling: Gaussian std (voxels) of the smoother copy that decides the inside")
+      ->capture_default_str();
+  c->add_option("--cavity-margin", a->cavity.margin_voxels,
+                "grids: cavity filling keeps empty points within this many voxels of the smoother copy's outside "
+                "(real edges, grooves, the holes' mouths)")
+      ->capture_default_str();
+  c->add_option("--cavity-table-margin", a->cavity.table_margin_voxels,
+                "grids: cavity filling: voxels above the support plane that do not connect to the outside")
+      ->capture_default_str();
   c->add_option("--faces", a->faces, "simplify the mesh to about N triangles (0 = no simplification)")->capture_default_str();
   c->add_option("--capture", a->capture, "capture for silhouette level selection (default: <grid>/../capture)");
   c->add_flag("--no-capture", a->no_capture, "never use silhouettes");
@@ -125,6 +141,13 @@ void add_extract(CLI::App& group) {
     o.smoothing_m = a->smoothing;
     o.field = parse_density_field(a->field);
     o.void_radius_voxels = a->void_radius;
+    o.cavity_fill = a->cavity;
+    o.cavity_fill.enabled = a->cavity_fill == "on";
+    try {
+      o.cavity_fill.validate();
+    } catch (const InputError& e) {
+      throw InputError(std::string("--cavity-guide / --cavity-margin / --cavity-table-margin: ") + e.what());
+    }
     o.target_faces = a->faces;
     o.capture = a->capture;
     o.use_capture = !a->no_capture;

@@ -16,7 +16,10 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
+#include <string>
 
+#include "datasets/core/json_io.h"
 #include "surface/bspline_grid.h"
 
 namespace pong::surface {
@@ -32,5 +35,71 @@ struct VoidFilling {
 // only voids with no empty path at all to the border. Throws InputError for radius < 0 or a bad
 // grid (check_scalar_grid).
 VoidFilling fill_enclosed_voids(ScalarGrid& density, double level, int radius_voxels);
+
+// Cavity filling guided by a more strongly smoothed copy, closed below by the support plane (issue 5).
+//
+// Some fits' level sets enclose cavities joined to the outside through openings far wider than the
+// opening above can close without also filling every concavity of that width. Measured on the nine
+// reconstructed builtin objects (README Surface): the Rubik's cube's fit is a hollow box open at the
+// bottom (the face on the table, which no camera sees: 21-50% of its footprint is solid in the first
+// 3 mm above the table), so its mesh follows the inner walls and encloses 57% of the true volume.
+// Two things make such cavities enclosed, and then they are filled:
+//   the support plane: nothing is below the table, and the object rests on it, so the half-space
+//            below the table is not a way out: the outside is only what connects to the grid border
+//            above the slab z < z_table + table_margin voxels (the fit is unreliable within a few
+//            voxels of the table, seen only at grazing angles: the cube's walls have 6-voxel gaps in
+//            the first voxel above it, none from the third);
+//   a guide: the density smoothed further, to a total Gaussian std of guide_sigma_voxels (Gaussians
+//            compose: the extra std is sqrt(guide^2 - density_sigma^2)), which closes holes a few
+//            voxels wide in a dense shell; it only decides *where* the inside is, the density keeps
+//            its own surface (meshing the smoothed copy itself rounds every real edge: on the truth
+//            as a density it breaks the 3-degree normal target).
+// Then:
+//   outside  = the guide's empty points {guide <= level} above the slab connected to the border
+//              (6-neighbours) through such points, dilated by margin_voxels (a cube of side 2 margin + 1);
+//   filled   = the density's empty points above the slab not in that outside, and, column by column,
+//              the slab's empty points from z_table up when the column's first point above the slab is
+//              filled (the cavity reaches down to the table); set to the median of the density's solid
+//              values (as fill_enclosed_voids).
+// The margin keeps the density's own surface wherever it lies within `margin` voxels of the guide's
+// outside: convex edges (where the guide's level set lies inside the density's), concave corners and
+// grooves up to that depth, and the mouths of closed holes (capped `margin` voxels in). Openings the
+// guide does not close (a cup's mouth, facing up: wider than a few guide sigmas) leave the cavity
+// connected to the border: not filled. A cavity that opens only onto the table (an upturned cup, a
+// foot ring's hollow) is filled: no camera can see into it.
+struct CavityFillOptions {
+  bool enabled = false;
+  double guide_sigma_voxels = 2.5;  // total Gaussian std of the guide, voxels; <= the density's: the density itself
+  int margin_voxels = 2;            // empty points within this Chebyshev distance of the guide's outside stay empty
+  int table_margin_voxels = 2;      // the slab above the support plane that does not connect to the outside
+
+  // InputError naming the option for a guide sigma outside [0, 16] or not finite, a margin or table
+  // margin outside [0, 16].
+  void validate() const;
+  Json to_json() const;  // {"enabled", "guide_sigma_voxels", "margin_voxels", "table_margin_voxels"}
+};
+// Reads the keys of to_json (any may be absent: `defaults`), validated; unknown keys and bad values
+// fail naming the field.
+CavityFillOptions cavity_fill_from_json(const JsonReader& j, const CavityFillOptions& defaults);
+
+struct CavityFilling {
+  CavityFillOptions options;
+  std::optional<double> table_z_m;   // the support plane used to close the outside, if any
+  double guide_extra_sigma_m = 0;    // the extra smoothing applied to make the guide (m)
+  int64_t empty_points = 0;          // {density <= level} before
+  int64_t guide_outside_points = 0;  // the guide's border-connected empty points, before the margin
+  int64_t filled_points = 0;         // empty points made solid (slab points included)
+  int64_t filled_table_points = 0;   // of which in the slab above the table
+  double fill_value = 0;
+  double seconds = 0;
+  Json to_json() const;  // the options and the figures above, for surface.json
+};
+
+// Fills `density` (already smoothed by a Gaussian of density_sigma_m; larger = more solid, surface
+// at `level`) in place; table_z_m: the support plane (support_plane.h), nullopt: the outside may
+// come from any side. Throws InputError for bad options (validate), a non-finite level or table, or
+// a bad grid (check_scalar_grid). Deterministic (the smoothing is, and the outside is a set).
+CavityFilling fill_cavities_guided(ScalarGrid& density, double level, double density_sigma_m,
+                                   const CavityFillOptions& options, std::optional<double> table_z_m = std::nullopt);
 
 }  // namespace pong::surface

@@ -84,6 +84,7 @@ Built build(const std::string& input, const ExtractOptions& options) {
     b.summary["field_level"] = dc.field_level;
     b.summary["void_radius_voxels"] = dc.voids.radius_voxels;
     b.summary["void_filled_points"] = dc.voids.filled_points;
+    b.summary["cavity_fill"] = dc.cavities.to_json();
     b.summary["support_plane"] = {{"source", support_source}};
     if (dc.support)
       b.summary["support_plane"].update({{"z_m", dc.support->z_m}, {"changed_points", dc.support->changed_points},
@@ -142,6 +143,8 @@ DensityChoice choose_density_surface(ScalarGrid samples, double density_scale, c
   r.field_level = o.field == DensityField::kRaw ? raw_level(r.level.level, density_scale) : r.level.level;
   r.voids.radius_voxels = -1;
   if (o.void_radius_voxels >= 0) r.voids = fill_enclosed_voids(smoothed, r.field_level, o.void_radius_voxels);
+  // The support plane closes the cavities' outside from below (enclosed_voids.h); then the cut.
+  r.cavities = fill_cavities_guided(smoothed, r.field_level, smoothing, o.cavity_fill, o.support_z_m);
   if (o.support_z_m) r.support = cut_below_support_plane(smoothed, r.field_level, *o.support_z_m);
   r.surface = std::make_unique<DensitySurface>(std::move(smoothed), r.field_level, smoothing, true);
   return r;
@@ -165,6 +168,15 @@ std::unique_ptr<ImplicitSurface> load_surface(const std::string& spec, const Ext
       if (auto f = r.find("field")) o.field = parse_density_field(f->string());
       o.void_radius_voxels = -1;
       if (auto v = r.find("void_radius_voxels")) o.void_radius_voxels = int(v->integer());
+      // The cavity filling as recorded (surfaces written before it had none).
+      o.cavity_fill = CavityFillOptions{};
+      o.cavity_fill.enabled = false;
+      if (auto cf = r.find("cavity_fill")) {
+        o.cavity_fill.enabled = cf->at("enabled").boolean();
+        o.cavity_fill.guide_sigma_voxels = cf->at("guide_sigma_voxels").number();
+        o.cavity_fill.margin_voxels = int(cf->at("margin_voxels").integer());
+        o.cavity_fill.table_margin_voxels = int(cf->at("table_margin_voxels").integer());
+      }
       // The support cut as recorded (surfaces written before it had none).
       o.support_from_capture = false;
       o.support_z_m.reset();
@@ -187,6 +199,7 @@ ExtractResult extract_surface(const std::string& input, const fs::path& out_dir,
   o.sigma.validate();
   if (o.target_faces < 0) throw InputError("--faces must be >= 0");
   o.mesh_smoothing.validate();
+  o.cavity_fill.validate();
   Built b = build(input, o);
   MeshOptions mo;
   mo.target_faces = o.target_faces;

@@ -41,6 +41,9 @@ struct ExtractOptions {
   // the median normal error 0.2-3.6 deg worse on all five sim5 objects (Chamfer equal or +0.01%); radius
   // 0 gave the same meshes as no filling there (README Surface) and still closes truly enclosed voids.
   int void_radius_voxels = 0;
+  // grids: cavity filling guided by a more strongly smoothed copy and closed below by the support
+  // plane when there is one (enclosed_voids.h fill_cavities_guided), after the void filling.
+  CavityFillOptions cavity_fill;
   int64_t target_faces = 0;        // mesh simplification; 0: keep the marching-cubes resolution
   // grids: denoising of the marching-cubes mesh (mesh_smoothing.h), after the Newton projection and
   // before simplification; objects' meshes are the truth and are never smoothed. Windowed sinc, 10
@@ -85,6 +88,7 @@ struct DensityChoice {
   DensityField field = DensityField::kActivated;
   double field_level = 0;          // the surface's level: = level.level, or its raw level
   VoidFilling voids;               // radius_voxels -1: not filled
+  CavityFilling cavities;          // options.enabled false: not filled
   std::optional<SupportCut> support;  // when options.support_z_m was set
   std::string note;                // why the capture was not used, if it was not
 };

@@ -312,6 +312,8 @@ Json surface_defaults_json() {
           {"voxels", voxels},
           {"field", surface::density_field_name(e.field)},
           {"void_radius", e.void_radius_voxels},
+          // Cavity filling guided by a smoother copy (enclosed_voids.h; `pong surface extract --cavity-guide`).
+          {"cavity_fill", e.cavity_fill.to_json()},
           {"smoothing_m", e.smoothing_m},
           // Denoising of the marching-cubes mesh (mesh_smoothing.h; `pong surface extract --smooth ...`).
           {"mesh_smoothing", e.mesh_smoothing.to_json()},
@@ -335,7 +337,7 @@ Json surface_defaults_json() {
 
 SurfaceSettings surface_settings(const StageContext& c) {
   const JsonReader s = c.section("surface");
-  refuse_unknown(s, {"level", "field", "void_radius", "method", "voxels", "smoothing_m", "mesh_smoothing", "support_plane", "faces", "sigma_model", "k_curv_m", "sigma0", "decompose", "pieces",
+  refuse_unknown(s, {"level", "field", "void_radius", "cavity_fill", "method", "voxels", "smoothing_m", "mesh_smoothing", "support_plane", "faces", "sigma_model", "k_curv_m", "sigma0", "decompose", "pieces",
                      "hull_vertices", "concavity", "decompose_faces", "metrics_samples", "ground_truth_samples"});
   SurfaceSettings r;
   const JsonReader level = s.at("level");
@@ -350,6 +352,7 @@ SurfaceSettings surface_settings(const StageContext& c) {
     s.at("field").fail(e.what());
   }
   r.extract.void_radius_voxels = int(s.at("void_radius").integer());  // < 0: no void filling
+  r.extract.cavity_fill = surface::cavity_fill_from_json(s.at("cavity_fill"), surface::ExtractOptions{}.cavity_fill);
   r.extract.smoothing_m = s.at("smoothing_m").number();
   r.extract.mesh_smoothing = surface::mesh_smoothing_from_json(s.at("mesh_smoothing"), surface::ExtractOptions{}.mesh_smoothing);
   {

@@ -120,7 +120,10 @@ TEST(SurfaceCli, BadInputsFailWithOneLineAndNoOutput) {
       {"--smooth-passband 0", "--smooth-passband"},
       {"--smooth bilateral_normal --smooth-sigma-r 0", "--smooth-sigma-r"},
       {"--smooth-iterations 0", "--smooth-iterations"},
-      {"--support-plane table", "--support-plane"}};
+      {"--support-plane table", "--support-plane"},
+      {"--cavity-guide -1", "--cavity-guide"},
+      {"--cavity-guide 2.5 --cavity-margin 40", "--cavity-margin"},
+      {"--cavity-table-margin=-3", "--cavity-table-margin"}};
   for (const auto& [bad, flag] : bad_options) {
     r = run_pong("surface extract " + (dir / "grid").string() + " --out " + (dir / "s5").string() + " " + bad);
     EXPECT_EQ(r.code, 2) << bad << ": " << r.out;

@@ -24,7 +24,9 @@
 // (mesh_smoothing.h: none, windowed_sinc, cgal_shape, cgal_angle_area, bilateral_normal; keys
 // iterations, passband, feature_edges, feature_angle, time_step, normal_iterations, radius, sigma_r,
 // sigma = the density smoothing in m, sigma_vox = the same in voxels, void = the void-filling radius,
-// support=1 = the support-plane cut), all in one run:
+// support=1 = the support-plane cut, cavity=1|0 = the guided cavity filling on / off, guide = its guide
+// sigma in voxels, margin = its margin, table_margin = its slab above the table; enclosed_voids.h; the
+// table closes the cavities only with support=1), all in one run:
 //   pong_bench_surface_accuracy [--samples N] [--smoothing M] [--variants fit,fit_raw,truth_density,truth_raw]
 //                               [--screen SPECS] teacup=X/teacup ...
 #include <algorithm>
@@ -300,6 +302,10 @@ struct ScreenSpec {
   bool support = false;  // cut below the capture's table plane (support_plane.h)
   double sigma_voxels = -1;  // density smoothing in voxels of the fit (overrides sigma)
   int void_radius = -2;      // enclosed-void filling radius (-2: the extraction's default)
+  int cavity = -1;           // guided cavity filling on (1) / off (0); < 0: the extraction's default
+  double cavity_guide = -1;  // its guide sigma in voxels (< 0: the extraction's default)
+  int cavity_margin = -1;    // its margin in voxels (< 0: the extraction's default)
+  int cavity_table = -1;     // its table margin in voxels (< 0: the extraction's default)
   MeshSmoothingOptions mesh;
 };
 
@@ -331,6 +337,10 @@ ScreenSpec parse_spec(const std::string& text) {
     else if (k == "support") sp.support = v != 0;
     else if (k == "sigma_vox") sp.sigma_voxels = v;
     else if (k == "void") sp.void_radius = int(v);
+    else if (k == "cavity") sp.cavity = int(v);
+    else if (k == "guide") sp.cavity_guide = v;
+    else if (k == "margin") sp.cavity_margin = int(v);
+    else if (k == "table_margin") sp.cavity_table = int(v);
     else throw InputError("--screen: unknown key '" + k + "' in '" + text + "'");
   }
   sp.mesh.validate();
@@ -359,6 +369,7 @@ Json run_variant(const std::string& variant, const DensityChoice& dc, const Scre
   j["field_level"] = dc.field_level;
   j["void_radius_voxels"] = dc.voids.radius_voxels;
   j["void_filled_points"] = dc.voids.filled_points;
+  j["cavity_fill"] = dc.cavities.to_json();
   if (dc.support) j["support_changed_points"] = dc.support->changed_points;
   j["level_method"] = level_method_name(dc.level.method);
   j["silhouette_iou"] = dc.level.silhouette_iou;
@@ -438,18 +449,22 @@ int main(int argc, char** argv) {
           throw InputError("--variants: unknown variant '" + v + "' (fit, fit_raw, truth_density, truth_raw)");
         }
         // The level choice is made once per density smoothing and support cut.
-        std::map<std::tuple<double, bool, int>, DensityChoice> by_sigma;
+        std::map<std::tuple<double, bool, int, std::string>, DensityChoice> by_sigma;
         for (const ScreenSpec& spec : screen) {
           ExtractOptions e = eo;
           e.field = field;
           if (spec.sigma_m >= 0) e.smoothing_m = spec.sigma_m;
           if (spec.sigma_voxels >= 0) e.smoothing_m = spec.sigma_voxels * vs.spacing;
           if (spec.void_radius >= -1) e.void_radius_voxels = spec.void_radius;
+          if (spec.cavity >= 0) e.cavity_fill.enabled = spec.cavity != 0;
+          if (spec.cavity_guide >= 0) e.cavity_fill.guide_sigma_voxels = spec.cavity_guide;
+          if (spec.cavity_margin >= 0) e.cavity_fill.margin_voxels = spec.cavity_margin;
+          if (spec.cavity_table >= 0) e.cavity_fill.table_margin_voxels = spec.cavity_table;
           if (spec.support) {
             e.support_z_m = capture_support_z(dir / "capture");
             if (!e.support_z_m) throw InputError(dir.string() + "/capture: no table recorded (synthetic.json) for support=1");
           }
-          const auto key = std::make_tuple(e.smoothing_m, spec.support, e.void_radius_voxels);
+          const auto key = std::make_tuple(e.smoothing_m, spec.support, e.void_radius_voxels, e.cavity_fill.to_json().dump());
           auto it = by_sigma.find(key);
           if (it == by_sigma.end()) it = by_sigma.emplace(key, choose_density_surface(vs, scale, e, &cap)).first;
           obj["variants"].push_back(run_variant(v, it->second, spec, truth, vis, co, dump));

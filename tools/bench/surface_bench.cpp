@@ -92,6 +92,29 @@ void BM_FillEnclosedVoids(benchmark::State& state) {
 }
 BENCHMARK(BM_FillEnclosedVoids)->Arg(128)->Arg(256)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// Guided cavity filling (enclosed_voids.h fill_cavities_guided) of the blob's smoothed density at
+// 128^3 and 256^3, with a table plane under it (z = -0.05: the blob's lowest point) closing the
+// outside from below; arg 1: the guide sigma in voxels (0: the density itself, no extra smoothing).
+// The default blob smoothing is 1.5 voxels, so a 2.5-voxel guide adds a 2-voxel Gaussian.
+void BM_FillCavitiesGuided(benchmark::State& state) {
+  const DensitySurface& s = blob_surface(int(state.range(0)));
+  CavityFillOptions o;
+  o.enabled = true;
+  o.guide_sigma_voxels = double(state.range(1)) / 10;
+  CavityFilling st;
+  for (auto _ : state) {
+    state.PauseTiming();
+    ScalarGrid d = s.smoothed_density();
+    state.ResumeTiming();
+    st = fill_cavities_guided(d, 50.0, s.smoothing_m(), o, -0.05);
+    benchmark::DoNotOptimize(d.values.data());
+  }
+  state.counters["points"] = double(s.smoothed_density().num_points());
+  state.counters["filled"] = double(st.filled_points);
+}
+BENCHMARK(BM_FillCavitiesGuided)->Args({128, 0})->Args({128, 25})->Args({256, 0})->Args({256, 25})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+
 // One query: value + gradient + Hessian (arg 0), or the full SurfacePoint with curvature (arg 1).
 void BM_DensityQuery(benchmark::State& state) {
   const DensitySurface& s = blob_surface(128);
