@@ -88,6 +88,10 @@ void add_extract(CLI::App& group) {
   c->add_option("--cavity-guide", a->cavity.guide_sigma_voxels,
                 "grids: cavity filling: Gaussian std (voxels) of the smoother copy that decides the inside")
       ->capture_default_str();
+  c->add_option("--cavity-opening", a->cavity.guide_opening_voxels,
+                "grids: cavity filling: open the smoother copy's empty space by a cube of side 2R + 1 first "
+                "(closes holes narrower than that); 0 = no opening")
+      ->capture_default_str();
   c->add_option("--cavity-margin", a->cavity.margin_voxels,
                 "grids: cavity filling keeps empty points within this many voxels of the smoother copy's outside "
                 "(real edges, grooves, the holes' mouths)")
@@ -146,7 +150,7 @@ void add_extract(CLI::App& group) {
     try {
       o.cavity_fill.validate();
     } catch (const InputError& e) {
-      throw InputError(std::string("--cavity-guide / --cavity-margin / --cavity-table-margin: ") + e.what());
+      throw InputError(std::string("--cavity-guide / --cavity-opening / --cavity-margin / --cavity-table-margin: ") + e.what());
     }
     o.target_faces = a->faces;
     o.capture = a->capture;

@@ -137,6 +137,8 @@ VoidFilling fill_enclosed_voids(ScalarGrid& d, double level, int radius) {
 void CavityFillOptions::validate() const {
   if (!std::isfinite(guide_sigma_voxels) || guide_sigma_voxels < 0 || guide_sigma_voxels > 16)
     throw InputError("cavity filling: guide_sigma_voxels must be in [0, 16], got " + std::to_string(guide_sigma_voxels));
+  if (guide_opening_voxels < 0 || guide_opening_voxels > 16)
+    throw InputError("cavity filling: guide_opening_voxels must be in [0, 16], got " + std::to_string(guide_opening_voxels));
   if (margin_voxels < 0 || margin_voxels > 16)
     throw InputError("cavity filling: margin_voxels must be in [0, 16], got " + std::to_string(margin_voxels));
   if (table_margin_voxels < 0 || table_margin_voxels > 16)
@@ -144,17 +146,21 @@ void CavityFillOptions::validate() const {
 }
 
 Json CavityFillOptions::to_json() const {
-  return {{"enabled", enabled}, {"guide_sigma_voxels", guide_sigma_voxels}, {"margin_voxels", margin_voxels},
+  return {{"enabled", enabled}, {"guide_sigma_voxels", guide_sigma_voxels}, {"guide_opening_voxels", guide_opening_voxels},
+          {"margin_voxels", margin_voxels},
           {"table_margin_voxels", table_margin_voxels}};
 }
 
 CavityFillOptions cavity_fill_from_json(const JsonReader& j, const CavityFillOptions& defaults) {
   CavityFillOptions o = defaults;
   for (const std::string& k : j.keys())
-    if (k != "enabled" && k != "guide_sigma_voxels" && k != "margin_voxels" && k != "table_margin_voxels")
-      j.at(k).fail("unknown cavity filling option (enabled, guide_sigma_voxels, margin_voxels, table_margin_voxels)");
+    if (k != "enabled" && k != "guide_sigma_voxels" && k != "guide_opening_voxels" && k != "margin_voxels" &&
+        k != "table_margin_voxels")
+      j.at(k).fail("unknown cavity filling option (enabled, guide_sigma_voxels, guide_opening_voxels, margin_voxels, "
+                   "table_margin_voxels)");
   if (auto v = j.find("enabled")) o.enabled = v->boolean();
   if (auto v = j.find("guide_sigma_voxels")) o.guide_sigma_voxels = v->number();
+  if (auto v = j.find("guide_opening_voxels")) o.guide_opening_voxels = int(v->integer());
   if (auto v = j.find("margin_voxels")) o.margin_voxels = int(v->integer());
   if (auto v = j.find("table_margin_voxels")) o.table_margin_voxels = int(v->integer());
   try {
@@ -202,9 +208,12 @@ CavityFilling fill_cavities_guided(ScalarGrid& d, double level, double density_s
     const std::vector<double>& gv = st.guide_extra_sigma_m > 0 ? guide.values : d.values;
     for (size_t i = 0; i < outside.size(); ++i) outside[i] = gv[i] <= level && int(i % n.z()) >= k_open;
   }
+  // The opening (R > 0): where the cube fits (the grid border is open, the slab is not), then what it
+  // sweeps, plus the margin.
+  box_filter(n, outside, o.guide_opening_voxels, true, 1);
   outside = reachable_from_border(n, outside);
   st.guide_outside_points = std::count(outside.begin(), outside.end(), uint8_t(1));
-  box_filter(n, outside, o.margin_voxels, false, 0);
+  box_filter(n, outside, o.guide_opening_voxels + o.margin_voxels, false, 0);
   for (double v : d.values) st.empty_points += v <= level;
   const std::optional<double> fill = solid_median(d.values, level);
   if (!fill) return st;  // nothing solid: nothing encloses anything

@@ -57,6 +57,11 @@ VoidFilling fill_enclosed_voids(ScalarGrid& density, double level, int radius_vo
 // Then:
 //   outside  = the guide's empty points {guide <= level} above the slab connected to the border
 //              (6-neighbours) through such points, dilated by margin_voxels (a cube of side 2 margin + 1);
+//              with guide_opening_voxels R > 0 the guide's empty space is opened first, as in
+//              fill_enclosed_voids: only where a cube of side 2R + 1 passes (erosion by R, flood fill,
+//              dilation by R + margin), which closes holes narrower than ~2R + 1 voxels whatever the
+//              density around them (the camera's fit: a cavity behind a hole the 2.5-voxel Gaussian
+//              leaves open, closed by R = 2);
 //   filled   = the density's empty points above the slab not in that outside, and, column by column,
 //              the slab's empty points from z_table up when the column's first point above the slab is
 //              filled (the cavity reaches down to the table); set to the median of the density's solid
@@ -70,13 +75,14 @@ VoidFilling fill_enclosed_voids(ScalarGrid& density, double level, int radius_vo
 struct CavityFillOptions {
   bool enabled = false;
   double guide_sigma_voxels = 2.5;  // total Gaussian std of the guide, voxels; <= the density's: the density itself
+  int guide_opening_voxels = 0;     // R: open the guide's empty space by a cube of side 2R + 1 first; 0: no opening
   int margin_voxels = 2;            // empty points within this Chebyshev distance of the guide's outside stay empty
   int table_margin_voxels = 2;      // the slab above the support plane that does not connect to the outside
 
-  // InputError naming the option for a guide sigma outside [0, 16] or not finite, a margin or table
-  // margin outside [0, 16].
+  // InputError naming the option for a guide sigma outside [0, 16] or not finite, an opening, margin or
+  // table margin outside [0, 16].
   void validate() const;
-  Json to_json() const;  // {"enabled", "guide_sigma_voxels", "margin_voxels", "table_margin_voxels"}
+  Json to_json() const;  // {"enabled", "guide_sigma_voxels", "guide_opening_voxels", "margin_voxels", "table_margin_voxels"}
 };
 // Reads the keys of to_json (any may be absent: `defaults`), validated; unknown keys and bad values
 // fail naming the field.

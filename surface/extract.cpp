@@ -174,6 +174,7 @@ std::unique_ptr<ImplicitSurface> load_surface(const std::string& spec, const Ext
       if (auto cf = r.find("cavity_fill")) {
         o.cavity_fill.enabled = cf->at("enabled").boolean();
         o.cavity_fill.guide_sigma_voxels = cf->at("guide_sigma_voxels").number();
+        o.cavity_fill.guide_opening_voxels = int(cf->at("guide_opening_voxels").integer());
         o.cavity_fill.margin_voxels = int(cf->at("margin_voxels").integer());
         o.cavity_fill.table_margin_voxels = int(cf->at("table_margin_voxels").integer());
       }

@@ -292,3 +292,24 @@ TEST(GuidedCavities, TheSupportPlaneClosesACavityOpenOntoTheTable) {
   EXPECT_EQ(fill_cavities_guided(cup, kLow, 0.00375, guide(2.5, 2), kTable).filled_points, 0);
   EXPECT_EQ(cup.values, cup_before.values);
 }
+
+TEST(GuidedCavities, TheOpeningClosesNarrowHolesWhateverTheDensityAround) {
+  // The 3.5 mm pinhole (1.4 voxels radius) in the 0/1 shell at level 0.5: open for the density itself
+  // as the guide, closed by an opening of 2 voxels; the cavity is filled, the outside is not touched.
+  CavityFillOptions o = guide(0, 1);
+  ScalarGrid g = shell(0.0035);
+  const ScalarGrid before = g;
+  EXPECT_EQ(fill_cavities_guided(g, 0.5, 0, o).filled_points, 0);
+  o.guide_opening_voxels = 2;
+  const CavityFilling st = fill_cavities_guided(g, 0.5, 0, o);
+  EXPECT_EQ(inside_value(g), 1.0);
+  EXPECT_GT(st.filled_points, 5000);  // the cavity: 7238 points, less the hole's mouth capped 3 voxels in
+  EXPECT_LT(st.filled_points, 7300);
+  for (int64_t i = 0; i < g.num_points(); ++i) {
+    if (g.position(int(i / (41 * 41)), int(i / 41 % 41), int(i % 41)).norm() > 0.03 + 1e-12) {
+      EXPECT_EQ(g.values[i], before.values[i]) << i;
+    }
+  }
+  o.guide_opening_voxels = 17;
+  EXPECT_THROW(fill_cavities_guided(g, 0.5, 0, o), InputError);
+}

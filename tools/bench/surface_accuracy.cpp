@@ -25,7 +25,7 @@
 // iterations, passband, feature_edges, feature_angle, time_step, normal_iterations, radius, sigma_r,
 // sigma = the density smoothing in m, sigma_vox = the same in voxels, void = the void-filling radius,
 // support=1 = the support-plane cut, cavity=1|0 = the guided cavity filling on / off, guide = its guide
-// sigma in voxels, margin = its margin, table_margin = its slab above the table; enclosed_voids.h; the
+// sigma in voxels, opening = its guide opening radius, margin = its margin, table_margin = its slab above the table; enclosed_voids.h; the
 // table closes the cavities only with support=1), all in one run:
 //   pong_bench_surface_accuracy [--samples N] [--smoothing M] [--variants fit,fit_raw,truth_density,truth_raw]
 //                               [--screen SPECS] teacup=X/teacup ...
@@ -305,6 +305,7 @@ struct ScreenSpec {
   int cavity = -1;           // guided cavity filling on (1) / off (0); < 0: the extraction's default
   double cavity_guide = -1;  // its guide sigma in voxels (< 0: the extraction's default)
   int cavity_margin = -1;    // its margin in voxels (< 0: the extraction's default)
+  int cavity_opening = -1;   // its guide opening radius in voxels (< 0: the extraction's default)
   int cavity_table = -1;     // its table margin in voxels (< 0: the extraction's default)
   MeshSmoothingOptions mesh;
 };
@@ -340,6 +341,7 @@ ScreenSpec parse_spec(const std::string& text) {
     else if (k == "cavity") sp.cavity = int(v);
     else if (k == "guide") sp.cavity_guide = v;
     else if (k == "margin") sp.cavity_margin = int(v);
+    else if (k == "opening") sp.cavity_opening = int(v);
     else if (k == "table_margin") sp.cavity_table = int(v);
     else throw InputError("--screen: unknown key '" + k + "' in '" + text + "'");
   }
@@ -459,6 +461,7 @@ int main(int argc, char** argv) {
           if (spec.cavity >= 0) e.cavity_fill.enabled = spec.cavity != 0;
           if (spec.cavity_guide >= 0) e.cavity_fill.guide_sigma_voxels = spec.cavity_guide;
           if (spec.cavity_margin >= 0) e.cavity_fill.margin_voxels = spec.cavity_margin;
+          if (spec.cavity_opening >= 0) e.cavity_fill.guide_opening_voxels = spec.cavity_opening;
           if (spec.cavity_table >= 0) e.cavity_fill.table_margin_voxels = spec.cavity_table;
           if (spec.support) {
             e.support_z_m = capture_support_z(dir / "capture");
