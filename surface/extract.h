@@ -41,9 +41,24 @@ struct ExtractOptions {
   // the median normal error 0.2-3.6 deg worse on all five sim5 objects (Chamfer equal or +0.01%); radius
   // 0 gave the same meshes as no filling there (README Surface) and still closes truly enclosed voids.
   int void_radius_voxels = 0;
-  // grids: cavity filling guided by a more strongly smoothed copy and closed below by the support
-  // plane when there is one (enclosed_voids.h fill_cavities_guided), after the void filling.
-  CavityFillOptions cavity_fill;
+  // grids: cavity filling closed below by the support plane when there is one (enclosed_voids.h
+  // fill_cavities_guided), after the void filling. On, with the density itself as the guide (sigma 0,
+  // no opening), margin 2, table margin 2: on the 9 reconstructed objects (README Surface) the table
+  // closure takes the Rubik's cube from 1.82 to 0.35% Chamfer (its fit is a box open at the unseen
+  // bottom), the tape dispenser 0.79 -> 0.65%, the rounded box 0.63 -> 0.56%, the teacup 1.29 -> 1.36%
+  // (its foot ring's hollow, which no camera sees, is filled), the other five unchanged, the floor
+  // unchanged on all 9. A 2.5-voxel Gaussian guide filled the same points on all 9 fits and made the
+  // tape's floor worse (0.23 -> 0.25%); an opening of 2 voxels fixes the camera (1.17 -> 0.75%) but
+  // fills the real gap under its lens barrel on the floor (0.21 -> 0.51%).
+  CavityFillOptions cavity_fill = [] {
+    CavityFillOptions c;
+    c.enabled = true;
+    c.guide_sigma_voxels = 0;
+    c.guide_opening_voxels = 0;
+    c.margin_voxels = 2;
+    c.table_margin_voxels = 2;
+    return c;
+  }();
   int64_t target_faces = 0;        // mesh simplification; 0: keep the marching-cubes resolution
   // grids: denoising of the marching-cubes mesh (mesh_smoothing.h), after the Newton projection and
   // before simplification; objects' meshes are the truth and are never smoothed. Windowed sinc, 10

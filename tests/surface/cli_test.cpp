@@ -49,6 +49,8 @@ TEST(SurfaceCli, ExtractQueryDecompose) {
   EXPECT_EQ(j.at("level").at("method").string(), "gradient");  // no capture in this run folder
   EXPECT_EQ(j.at("field").string(), "raw");                    // the defaults, recorded
   EXPECT_EQ(j.at("void_radius_voxels").integer(), 0);
+  EXPECT_TRUE(j.at("cavity_fill").at("enabled").boolean());        // on, but no table here: nothing enclosed
+  EXPECT_EQ(j.at("cavity_fill").at("filled_points").integer(), 0);
   EXPECT_EQ(j.at("mesh").at("smoothing").at("method").string(), "windowed_sinc");
   EXPECT_EQ(j.at("mesh").at("smoothing").at("iterations").integer(), 10);
   EXPECT_EQ(j.at("support_plane").at("source").string(), "none");  // no capture: no table
