@@ -49,6 +49,8 @@ TEST(SurfaceCli, ExtractQueryDecompose) {
   EXPECT_EQ(j.at("level").at("method").string(), "gradient");  // no capture in this run folder
   EXPECT_EQ(j.at("field").string(), "raw");                    // the defaults, recorded
   EXPECT_EQ(j.at("void_radius_voxels").integer(), 0);
+  EXPECT_TRUE(j.at("cavity_fill").at("enabled").boolean());        // on, but no table here: nothing enclosed
+  EXPECT_EQ(j.at("cavity_fill").at("filled_points").integer(), 0);
   EXPECT_EQ(j.at("mesh").at("smoothing").at("method").string(), "windowed_sinc");
   EXPECT_EQ(j.at("mesh").at("smoothing").at("iterations").integer(), 10);
   EXPECT_EQ(j.at("support_plane").at("source").string(), "none");  // no capture: no table
@@ -120,7 +122,10 @@ TEST(SurfaceCli, BadInputsFailWithOneLineAndNoOutput) {
       {"--smooth-passband 0", "--smooth-passband"},
       {"--smooth bilateral_normal --smooth-sigma-r 0", "--smooth-sigma-r"},
       {"--smooth-iterations 0", "--smooth-iterations"},
-      {"--support-plane table", "--support-plane"}};
+      {"--support-plane table", "--support-plane"},
+      {"--cavity-guide -1", "--cavity-guide"},
+      {"--cavity-guide 2.5 --cavity-margin 40", "--cavity-margin"},
+      {"--cavity-table-margin=-3", "--cavity-table-margin"}};
   for (const auto& [bad, flag] : bad_options) {
     r = run_pong("surface extract " + (dir / "grid").string() + " --out " + (dir / "s5").string() + " " + bad);
     EXPECT_EQ(r.code, 2) << bad << ": " << r.out;
