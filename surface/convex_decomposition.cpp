@@ -186,6 +186,37 @@ std::vector<ConvexPiece> decompose_hacd(const TriangleMesh& mesh, const Decompos
   return pieces;
 }
 
+double uncovered_pct(const TriangleMesh& mesh, const std::vector<ConvexPiece>& pieces, int64_t max_surface_samples) {
+  const double diagonal = (mesh.bbox_max() - mesh.bbox_min()).norm();
+  std::vector<Planes> planes;
+  for (const auto& p : pieces) planes.push_back(planes_of(p.mesh));
+  // Mesh surface samples outside the union.
+  std::vector<Eigen::Vector3d> samples;
+  for (Eigen::Index i = 0; i < mesh.num_vertices(); ++i) samples.push_back(mesh.vertices.row(i));
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f)
+    samples.push_back((mesh.vertices.row(mesh.faces(f, 0)) + mesh.vertices.row(mesh.faces(f, 1)) + mesh.vertices.row(mesh.faces(f, 2))) / 3);
+  if (int64_t(samples.size()) > max_surface_samples) {  // deterministic thinning
+    const double step = double(samples.size()) / max_surface_samples;
+    std::vector<Eigen::Vector3d> t;
+    for (int64_t i = 0; i < max_surface_samples; ++i) t.push_back(samples[size_t(i * step)]);
+    samples.swap(t);
+  }
+  return 100 / diagonal * tbb::parallel_reduce(
+      tbb::blocked_range<size_t>(0, samples.size()), 0.0,
+      [&](const tbb::blocked_range<size_t>& r, double worst) {
+        for (size_t s = r.begin(); s != r.end(); ++s) {
+          double best = 1e300;
+          for (size_t p = 0; p < pieces.size() && best > 0; ++p) {
+            if (planes[p].signed_bound(samples[s]) >= best) continue;  // lower bound already worse
+            best = std::min(best, distance_to_convex(samples[s], pieces[p].mesh, planes[p]));
+          }
+          worst = std::max(worst, best);
+        }
+        return worst;
+      },
+      [](double a, double b) { return std::max(a, b); });
+}
+
 DecompositionMetrics decomposition_metrics(const TriangleMesh& mesh, const std::vector<ConvexPiece>& pieces,
                                            const MetricsOptions& o) {
   DecompositionMetrics m;
@@ -237,31 +268,7 @@ DecompositionMetrics decomposition_metrics(const TriangleMesh& mesh, const std::
   const double sampled_mesh = double(acc.both + acc.mesh_only) * cell;
   m.excess_volume = double(acc.union_only) * cell / sampled_mesh;
   m.missing_volume = double(acc.mesh_only) * cell / sampled_mesh;
-  // Mesh surface samples outside the union.
-  std::vector<Eigen::Vector3d> samples;
-  for (Eigen::Index i = 0; i < mesh.num_vertices(); ++i) samples.push_back(mesh.vertices.row(i));
-  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f)
-    samples.push_back((mesh.vertices.row(mesh.faces(f, 0)) + mesh.vertices.row(mesh.faces(f, 1)) + mesh.vertices.row(mesh.faces(f, 2))) / 3);
-  if (int64_t(samples.size()) > o.max_surface_samples) {  // deterministic thinning
-    const double step = double(samples.size()) / o.max_surface_samples;
-    std::vector<Eigen::Vector3d> t;
-    for (int64_t i = 0; i < o.max_surface_samples; ++i) t.push_back(samples[size_t(i * step)]);
-    samples.swap(t);
-  }
-  m.uncovered_pct = 100 / m.diagonal_m * tbb::parallel_reduce(
-      tbb::blocked_range<size_t>(0, samples.size()), 0.0,
-      [&](const tbb::blocked_range<size_t>& r, double worst) {
-        for (size_t s = r.begin(); s != r.end(); ++s) {
-          double best = 1e300;
-          for (size_t p = 0; p < pieces.size() && best > 0; ++p) {
-            if (planes[p].signed_bound(samples[s]) >= best) continue;  // lower bound already worse
-            best = std::min(best, distance_to_convex(samples[s], pieces[p].mesh, planes[p]));
-          }
-          worst = std::max(worst, best);
-        }
-        return worst;
-      },
-      [](double a, double b) { return std::max(a, b); });
+  m.uncovered_pct = uncovered_pct(mesh, pieces, o.max_surface_samples);
   // Piece surface samples outside the mesh.
   std::vector<Eigen::Vector3d> hs;
   for (const auto& p : pieces) {

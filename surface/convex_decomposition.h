@@ -4,7 +4,7 @@
 // Method (the packaged baseline): K. Mamou and F. Ghorbel, "A simple and efficient approach for 3D
 // mesh approximate convex decomposition", ICIP 2009 (HACD), as shipped by Debian's
 // libbullet-extras-dev. Each piece is the convex hull HACD returns for one cluster of faces.
-// Our own concavity-driven decomposition (V-HACD / CoACD style) is not implemented yet.
+// Our own concavity-driven decomposition (V-HACD / CoACD style): concavity_decomposition.h.
 //
 // Metrics (all against the input mesh; D = the mesh's bounding-box diagonal):
 //  - excess_volume: vol(union of pieces minus mesh) / vol(mesh), and missing_volume: vol(mesh minus
@@ -66,6 +66,12 @@ std::vector<ConvexPiece> decompose_hacd(const TriangleMesh& mesh, const Decompos
 // The convex hull (CGAL convex_hull_3) of points as a closed outward triangle mesh.
 // Throws NumericalError for fewer than 4 non-coplanar points.
 ConvexPiece convex_hull(const std::vector<Eigen::Vector3d>& points);
+
+// The largest distance from a mesh surface sample (vertices + face centroids, thinned to at most
+// max_surface_samples) to the union of the pieces, in % of the mesh's diagonal (decomposition_metrics'
+// uncovered_pct; also for a mesh other than the one decomposed, e.g. the full-resolution original of a
+// decimated copy).
+double uncovered_pct(const TriangleMesh& mesh, const std::vector<ConvexPiece>& pieces, int64_t max_surface_samples = 20000);
 
 DecompositionMetrics decomposition_metrics(const TriangleMesh& mesh, const std::vector<ConvexPiece>& pieces,
                                            const MetricsOptions& options = {});

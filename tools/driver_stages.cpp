@@ -431,16 +431,21 @@ Json decompose_into(const TriangleMesh& mesh, const SurfaceSettings& s, const fs
     options["max_hull_vertices"] = s.pieces.max_hull_vertices;
     options["concavity"] = s.pieces.hacd_concavity;
   }
-  // Metrics against the full-resolution mesh: that is the surface the pieces stand for.
-  surface::DecompositionMetrics m = surface::decomposition_metrics(mesh, pieces, s.metrics);
+  // Metrics against the mesh decomposed (coverage there is exact for "ours": uncovered ~1e-14 %), and
+  // how far the full-resolution mesh.ply, the surface the pieces stand for, lies outside the union (the
+  // decimation's error, 0.06-0.16% of D in the default runs; the same figure when nothing was decimated).
+  surface::DecompositionMetrics m = surface::decomposition_metrics(input, pieces, s.metrics);
   m.seconds = hacd_seconds;
   Json j = m.to_json();
+  j["full_mesh_uncovered_pct_of_diagonal"] =
+      input.num_faces() == mesh.num_faces() ? m.uncovered_pct : surface::uncovered_pct(mesh, pieces, s.metrics.max_surface_samples);
   j["method"] = s.method;
   j["input"] = fs::absolute(out.parent_path() / "mesh.ply").string();
   j["input_triangles"] = mesh.num_faces();
   j["decomposition_input_triangles"] = input.num_faces();
   j["decomposition_input"] = note;
-  j["metrics_against"] = "mesh.ply (full resolution)";
+  j["metrics_against"] = input.num_faces() == mesh.num_faces() ? "mesh.ply (full resolution)"
+                                                               : "the decimated copy decomposed (full_mesh_uncovered_pct_of_diagonal: mesh.ply)";
   j["options"] = options;
   Json files = Json::array();
   StagingDir stage(out);
@@ -508,7 +513,8 @@ StageResult run_surface(const StageContext& c) {
     double secs = 0;
     const Json d = decompose_into(mesh, s, out / "hulls", &secs);
     r.figures["pieces"] = d["hulls"].size();
-    for (const char* k : {"excess_volume_pct", "missing_volume_pct", "uncovered_pct_of_diagonal", "outside_pct_of_diagonal"})
+    for (const char* k : {"excess_volume_pct", "missing_volume_pct", "uncovered_pct_of_diagonal", "full_mesh_uncovered_pct_of_diagonal",
+                          "outside_pct_of_diagonal"})
       if (d.contains(k)) r.figures[k] = d[k];
     r.figures["decomposition_method"] = d["method"];
     r.figures["decomposition_input_triangles"] = d["decomposition_input_triangles"];

@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <tbb/global_control.h>
 
+#include <cmath>
 #include <cstdio>
 
 #include "datasets/core/error.h"
@@ -168,6 +169,55 @@ TEST(ConcavityDecomposition, MergesAreJudgedOnBoundedHulls) {
   EXPECT_LE(q.uncovered_pct, 1e-6);  // (a)
 }
 
+// Every piece is judged (while cutting for a leaf, while merging for a merged group) on the hull it ends
+// up with. A clipped mesh polygon once went to a part of its own side of a cut that did not surround
+// it (its voxels lay across the plane), and the leaves' hulls were built only after cutting: on the
+// tape dispenser a leaf judged 1.0% of D outside on its voxel samples' hull became a piece 2.71% of D
+// outside (the README's piece across the cradle). Now each piece's exact outside (decomposition_metrics'
+// samples: vertices, face centroids, edge midpoints) stays within its judged concavity, up to the
+// sampling of the two hulls' triangulations (0.05% of D).
+TEST(ConcavityDecomposition, PiecesAreJudgedOnTheirOwnHulls) {
+  const TriangleMesh m = builtin("tape_dispenser", 2000, 64);
+  ConcavityStats st;
+  const auto pieces = decompose_concavity(m, ConcavityOptions{}, nullptr, &st);
+  ASSERT_EQ(st.piece_concavity_m.size(), pieces.size());
+  ASSERT_EQ(st.piece_leaves.size(), pieces.size());
+  const datasets::GroundTruthSurface gt(m);
+  const double diag = (m.bbox_max() - m.bbox_min()).norm();
+  int leaves = 0;
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    const TriangleMesh& p = pieces[i].mesh;
+    double outside = 0;
+    for (Eigen::Index f = 0; f < p.num_faces(); ++f) {
+      const Eigen::Vector3d a = p.vertices.row(p.faces(f, 0)), b = p.vertices.row(p.faces(f, 1)), c = p.vertices.row(p.faces(f, 2));
+      for (const Eigen::Vector3d& x : {a, Eigen::Vector3d((a + b + c) / 3), Eigen::Vector3d(0.5 * (a + b))})
+        outside = std::max(outside, gt.signed_distance(x));
+    }
+    EXPECT_LE(outside, st.piece_concavity_m[i] + 5e-4 * diag)
+        << "piece " << i << " (" << st.piece_leaves[i] << " leaves): " << 100 * outside / diag << "% of D outside, judged "
+        << 100 * st.piece_concavity_m[i] / diag << "%";
+    leaves += st.piece_leaves[i];
+  }
+  EXPECT_EQ(leaves, st.parts_after_cutting);
+}
+
+// The full mesh of a decimated copy: uncovered_pct of another mesh than the one decomposed is its
+// surface's distance outside the union (here a box 10% larger than the one piece: its corner).
+TEST(ConcavityDecomposition, UncoveredOfAnotherMesh) {
+  const double a = 0.06, b = 0.03, c = 0.02;
+  const TriangleMesh box = prism({{0, 0}, {a, 0}, {a, b}, {0, b}}, c, 0);
+  std::vector<Eigen::Vector3d> v;
+  for (Eigen::Index i = 0; i < box.num_vertices(); ++i) v.push_back(box.vertices.row(i));
+  const std::vector<ConvexPiece> pieces = {convex_hull(v)};
+  EXPECT_LE(uncovered_pct(box, pieces), 1e-9);
+  TriangleMesh big = box;
+  const Eigen::RowVector3d centre(a / 2, b / 2, c / 2);
+  for (Eigen::Index i = 0; i < big.num_vertices(); ++i) big.vertices.row(i) = centre + 1.1 * (big.vertices.row(i) - centre);
+  const double corner = 0.05 * Eigen::Vector3d(a, b, c).norm(), diag = 1.1 * Eigen::Vector3d(a, b, c).norm();
+  EXPECT_NEAR(uncovered_pct(big, pieces), 100 * corner / diag, 1e-9);
+  EXPECT_NEAR(decomposition_metrics(big, pieces).uncovered_pct, 100 * corner / diag, 1e-9);
+}
+
 // Two runs in one process, and runs on 1 and 2 threads, give bit-identical pieces. (They used to
 // differ in the merges: CGAL's convex_hull_3 returns its vertices and faces in an order that depends
 // on heap addresses, and the hulls were used in that order.)
@@ -251,6 +301,11 @@ TEST(ConcavityDecomposition, BadInputsGiveClearErrors) {
   EXPECT_THROW(decompose_concavity(m, o), InputError);
   o = {};
   o.merge_exact_points = -1;
+  EXPECT_THROW(decompose_concavity(m, o), InputError);
+  o = {};
+  o.outside_limit = -0.01;
+  EXPECT_THROW(decompose_concavity(m, o), InputError);
+  o.outside_limit = std::nan("");
   EXPECT_THROW(decompose_concavity(m, o), InputError);
   try {
     decompose_concavity(TriangleMesh{});
