@@ -64,6 +64,13 @@ TEST(Driver, RunsCaptureReconstructSurfaceAndResumes) {
     EXPECT_EQ(surf.at("level_method").string(), "silhouettes");
     EXPECT_GE(surf.at("pieces").integer(), 1);
     EXPECT_LE(surf.at("pieces").integer(), 4);
+    // The decomposition ran on a 400-face copy (tools_fixtures.h): its own coverage is exact for "ours",
+    // the full mesh's distance outside the union (the decimation's error) is reported beside it.
+    if (surf.at("decomposition_method").string() == "ours" && surf.at("decomposition_input_triangles").integer() < surf.at("triangles").integer()) {
+      EXPECT_LE(surf.at("uncovered_pct_of_diagonal").number(), 1e-6);
+      EXPECT_GE(surf.at("full_mesh_uncovered_pct_of_diagonal").number(), 0.0);
+    }
+    EXPECT_TRUE(surf.has("full_mesh_uncovered_pct_of_diagonal"));
     // Synthetic: the mesh against the true sphere (a 24^3 fit: centimetre-scale, not the benchmark's figures).
     EXPECT_GT(surf.at("chamfer_pct_diagonal").number(), 0.0);
     EXPECT_LT(surf.at("chamfer_pct_diagonal").number(), 10.0);

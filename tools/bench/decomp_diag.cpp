@@ -1,10 +1,11 @@
 // pong_decomp_diag: one run of our convex decomposition on a builtin object, with its stage times, the
-// process CPU time, the metrics and every piece's own outside distance and box (JSON on stdout). A dev
+// process CPU time, the metrics and every piece's own outside distance, box, leaf count and the
+// concavity it was judged on (JSON on stdout). A dev
 // tool for finding which piece misses a target and what a setting costs; the benchmark
 // (pong_bench_surface BM_Decompose) gives the table rows.
 //
 //   pong_decomp_diag OBJECT FACES [--pieces 16] [--directions 256] [--exact-points 1024] [--cut-parts 0] [--concavity 0.005]
-//                    [--voxels 48] [--outside-limit 0.02] [--cache DIR]
+//                    [--voxels 48] [--cache DIR]
 //
 // FACES: the builtin object decimated to about that many triangles (resolution 64 below 50,000, the
 // full-resolution generator above, as the benchmark builds them). --cache DIR keeps the generated mesh
@@ -31,7 +32,7 @@ namespace {
 
 const char* kUsage =
     "usage: pong_decomp_diag OBJECT FACES [--pieces N] [--directions K] [--exact-points E] [--cut-parts P] [--concavity C]\n"
-    "                        [--voxels V] [--outside-limit L] [--cache DIR]\n";
+    "                        [--voxels V] [--cache DIR]\n";
 
 TriangleMesh object_mesh(const std::string& name, int faces, const std::string& cache) {
   const fs::path file = cache.empty() ? fs::path() : fs::path(cache) / (name + "_" + std::to_string(faces) + ".ply");
@@ -84,7 +85,6 @@ int run(int argc, char** argv) {
     else if (key == "--cut-parts") o.max_cut_parts = std::stoi(value);
     else if (key == "--concavity") o.concavity = std::stod(value);
     else if (key == "--voxels") o.voxels = std::stoi(value);
-    else if (key == "--outside-limit") o.outside_limit = std::stod(value);
     else if (key == "--cache") cache = value;
     else throw InputError("pong_decomp_diag: unknown option " + key);
   }
@@ -101,11 +101,15 @@ int run(int argc, char** argv) {
               {"stats", st.to_json()},   {"metrics", m.to_json()},        {"mesh_box_mm", box_mm(mesh)}};
   const datasets::GroundTruthSurface gt(mesh);
   Json list = Json::array();
-  for (const auto& p : pieces)
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    const ConvexPiece& p = pieces[i];
     list.push_back({{"vertices", p.mesh.num_vertices()},
+                    {"leaves", st.piece_leaves[i]},
+                    {"judged_concavity_pct_of_diagonal", 100 * st.piece_concavity_m[i] / m.diagonal_m},
                     {"volume_m3", p.volume_m3},
                     {"outside_pct_of_diagonal", piece_outside_pct(gt, p.mesh, m.diagonal_m)},
                     {"box_mm", box_mm(p.mesh)}});
+  }
   out["pieces"] = list;
   std::cout << out.dump(1) << "\n";
   return 0;
