@@ -890,7 +890,8 @@ Json ConcavityStats::to_json() const {
   return {{"voxels_solid", voxels_solid},         {"surface_samples", surface_samples},   {"cuts", cuts},
           {"parts_after_cutting", parts_after_cutting}, {"merges", merges}, {"merge_hull_points_max", merge_hull_points_max},
           {"exact_merge_evaluations", exact_merge_evaluations},            {"seconds_voxels", seconds_voxels},
-          {"seconds_cutting", seconds_cutting},   {"seconds_merging", seconds_merging}, {"seconds_pieces", seconds_pieces}};
+          {"seconds_cutting", seconds_cutting},   {"seconds_merging", seconds_merging}, {"seconds_pieces", seconds_pieces},
+          {"piece_leaves", piece_leaves},         {"piece_concavity_m", piece_concavity_m}};
 }
 
 std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const ConcavityOptions& o, double* seconds,
@@ -1126,6 +1127,8 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
   std::vector<ConvexPiece> pieces;
   for (size_t i = 0; i < group_points.size(); ++i) {
     if (group_points[i].empty()) continue;
+    st.piece_leaves.push_back(int(std::count(group_of.begin(), group_of.end(), int(i))));
+    st.piece_concavity_m.push_back(group[i].concavity);
     try {
       pieces.push_back(piece_of(group_points[i]));
     } catch (const NumericalError&) {

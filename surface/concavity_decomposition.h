@@ -73,6 +73,9 @@ struct ConcavityStats {
   int merge_hull_points_max = 0;    // the most points a judged merge hull was built from
   int exact_merge_evaluations = 0;  // merge candidates whose exact outside term was computed
   double seconds_voxels = 0, seconds_cutting = 0, seconds_merging = 0, seconds_pieces = 0;
+  std::vector<int> piece_leaves;          // per piece (output order): how many leaves (cut parts) it merges
+  std::vector<double> piece_concavity_m;  // per piece: the concavity it was judged on (m): a leaf's from
+                                          // the cutting (on its voxel samples' hull), a group's from its last merge
   Json to_json() const;
 };
 

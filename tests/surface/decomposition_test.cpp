@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <tbb/global_control.h>
 
+#include <cmath>
 #include <cstdio>
 
 #include "datasets/core/error.h"
@@ -168,6 +169,72 @@ TEST(ConcavityDecomposition, MergesAreJudgedOnBoundedHulls) {
   EXPECT_LE(q.uncovered_pct, 1e-6);  // (a)
 }
 
+// Known issue (README, Convex decomposition): a leaf is judged while cutting on the hull of its voxel
+// samples, but its piece is the hull of the mesh polygons clipped down the cut tree, and a clipped
+// polygon whose voxel lies across a cut goes to a component of its own side that need not surround it.
+// On the tape dispenser (2000 triangles) one leaf judged 1.0% of D becomes a piece 2.71% of D outside
+// (the README's worst piece; it is a leaf, not a merge). This test states the property wanted and fails
+// on the current code; enable it with the fix. (Commit fa5ea87 tracks the polygons through the cuts:
+// it passes there, but breaks the L-shape.)
+TEST(ConcavityDecomposition, DISABLED_PiecesAreJudgedOnTheirOwnHulls) {
+  const TriangleMesh m = builtin("tape_dispenser", 2000, 64);
+  ConcavityStats st;
+  const auto pieces = decompose_concavity(m, ConcavityOptions{}, nullptr, &st);
+  ASSERT_EQ(st.piece_concavity_m.size(), pieces.size());
+  ASSERT_EQ(st.piece_leaves.size(), pieces.size());
+  const datasets::GroundTruthSurface gt(m);
+  const double diag = (m.bbox_max() - m.bbox_min()).norm();
+  int leaves = 0;
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    const TriangleMesh& p = pieces[i].mesh;
+    double outside = 0;
+    for (Eigen::Index f = 0; f < p.num_faces(); ++f) {
+      const Eigen::Vector3d a = p.vertices.row(p.faces(f, 0)), b = p.vertices.row(p.faces(f, 1)), c = p.vertices.row(p.faces(f, 2));
+      for (const Eigen::Vector3d& x : {a, Eigen::Vector3d((a + b + c) / 3), Eigen::Vector3d(0.5 * (a + b))})
+        outside = std::max(outside, gt.signed_distance(x));
+    }
+    EXPECT_LE(outside, st.piece_concavity_m[i] + 5e-4 * diag)
+        << "piece " << i << " (" << st.piece_leaves[i] << " leaves): " << 100 * outside / diag << "% of D outside, judged "
+        << 100 * st.piece_concavity_m[i] / diag << "%";
+    leaves += st.piece_leaves[i];
+  }
+  EXPECT_EQ(leaves, st.parts_after_cutting);
+}
+
+// The per-piece diagnostics (pong_decomp_diag) account for every leaf once.
+TEST(ConcavityDecomposition, PieceStatsCoverEveryLeaf) {
+  const TriangleMesh m = builtin("teddy_bear", 1500);
+  ConcavityStats st;
+  const auto pieces = decompose_concavity(m, ConcavityOptions{}, nullptr, &st);
+  ASSERT_EQ(st.piece_leaves.size(), pieces.size());
+  ASSERT_EQ(st.piece_concavity_m.size(), pieces.size());
+  int leaves = 0;
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    EXPECT_GE(st.piece_leaves[i], 1) << "piece " << i;
+    EXPECT_GE(st.piece_concavity_m[i], 0) << "piece " << i;
+    leaves += st.piece_leaves[i];
+  }
+  EXPECT_EQ(leaves, st.parts_after_cutting);
+  EXPECT_EQ(st.parts_after_cutting - st.merges, int(pieces.size()));
+}
+
+// The full mesh of a decimated copy: uncovered_pct of another mesh than the one decomposed is its
+// surface's distance outside the union (here a box 10% larger than the one piece: its corner).
+TEST(ConcavityDecomposition, UncoveredOfAnotherMesh) {
+  const double a = 0.06, b = 0.03, c = 0.02;
+  const TriangleMesh box = prism({{0, 0}, {a, 0}, {a, b}, {0, b}}, c, 0);
+  std::vector<Eigen::Vector3d> v;
+  for (Eigen::Index i = 0; i < box.num_vertices(); ++i) v.push_back(box.vertices.row(i));
+  const std::vector<ConvexPiece> pieces = {convex_hull(v)};
+  EXPECT_LE(uncovered_pct(box, pieces), 1e-9);
+  TriangleMesh big = box;
+  const Eigen::RowVector3d centre(a / 2, b / 2, c / 2);
+  for (Eigen::Index i = 0; i < big.num_vertices(); ++i) big.vertices.row(i) = centre + 1.1 * (big.vertices.row(i) - centre);
+  const double corner = 0.05 * Eigen::Vector3d(a, b, c).norm(), diag = 1.1 * Eigen::Vector3d(a, b, c).norm();
+  EXPECT_NEAR(uncovered_pct(big, pieces), 100 * corner / diag, 1e-9);
+  EXPECT_NEAR(decomposition_metrics(big, pieces).uncovered_pct, 100 * corner / diag, 1e-9);
+}
+
 // Two runs in one process, and runs on 1 and 2 threads, give bit-identical pieces. (They used to
 // differ in the merges: CGAL's convex_hull_3 returns its vertices and faces in an order that depends
 // on heap addresses, and the hulls were used in that order.)
@@ -252,6 +319,7 @@ TEST(ConcavityDecomposition, BadInputsGiveClearErrors) {
   o = {};
   o.merge_exact_points = -1;
   EXPECT_THROW(decompose_concavity(m, o), InputError);
+
   try {
     decompose_concavity(TriangleMesh{});
     FAIL() << "empty mesh accepted";

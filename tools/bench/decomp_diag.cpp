@@ -1,5 +1,6 @@
 // pong_decomp_diag: one run of our convex decomposition on a builtin object, with its stage times, the
-// process CPU time, the metrics and every piece's own outside distance and box (JSON on stdout). A dev
+// process CPU time, the metrics and every piece's own outside distance, box, leaf count and the
+// concavity it was judged on (JSON on stdout). A dev
 // tool for finding which piece misses a target and what a setting costs; the benchmark
 // (pong_bench_surface BM_Decompose) gives the table rows.
 //
@@ -100,11 +101,15 @@ int run(int argc, char** argv) {
               {"stats", st.to_json()},   {"metrics", m.to_json()},        {"mesh_box_mm", box_mm(mesh)}};
   const datasets::GroundTruthSurface gt(mesh);
   Json list = Json::array();
-  for (const auto& p : pieces)
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    const ConvexPiece& p = pieces[i];
     list.push_back({{"vertices", p.mesh.num_vertices()},
+                    {"leaves", st.piece_leaves[i]},
+                    {"judged_concavity_pct_of_diagonal", 100 * st.piece_concavity_m[i] / m.diagonal_m},
                     {"volume_m3", p.volume_m3},
                     {"outside_pct_of_diagonal", piece_outside_pct(gt, p.mesh, m.diagonal_m)},
                     {"box_mm", box_mm(p.mesh)}});
+  }
   out["pieces"] = list;
   std::cout << out.dump(1) << "\n";
   return 0;
