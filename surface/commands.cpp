@@ -82,11 +82,13 @@ void add_extract(CLI::App& group) {
                                                "fit) with a ball of this many voxels; -1 = no filling")
       ->check(CLI::Range(-1, 64))->capture_default_str();
   c->add_option("--cavity-fill", a->cavity_fill, "grids: fill cavities the fit's level set encloses once the support "
-                                                  "plane closes it from below and a smoother copy closes holes a few voxels "
-                                                  "wide (inner sheets behind the unseen bottom; enclosed_voids.h)")
+                                                  "plane closes it from below (inner sheets behind the unseen bottom; "
+                                                  "enclosed_voids.h); --cavity-guide / --cavity-opening also close holes "
+                                                  "a few voxels wide")
       ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
   c->add_option("--cavity-guide", a->cavity.guide_sigma_voxels,
-                "grids: cavity filling: Gaussian std (voxels) of the smoother copy that decides the inside")
+                "grids: cavity filling: total Gaussian std (voxels) of the copy that decides the inside; at or below "
+                "the density's own smoothing (default 0): the density itself")
       ->capture_default_str();
   c->add_option("--cavity-opening", a->cavity.guide_opening_voxels,
                 "grids: cavity filling: open the smoother copy's empty space by a cube of side 2R + 1 first "
