@@ -654,6 +654,7 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
   };
   auto record = [&]() {
     const Eigen::Isometry3d T = body_pose(d, object_body);
+    const Eigen::Isometry3d T_inv = T.inverse();  // world -> object (the trace's object-frame fields)
     res.t_s.push_back(d->time);
     res.position_m.push_back(T.translation());
     const Eigen::AngleAxisd aa(T.linear());
@@ -698,9 +699,8 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
             const double mu = con.friction[0];
             tip_use[k] = mu > 0 ? std::hypot(f[1], f[2]) / (mu * f[0]) : 0.0;
             const Eigen::Vector3d n(fr[0], fr[1], fr[2]);  // geom1 -> geom2
-            const Eigen::Isometry3d Tinv = T.inverse();
-            tip_point[k] = Tinv * Eigen::Vector3d(con.pos[0], con.pos[1], con.pos[2]);
-            tip_normal[k] = Tinv.linear() * (b2 == object_body ? n : Eigen::Vector3d(-n));  // into the object
+            tip_point[k] = T_inv * Eigen::Vector3d(con.pos[0], con.pos[1], con.pos[2]);
+            tip_normal[k] = T_inv.linear() * (b2 == object_body ? n : Eigen::Vector3d(-n));  // into the object
             tip_piece[k] = piece_of_geom[b2 == object_body ? con.geom2 : con.geom1];
             tip_depth[k] = -con.dist;
           }
@@ -722,14 +722,14 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
     res.tip_slip_m.push_back(slip);
     if (o.record_trace) {
       PickupResult::Trace& tr = res.trace;
-      const Eigen::Isometry3d P = body_pose(d, palm_body);
+      const Eigen::Isometry3d P_inv = body_pose(d, palm_body).inverse();  // world -> palm
       std::vector<Eigen::Vector3d> in_palm(ntips), in_object(ntips);
       for (int f = 0; f < ntips; ++f) {
         const Eigen::Vector3d x(d->xpos[3 * tip_body[f]], d->xpos[3 * tip_body[f] + 1], d->xpos[3 * tip_body[f] + 2]);
-        in_palm[f] = P.inverse() * x;
-        in_object[f] = T.inverse() * x;
+        in_palm[f] = P_inv * x;
+        in_object[f] = T_inv * x;
       }
-      const Eigen::Isometry3d rel = P.inverse() * T;
+      const Eigen::Isometry3d rel = P_inv * T;
       const Eigen::AngleAxisd rel_aa(rel.linear());
       std::vector<double> joint_err;
       for (int a : hand_acts) joint_err.push_back(d->ctrl[a] - d->qpos[m->jnt_qposadr[m->actuator_trnid[2 * a]]]);

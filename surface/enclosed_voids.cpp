@@ -135,14 +135,14 @@ VoidFilling fill_enclosed_voids(ScalarGrid& d, double level, int radius) {
 }
 
 void CavityFillOptions::validate() const {
-  if (!std::isfinite(guide_sigma_voxels) || guide_sigma_voxels < 0 || guide_sigma_voxels > 16)
-    throw InputError("cavity filling: guide_sigma_voxels must be in [0, 16], got " + std::to_string(guide_sigma_voxels));
-  if (guide_opening_voxels < 0 || guide_opening_voxels > 16)
-    throw InputError("cavity filling: guide_opening_voxels must be in [0, 16], got " + std::to_string(guide_opening_voxels));
-  if (margin_voxels < 0 || margin_voxels > 16)
-    throw InputError("cavity filling: margin_voxels must be in [0, 16], got " + std::to_string(margin_voxels));
-  if (table_margin_voxels < 0 || table_margin_voxels > 16)
-    throw InputError("cavity filling: table_margin_voxels must be in [0, 16], got " + std::to_string(table_margin_voxels));
+  auto in_range = [](const char* name, auto v) {  // auto: ints print as ints
+    if (!std::isfinite(v) || v < 0 || v > 16)
+      throw InputError(std::string("cavity filling: ") + name + " must be in [0, 16], got " + std::to_string(v));
+  };
+  in_range("guide_sigma_voxels", guide_sigma_voxels);
+  in_range("guide_opening_voxels", guide_opening_voxels);
+  in_range("margin_voxels", margin_voxels);
+  in_range("table_margin_voxels", table_margin_voxels);
 }
 
 Json CavityFillOptions::to_json() const {
@@ -153,9 +153,9 @@ Json CavityFillOptions::to_json() const {
 
 CavityFillOptions cavity_fill_from_json(const JsonReader& j, const CavityFillOptions& defaults) {
   CavityFillOptions o = defaults;
+  const Json known = CavityFillOptions{}.to_json();  // the option keys, in one place
   for (const std::string& k : j.keys())
-    if (k != "enabled" && k != "guide_sigma_voxels" && k != "guide_opening_voxels" && k != "margin_voxels" &&
-        k != "table_margin_voxels")
+    if (!known.contains(k))
       j.at(k).fail("unknown cavity filling option (enabled, guide_sigma_voxels, guide_opening_voxels, margin_voxels, "
                    "table_margin_voxels)");
   if (auto v = j.find("enabled")) o.enabled = v->boolean();
