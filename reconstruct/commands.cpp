@@ -83,6 +83,9 @@ void add_fit(CLI::App& group) {
                                    "0 with --solver lm unless given)")->capture_default_str();
   c->add_option("--tv-density", f.tv_density, "Density total-variation weight")->capture_default_str();
   c->add_option("--tv-color", f.tv_color, "Colour total-variation weight")->capture_default_str();
+  c->add_option("--laplacian-density", f.laplacian_density,
+                "Weight of the squared Laplacian of the raw density (second-order smoothness; lbfgs only)")
+      ->capture_default_str();
   c->add_option("--init-alpha", f.init_alpha, "Initial opacity per step inside the visual hull")->capture_default_str();
   c->add_option("--step-ratio", f.march.step_ratio, "Ray-march step in voxels")->capture_default_str();
   c->add_option("--lbfgs-rank", f.lbfgs_rank, "L-BFGS memory")->capture_default_str();
@@ -142,7 +145,8 @@ void add_fit(CLI::App& group) {
                         {"mask", o.loss.mask},
                         {"distortion", o.loss.distortion},
                         {"tv_density", o.tv_density},
-                        {"tv_color", o.tv_color}}},
+                        {"tv_color", o.tv_color},
+                        {"laplacian_density", o.laplacian_density}}},
               {"fit_seconds", r.seconds}};
     StagingDir staging(a->out);
     write_grid(staging.path(), gf);

@@ -46,6 +46,10 @@ void FitOptions::check() const {
     fail("loss weights must be non-negative");
   if (!(loss.distortion >= 0) || !std::isfinite(loss.distortion))
     fail("distortion: weight must be finite and non-negative, got " + std::to_string(loss.distortion));
+  if (!(laplacian_density >= 0) || !std::isfinite(laplacian_density))
+    fail("laplacian_density: weight must be finite and non-negative, got " + std::to_string(laplacian_density));
+  if (laplacian_density > 0 && solver == Solver::kLmCgnr)
+    fail("laplacian_density: not available with the lm solver (its residuals have no Laplacian term); use lbfgs");
   if (loss.distortion > 0 && solver == Solver::kLmCgnr)
     fail("distortion: not available with the lm solver (its residuals have no distortion term); use lbfgs");
   if (!(init_alpha > 0 && init_alpha < 1)) fail("init_alpha: must be in (0, 1)");
@@ -228,6 +232,35 @@ struct Trainer::Impl {
         }
       });
       F += tv;
+    }
+    // Second-order smoothness of the raw density (see fit.h): wl * sum_p (sum_n d_n - 6 d_p)^2.
+    const double wl = 0.5 * o.laplacian_density / A;
+    if (wl > 0) {
+      const int64_t stride[3] = {int64_t(grid.dims.y()) * grid.dims.z(), grid.dims.z(), 1};
+      const float* d = grid.data.data();
+      double lap_sum = 0;
+      for (int64_t a = 0; a < pm.num_active(); ++a) {
+        const int64_t p = pm.point_of_param[a];
+        const int idx[3] = {int(p / stride[0]), int(p / stride[1] % grid.dims.y()), int(p % grid.dims.z())};
+        bool interior = true;
+        for (int axis = 0; axis < 3; ++axis)
+          if (idx[axis] == 0 || idx[axis] + 1 >= grid.dims[axis]) interior = false;
+        if (!interior) continue;
+        double lap = -6.0 * d[p * kChannels];
+        for (int axis = 0; axis < 3; ++axis)
+          lap += double(d[(p + stride[axis]) * kChannels]) + d[(p - stride[axis]) * kChannels];
+        lap_sum += wl * lap * lap;
+        if (gradient) {
+          const double g = 2 * wl * lap;
+          gradient[a * kChannels] -= 6 * g;
+          for (int axis = 0; axis < 3; ++axis)
+            for (const int64_t q : {p + stride[axis], p - stride[axis]}) {
+              const int32_t iq = pm.param_of_point[q];
+              if (iq >= 0) gradient[int64_t(iq) * kChannels] += g;
+            }
+        }
+      }
+      F += lap_sum;
     }
     return F;
   }

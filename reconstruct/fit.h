@@ -66,6 +66,13 @@ struct FitOptions {
   RayLossWeights loss = {1.0, 0.1, 0.1};
   double tv_density = 3e-4;
   double tv_color = 3e-3;
+  // Second-order smoothness of the raw density: w_lap * sum_p (Laplacian_p d)^2 / A over active
+  // points p with six grid neighbours (7-point Laplacian on the raw values, in voxel units). The
+  // first-order TV above penalises any slope, i.e. also the ramp that carries the surface; the
+  // Laplacian is zero on a linear ramp (a flat level set at any sharpness) and grows with the
+  // square of a bump's spatial frequency, so it targets the few-voxel density bumps that tilt
+  // the mesh normals (README Surface, "Where the error comes from"). L-BFGS only.
+  double laplacian_density = 0;
   // Initial field: opacity per step inside the visual hull (DVGO-style small initial opacity, so
   // the first iterations see through the volume), raw density of empty space.
   double init_alpha = 0.01;

@@ -137,6 +137,7 @@ Json reconstruct_defaults_json() {
           {"distortion", f.loss.distortion},
           {"tv_density", f.tv_density},
           {"tv_color", f.tv_color},
+          {"laplacian_density", f.laplacian_density},
           {"memory_limit_gb", 0.0},
           {"orbit_views", 4},
           {"orbit_size", {160, 160}}};
@@ -146,7 +147,7 @@ ReconstructSettings reconstruct_settings(const StageContext& c) {
   const JsonReader s = c.section("reconstruct");
   refuse_unknown(s, {"resolution", "levels", "solver", "rays", "solves", "iterations", "time_budget_s", "holdout_every",
                      "masks", "background", "rgb_weight", "mask_weight", "distortion", "tv_density", "tv_color",
-                     "memory_limit_gb", "orbit_views", "orbit_size"});
+                     "laplacian_density", "memory_limit_gb", "orbit_views", "orbit_size"});
   ReconstructSettings r;
   reconstruct::FitOptions& f = r.fit;
   f.resolution = int(s.at("resolution").integer());
@@ -161,6 +162,7 @@ ReconstructSettings reconstruct_settings(const StageContext& c) {
   f.loss.distortion = s.at("distortion").number();
   f.tv_density = s.at("tv_density").number();
   f.tv_color = s.at("tv_color").number();
+  f.laplacian_density = s.at("laplacian_density").number();
   f.memory_limit_bytes = s.at("memory_limit_gb").number() * double(int64_t(1) << 30);
   f.threads = run_threads(c);
   f.seed = run_seed(c);

@@ -101,6 +101,45 @@ TEST(Fit, DistortionLossThinsTheSurface) {
   EXPECT_GT(e.psnr, 26.0);  // as without the loss (TinySphereReachesHeldOutPsnr)
 }
 
+// Mean squared 7-point Laplacian of the raw density over the active points with six neighbours
+// (the quantity FitOptions::laplacian_density penalises).
+double mean_squared_laplacian(const FitResult& r) {
+  const ParameterMap pm = make_parameter_map(r.grid, r.occupancy);
+  const Grid& g = r.grid;
+  double sum = 0;
+  int64_t n = 0;
+  for (int i = 1; i + 1 < g.dims.x(); ++i)
+    for (int j = 1; j + 1 < g.dims.y(); ++j)
+      for (int k = 1; k + 1 < g.dims.z(); ++k) {
+        if (pm.param_of_point[g.point_index(i, j, k)] < 0) continue;
+        const double lap = double(g.at(i + 1, j, k)[0]) + g.at(i - 1, j, k)[0] + g.at(i, j + 1, k)[0] +
+                           g.at(i, j - 1, k)[0] + g.at(i, j, k + 1)[0] + g.at(i, j, k - 1)[0] - 6.0 * g.at(i, j, k)[0];
+        sum += lap * lap;
+        ++n;
+      }
+  return n ? sum / double(n) : 0;
+}
+
+TEST(Fit, LaplacianPriorSmoothsTheDensity) {
+  // The second-order prior (fit.h laplacian_density) is applied by the fit: the fitted raw density's
+  // squared Laplacian drops, the images are still fitted. (Its effect on the dataset objects' meshes
+  // is measured in README Surface, "Second-order density prior": not a default.)
+  const capture::Capture cap = capture::read_capture(testing::tiny_capture("box", 24, 64));
+  const Dataset data = load_dataset(cap, {});
+  FitOptions o = testing::fast_options(32);
+  const FitResult plain = fit(data, o);
+  o.laplacian_density = 3e-3;
+  const FitResult smooth = fit(data, o);
+  const double e_plain = mean_squared_laplacian(plain), e_smooth = mean_squared_laplacian(smooth);
+  MarchOptions m;
+  m.background = smooth.background;
+  const EvalResult ev = evaluate_views(smooth.grid, smooth.occupancy, m, data.test, 2);
+  std::printf("tiny box: mean squared Laplacian of the raw density %.3g without, %.3g with the prior; held-out "
+              "PSNR %.2f dB with it\n", e_plain, e_smooth, ev.psnr);
+  EXPECT_LT(e_smooth, 0.5 * e_plain);
+  EXPECT_GT(ev.psnr, 24.0);
+}
+
 TEST(Fit, DeterministicForFixedThreadCount) {
   const capture::Capture cap = capture::read_capture(testing::tiny_capture("sphere", 24, 64));
   const Dataset data = load_dataset(cap, {});

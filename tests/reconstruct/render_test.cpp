@@ -236,6 +236,7 @@ TEST(Objective, TrainerGradientWithTvMatchesFiniteDifferences) {
   occ.finish(g);
   FitOptions o = tiny_options();
   o.loss.distortion = 0.2;  // exercised through the trainer too (L-BFGS only)
+  o.laplacian_density = 3e-2;  // and the second-order density prior
   Trainer t(d, o, g, occ);
   ASSERT_GT(t.num_candidates(), 50);
   t.sample_rays(40, 1);
