@@ -70,8 +70,10 @@ struct FitOptions {
   // points p with six grid neighbours (7-point Laplacian on the raw values, in voxel units). The
   // first-order TV above penalises any slope, i.e. also the ramp that carries the surface; the
   // Laplacian is zero on a linear ramp (a flat level set at any sharpness) and grows with the
-  // square of a bump's spatial frequency, so it targets the few-voxel density bumps that tilt
-  // the mesh normals (README Surface, "Where the error comes from"). L-BFGS only.
+  // square of a bump's spatial frequency. L-BFGS only. Off by default: measured on the dataset
+  // objects (README Surface, "Second-order density prior"), 1e-3 closes the camera's hole (Chamfer
+  // halved) but costs 0.7-1.6 dB held-out PSNR on all five and does not flatten the well-seen flat
+  // faces, whose bumps are 4-8 mm long (many voxels), not per voxel.
   double laplacian_density = 0;
   // Initial field: opacity per step inside the visual hull (DVGO-style small initial opacity, so
   // the first iterations see through the volume), raw density of empty space.
