@@ -123,6 +123,35 @@ TEST(BadInput, BadDistortionWeight) {
   EXPECT_FALSE(fs::exists(out));
 }
 
+TEST(BadInput, BadLaplacianWeight) {
+  FitOptions o;
+  o.laplacian_density = 1e-3;
+  EXPECT_NO_THROW(o.check());
+  for (double bad : {-1e-3, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    o.laplacian_density = bad;
+    EXPECT_THROW(o.check(), InputError) << bad;
+  }
+  o.laplacian_density = 1e-3;
+  o.loss.distortion = 0;
+  o.solver = Solver::kLmCgnr;  // the LM residuals have no Laplacian term
+  try {
+    o.check();
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("laplacian_density: not available with the lm solver"), std::string::npos)
+        << e.what();
+  }
+  // Through the binary: one line, exit code 2, no output.
+  const fs::path cap = copy_capture("laplacian");
+  const fs::path out = cap.parent_path() / "fit_out";
+  const auto r = pong::testing::run_pong("reconstruct fit " + cap.string() + " --out " + out.string() +
+                                         " --resolution 16 --levels 1 --laplacian-density -1 -q");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_EQ(pong::testing::line_count(r.output), 1) << r.output;
+  EXPECT_NE(r.output.find("laplacian_density: weight must be finite and non-negative"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
 TEST(BadInput, ResolutionThatDoesNotFitInMemory) {
   const fs::path cap = copy_capture("memory");
   const fs::path out = cap.parent_path() / "fit_out";
