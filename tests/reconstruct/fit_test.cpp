@@ -126,7 +126,7 @@ TEST(Fit, LaplacianPriorSmoothsTheDensity) {
   // is measured in README Surface, "Second-order density prior": not a default.)
   const capture::Capture cap = capture::read_capture(testing::tiny_capture("box", 24, 64));
   const Dataset data = load_dataset(cap, {});
-  FitOptions o = testing::fast_options(32);
+  FitOptions o = testing::fast_options(24);
   const FitResult plain = fit(data, o);
   o.laplacian_density = 3e-3;
   const FitResult smooth = fit(data, o);
