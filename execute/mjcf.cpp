@@ -248,6 +248,11 @@ void SimModelOptions::check() const {
     if (!(k >= 0) || !std::isfinite(k)) throw InputError("simulation option kd_arm: must be finite and >= 0");
   if (kp_arm.size() != kd_arm.size()) throw InputError("simulation option kd_arm: needs as many values as kp_arm");
   if (!(arm_armature >= 0) || !std::isfinite(arm_armature)) throw InputError("simulation option arm_armature: must be finite and >= 0");
+  if (!(torsional_friction >= 0) || !(rolling_friction >= 0) || !std::isfinite(torsional_friction) || !std::isfinite(rolling_friction))
+    throw InputError("simulation option friction: the torsional and rolling coefficients must be finite and >= 0");
+  pos(solref_dampratio, "solref (damping ratio)");
+  for (int k = 0; k < 3; ++k) pos(table_size_m[k], "table_size_m");
+  if (nconmax < 1 || njmax < 1) throw InputError("simulation option nconmax / njmax: must be >= 1");
 }
 
 Json SimModelOptions::to_json() const {
@@ -269,7 +274,88 @@ Json SimModelOptions::to_json() const {
           {"table_size_m", {table_size_m.x(), table_size_m.y(), table_size_m.z()}},
           {"table", table_plane ? "plane at the table top" : "box"},
           {"max_piece_vertices", max_piece_vertices},
-          {"piece_tolerance_m", piece_tolerance_m}};
+          {"piece_tolerance_m", piece_tolerance_m},
+          {"nconmax", nconmax},
+          {"njmax", njmax}};
+}
+
+// Reads what to_json writes (so a sim.json's recorded settings.model can be given back as an input), plus the
+// short names the command line and earlier configurations use (kp_hand, extra_damping, armature, kp_arm,
+// kd_arm, arm_armature, solref_timeconst_s, table_plane, a single number for friction). Unknown keys are
+// refused: a misspelt gain would otherwise be silently ignored.
+SimModelOptions SimModelOptions::from_json(const Json& m, SimModelOptions o) {
+  if (!m.is_object()) throw InputError("pickup option model: expected an object");
+  auto fail = [](const std::string& k, const std::string& what) -> void {
+    throw InputError("pickup option model." + k + ": " + what);
+  };
+  auto number = [&](const std::string& k, const Json& v) {
+    if (!v.is_number()) fail(k, "expected a number");
+    return v.get<double>();
+  };
+  auto integer = [&](const std::string& k, const Json& v) {
+    if (!v.is_number_integer()) fail(k, "expected an integer");
+    return v.get<int>();
+  };
+  auto boolean = [&](const std::string& k, const Json& v) {
+    if (!v.is_boolean()) fail(k, "expected true or false");
+    return v.get<bool>();
+  };
+  auto numbers = [&](const std::string& k, const Json& v, size_t min_n, size_t max_n) {
+    std::vector<double> out;
+    if (v.is_number()) out.push_back(v.get<double>());
+    else if (v.is_array()) for (const Json& x : v) out.push_back(number(k, x));
+    else fail(k, "expected a number or an array of numbers");
+    if (out.size() < min_n || out.size() > max_n)
+      fail(k, "expected " + (min_n == max_n ? std::to_string(min_n) : std::to_string(min_n) + " to " + std::to_string(max_n)) +
+                  " values, got " + std::to_string(out.size()));
+    return out;
+  };
+  auto list = [&](const std::string& k, const Json& v) {
+    if (!v.is_array()) fail(k, "expected an array of numbers");
+    return numbers(k, v, 0, v.size());
+  };
+  for (const auto& [k, v] : m.items()) {
+    if (k == "timestep_s") o.timestep_s = number(k, v);
+    else if (k == "friction") {  // sliding [, torsional [, rolling]]
+      const auto f = numbers(k, v, 1, 3);
+      o.friction = f[0];
+      if (f.size() > 1) o.torsional_friction = f[1];
+      if (f.size() > 2) o.rolling_friction = f[2];
+    } else if (k == "condim") o.condim = integer(k, v);
+    else if (k == "solref") {  // time constant [, damping ratio]
+      const auto r = numbers(k, v, 1, 2);
+      o.solref_timeconst_s = r[0];
+      if (r.size() > 1) o.solref_dampratio = r[1];
+    } else if (k == "solref_timeconst_s") o.solref_timeconst_s = number(k, v);
+    else if (k == "impratio") o.impratio = number(k, v);
+    else if (k == "cone") {
+      const std::string c = v.is_string() ? v.get<std::string>() : "";
+      if (c != "elliptic" && c != "pyramidal") fail(k, "expected \"elliptic\" or \"pyramidal\"");
+      o.elliptic_cone = c == "elliptic";
+    } else if (k == "multiccd") o.multiccd = boolean(k, v);
+    else if (k == "kp_hand" || k == "kp_hand_Nm_per_rad") o.kp_hand = number(k, v);
+    else if (k == "kp_per_joint") o.kp_per_joint = list(k, v);
+    else if (k == "extra_damping" || k == "extra_damping_Nms_per_rad") o.extra_damping = number(k, v);
+    else if (k == "armature" || k == "armature_kgm2") o.armature = number(k, v);
+    else if (k == "weld_timeconst_s") o.weld_timeconst_s = number(k, v);
+    else if (k == "kp_arm" || k == "kp_arm_Nm_per_rad") o.kp_arm = list(k, v);
+    else if (k == "kd_arm" || k == "kd_arm_Nms_per_rad") o.kd_arm = list(k, v);
+    else if (k == "arm_armature" || k == "arm_armature_kgm2") o.arm_armature = number(k, v);
+    else if (k == "table_size_m") {
+      const auto t = numbers(k, v, 3, 3);
+      o.table_size_m = Eigen::Vector3d(t[0], t[1], t[2]);
+    } else if (k == "table_plane") o.table_plane = boolean(k, v);
+    else if (k == "table") {
+      const std::string t = v.is_string() ? v.get<std::string>() : "";
+      if (t != "plane" && t != "plane at the table top" && t != "box") fail(k, "expected \"plane\" or \"box\"");
+      o.table_plane = t != "box";
+    } else if (k == "max_piece_vertices") o.max_piece_vertices = integer(k, v);
+    else if (k == "piece_tolerance_m") o.piece_tolerance_m = number(k, v);
+    else if (k == "nconmax") o.nconmax = integer(k, v);
+    else if (k == "njmax") o.njmax = integer(k, v);
+    else fail(k, "unknown field");
+  }
+  return o;
 }
 
 std::string make_mjcf(const SimScene& scene, const SimModelOptions& o) {

@@ -77,6 +77,9 @@ struct SimModelOptions {
   int nconmax = 500, njmax = 2000;  // MuJoCo 2.2 sizes its arena ~ njmax^2: 8000 costs 0.5 GB per model
   void check() const;  // InputError naming the field
   Json to_json() const;
+  // Reads to_json's keys (and the short aliases listed in mjcf.cpp) over `base`; InputError naming the key
+  // for a wrong type or an unknown key. Range checks are check()'s.
+  static SimModelOptions from_json(const Json& j, SimModelOptions base);
 };
 
 struct SimScene {

@@ -275,6 +275,10 @@ Json PickupOptions::to_json() const {
 
 PickupOptions PickupOptions::from_json(const Json& j, PickupOptions o) {
   if (!j.is_object()) throw InputError("pickup options: expected a JSON object");
+  // The keys are to_json's, so a sim.json's recorded "settings" can be given back as an input.
+  const Json known = PickupOptions().to_json();
+  for (const auto& [k, v] : j.items())
+    if (!known.contains(k)) throw InputError("pickup option " + k + ": unknown field");
   auto num = [&](const char* k, double& v) {
     if (!j.contains(k)) return;
     if (!j[k].is_number()) throw InputError(std::string("pickup option ") + k + ": expected a number");
@@ -325,46 +329,7 @@ PickupOptions PickupOptions::from_json(const Json& j, PickupOptions o) {
     if (!j["seed"].is_number_unsigned()) throw InputError("pickup option seed: expected a non-negative integer");
     o.seed = j["seed"].get<uint64_t>();
   }
-  if (j.contains("model")) {
-    const Json& m = j["model"];
-    if (!m.is_object()) throw InputError("pickup option model: expected an object");
-    auto mnum = [&](const char* k, double& v) {
-      if (!m.contains(k)) return;
-      if (!m[k].is_number()) throw InputError(std::string("pickup option model.") + k + ": expected a number");
-      v = m[k].get<double>();
-    };
-    mnum("timestep_s", o.model.timestep_s);
-    mnum("friction", o.model.friction);
-    mnum("kp_hand", o.model.kp_hand);
-    mnum("extra_damping", o.model.extra_damping);
-    mnum("armature", o.model.armature);
-    mnum("weld_timeconst_s", o.model.weld_timeconst_s);
-    mnum("solref_timeconst_s", o.model.solref_timeconst_s);
-    mnum("impratio", o.model.impratio);
-    if (m.contains("multiccd")) o.model.multiccd = m["multiccd"].get<bool>();
-    if (m.contains("table_plane")) {
-      if (!m["table_plane"].is_boolean()) throw InputError("pickup option model.table_plane: expected true or false");
-      o.model.table_plane = m["table_plane"].get<bool>();
-    }
-    if (m.contains("max_piece_vertices")) {
-      if (!m["max_piece_vertices"].is_number_integer()) throw InputError("pickup option model.max_piece_vertices: expected an integer");
-      o.model.max_piece_vertices = m["max_piece_vertices"].get<int>();
-    }
-    mnum("piece_tolerance_m", o.model.piece_tolerance_m);
-    mnum("arm_armature", o.model.arm_armature);
-    auto mlist = [&](const char* k, std::vector<double>& v) {
-      if (!m.contains(k)) return;
-      if (!m[k].is_array()) throw InputError(std::string("pickup option model.") + k + ": expected an array of numbers");
-      v.clear();
-      for (const Json& x : m[k]) {
-        if (!x.is_number()) throw InputError(std::string("pickup option model.") + k + ": expected an array of numbers");
-        v.push_back(x.get<double>());
-      }
-    };
-    mlist("kp_per_joint", o.model.kp_per_joint);
-    mlist("kp_arm", o.model.kp_arm);
-    mlist("kd_arm", o.model.kd_arm);
-  }
+  if (j.contains("model")) o.model = SimModelOptions::from_json(j["model"], o.model);
   o.check();
   return o;
 }

@@ -158,6 +158,41 @@ TEST(ExecuteInput, BadOptions) {
   EXPECT_NE(m.find("execute.bogus"), std::string::npos) << m;
 }
 
+// The options a sim.json records ("settings", PickupOptions::to_json) are a valid input and give the same
+// options back, the simulation model's unit-suffixed keys included; misspelt keys are refused by name.
+TEST(ExecuteInput, RecordedSettingsRoundTripAndUnknownKeysAreRefused) {
+  PickupOptions o;
+  o.perturb = true;
+  o.lift_height_m = 0.15;
+  o.model.kp_hand = 4.5;
+  o.model.friction = 0.9;
+  o.model.torsional_friction = 0.01;
+  o.model.solref_dampratio = 0.8;
+  o.model.elliptic_cone = false;
+  o.model.table_plane = false;
+  o.model.kp_arm = {500, 500, 500, 500, 200, 100, 40};
+  o.model.kd_arm = {40, 40, 40, 15, 15, 15, 8};
+  o.model.extra_damping = 0.002;
+  o.model.nconmax = 400;
+  const PickupOptions back = PickupOptions::from_json(o.to_json());
+  EXPECT_EQ(back.to_json(), o.to_json());
+  EXPECT_DOUBLE_EQ(back.model.kp_hand, 4.5);
+  EXPECT_DOUBLE_EQ(back.model.torsional_friction, 0.01);
+  EXPECT_FALSE(back.model.table_plane);
+  EXPECT_FALSE(back.model.elliptic_cone);
+  // The short names (--kp writes model.kp_hand) still work.
+  EXPECT_DOUBLE_EQ(PickupOptions::from_json(Json{{"model", {{"kp_hand", 6.0}, {"friction", 1.0}}}}).model.kp_hand, 6.0);
+  std::string m = error_of<pong::InputError>([] { PickupOptions::from_json(Json{{"lift_hieght_m", 0.1}}); });
+  EXPECT_NE(m.find("lift_hieght_m: unknown field"), std::string::npos) << m;
+  m = error_of<pong::InputError>([] { PickupOptions::from_json(Json{{"model", {{"kp_hnd", 3.0}}}}); });
+  EXPECT_NE(m.find("model.kp_hnd: unknown field"), std::string::npos) << m;
+  m = error_of<pong::InputError>([] { PickupOptions::from_json(Json{{"model", {{"friction", {0.7, 0.1, 0.1, 0.1}}}}}); });
+  EXPECT_NE(m.find("model.friction"), std::string::npos) << m;
+  m = error_of<pong::InputError>([] { PickupOptions::from_json(Json{{"model", {{"cone", "round"}}}}); });
+  EXPECT_NE(m.find("model.cone"), std::string::npos) << m;
+  EXPECT_THROW(PickupOptions::from_json(Json{{"model", {{"nconmax", 0}}}}), pong::InputError);
+}
+
 TEST(ExecuteInput, FreeHandNominalPalmPoseOfTheGraspStageIsRecognised) {
   // The grasp stage sets the FreeHand nominal palm pose to the object position without writing it: the palm
   // coordinates t are then relative to that position. The fingertip centres tell which convention holds.

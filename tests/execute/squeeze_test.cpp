@@ -98,9 +98,7 @@ TEST(ExecuteBalancedSqueeze, ModeRoundTripsThroughTheSettings) {
   PickupOptions o;
   o.squeeze_mode = SqueezeMode::Balanced;
   o.squeeze_min_fraction = 0.1;
-  pong::Json j = o.to_json();
-  j.erase("model");  // recorded in its own (unit-suffixed) keys, not an input
-  const PickupOptions back = PickupOptions::from_json(j);
+  const PickupOptions back = PickupOptions::from_json(o.to_json());
   EXPECT_EQ(back.squeeze_mode, SqueezeMode::Balanced);
   EXPECT_DOUBLE_EQ(back.squeeze_min_fraction, 0.1);
   EXPECT_EQ(o.to_json()["squeeze_mode"], "balanced");
