@@ -501,7 +501,27 @@ Voxels voxelise(const TriangleMesh& mesh, const datasets::GroundTruthSurface& gt
   return g;
 }
 
-// ---- Parts ------------------------------------------------------------------------------------------
+// ---- Mesh polygons -----------------------------------------------------------------------------------
+
+using Polygon = std::vector<Vector3d>;
+
+// A part's share of the input mesh: convex polygons (pieces of its triangles), stored flat.
+struct Polygons {
+  std::vector<Vector3d> pts;
+  std::vector<uint32_t> end;  // polygon i is pts[end[i-1] .. end[i])
+  size_t size() const { return end.size(); }
+  void add(const Polygon& p) {
+    pts.insert(pts.end(), p.begin(), p.end());
+    end.push_back(uint32_t(pts.size()));
+  }
+  void append(const Polygons& o) {
+    const uint32_t base = uint32_t(pts.size());
+    pts.insert(pts.end(), o.pts.begin(), o.pts.end());
+    for (uint32_t e : o.end) end.push_back(base + e);
+  }
+  Polygon at(size_t i) const { return Polygon(pts.begin() + (i ? end[i - 1] : 0), pts.begin() + end[i]); }
+  void clear() { pts.clear(), end.clear(); }
+};
 
 struct Plane {
   Vector3d n = Vector3d::UnitX();
@@ -509,15 +529,87 @@ struct Plane {
   double side(const Vector3d& x) const { return n.dot(x) - d; }
 };
 
+// Sutherland-Hodgman: the parts of a convex polygon with side >= 0 and <= 0.
+void clip(const Polygon& poly, const Plane& pl, Polygon& pos, Polygon& neg) {
+  pos.clear(), neg.clear();
+  const size_t n = poly.size();
+  for (size_t i = 0; i < n; ++i) {
+    const Vector3d &a = poly[i], &b = poly[(i + 1) % n];
+    const double sa = pl.side(a), sb = pl.side(b);
+    if (sa >= 0) pos.push_back(a);
+    if (sa <= 0) neg.push_back(a);
+    if ((sa > 0 && sb < 0) || (sa < 0 && sb > 0)) {
+      // Computed from the lexicographically smaller end, so the two polygons sharing this edge get the
+      // same bits (near-duplicate points would make sliver hull faces).
+      const bool ab = std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+      const Vector3d& p = ab ? a : b;
+      const Vector3d& q = ab ? b : a;
+      const double sp = ab ? sa : sb, sq = ab ? sb : sa;
+      const Vector3d x = p + (sp / (sp - sq)) * (q - p);
+      pos.push_back(x), neg.push_back(x);
+    }
+  }
+  if (pos.size() < 3) pos.clear();
+  if (neg.size() < 3) neg.clear();
+}
+
+// The (unnormalised) normal of a planar polygon, Newell's method (robust for slivers).
+Vector3d newell_normal(const Polygon& poly) {
+  Vector3d n = Vector3d::Zero();
+  for (size_t i = 0; i < poly.size(); ++i) {
+    const Vector3d &a = poly[i], &b = poly[(i + 1) % poly.size()];
+    n += Vector3d((a.y() - b.y()) * (a.z() + b.z()), (a.z() - b.z()) * (a.x() + b.x()), (a.x() - b.x()) * (a.y() + b.y()));
+  }
+  return n;
+}
+
+// Splits a triangle at the midpoint of its longest edge until no edge is longer than max_edge (the
+// pieces tile it exactly). Why: a polygon goes whole to one part (the one holding the voxel of its
+// centroid), so a coarse mesh's long triangles (the 2000-triangle tape dispenser has 34 mm slivers
+// along its cradle, 11 voxels long) would carry a part's hull far beyond its voxels.
+void subdivide(const Polygon& tri, double max_edge, Polygons& out) {
+  std::vector<Polygon> stack = {tri};
+  while (!stack.empty()) {
+    Polygon t = std::move(stack.back());
+    stack.pop_back();
+    int e = 0;
+    double longest = 0;
+    for (int i = 0; i < 3; ++i) {
+      const double l = (t[size_t((i + 1) % 3)] - t[size_t(i)]).squaredNorm();
+      if (l > longest) longest = l, e = i;
+    }
+    if (longest <= max_edge * max_edge) {
+      out.add(t);
+      continue;
+    }
+    const Vector3d &a = t[size_t(e)], &b = t[size_t((e + 1) % 3)], &c = t[size_t((e + 2) % 3)];
+    const Vector3d m = 0.5 * (a + b);
+    stack.push_back({m, b, c});
+    stack.push_back({a, m, c});
+  }
+}
+
+// ---- Parts ------------------------------------------------------------------------------------------
+
 // A connected set of solid voxels, its hull and its concavity.
 struct Part {
   std::vector<int> voxels;       // ascending ids
-  std::vector<Vector3d> points;  // hull input: surface samples + cap voxel centres
+  std::vector<Vector3d> points;  // hull input: surface samples + cap voxel centres (the polygons' points + caps once adopted)
+  std::vector<Vector3d> caps;    // the cap voxel centres (inside voxels next to a cut)
+  Polygons polys;                // its pieces of the mesh triangles (kept parts only)
   std::vector<int> samples;      // its surface samples
   Hull hull;
+  // A kept part whose hull has more than merge_exact_points vertices (fine meshes) is judged (depth,
+  // outside) on the hull of that hull's extreme points in merge_directions directions, as a merge is;
+  // empty: judged on `hull`.
+  Hull bounded;
+  const Hull& judged() const { return bounded.vertices.empty() ? hull : bounded; }
   double volume = 0;  // voxel estimate of the mesh volume in the part (m^3)
+  // The hull volume its excess volume is measured on (a kept part: the hull of its voxel samples, see
+  // Decomposer::adopt); < 0: hull.volume.
+  double excess_hull_volume = -1;
   double depth = 0, outside = 0, concavity = 0;
-  int node = -1;  // its node in the cut tree
+  double excess() const { return std::max(0.0, (excess_hull_volume >= 0 ? excess_hull_volume : hull.volume) - volume); }
   Extremes extremes;  // merging: the extreme points of its leaves' polygons (empty: judged on all hull vertices)
 };
 
@@ -525,22 +617,19 @@ struct Part {
 struct Scratch {
   std::vector<int> stamp;
   int tag = 0;
+  std::vector<int> comp;  // voxel -> component of the split being distributed (-1 elsewhere)
 };
 
 class Decomposer {
  public:
-  Decomposer(const Voxels& g, const ConcavityOptions& o) : g_(g), o_(o) {}
+  Decomposer(const Voxels& g, const ConcavityOptions& o, double diag)
+      : g_(g), o_(o), coplanar_(1e-9 * diag), directions_(fibonacci_directions(o.merge_directions)) {}
 
   // c = max(depth, outside, k cbrt(excess volume)): CoACD's max(h, k R_v) with h taken both ways
   // (part surface inside the hull: depth; hull surface outside the mesh: outside).
-  double concavity_of(const Part& p) const {
-    const double excess = std::max(0.0, p.hull.volume - p.volume);
-    return std::max({p.depth, p.outside, o_.volume_weight * std::cbrt(excess)});
-  }
+  double concavity_of(const Part& p) const { return std::max({p.depth, p.outside, o_.volume_weight * std::cbrt(p.excess())}); }
 
-  double concavity_without_outside(const Part& p) const {
-    return std::max(p.depth, o_.volume_weight * std::cbrt(std::max(0.0, p.hull.volume - p.volume)));
-  }
+  double concavity_without_outside(const Part& p) const { return std::max(p.depth, o_.volume_weight * std::cbrt(p.excess())); }
 
   // The largest signed distance to the mesh over 7 points per hull face (centroid, edge midpoints,
   // points halfway from the centroid to the vertices); hull vertices are on the mesh.
@@ -562,7 +651,7 @@ class Decomposer {
   // hull, every third sample for the depth; about 3x cheaper and it ranks planes the same way.
   template <class Member>
   void finish(Part& p, const Member& member, bool light = false) const {
-    p.points.clear(), p.samples.clear();
+    p.points.clear(), p.samples.clear(), p.caps.clear();
     p.volume = 0;
     for (int v : p.voxels) {
       p.volume += g_.volume_share(v);
@@ -573,11 +662,16 @@ class Decomposer {
         for (int off : g_.offsets6)
           if (g_.sd[size_t(v + off)] < 0 && !member(v + off)) {  // an inside voxel on a cut: part of a cap
             p.points.push_back(g_.centre(v));
+            p.caps.push_back(g_.centre(v));
             break;
           }
       }
     }
     p.hull = hull_of(p.points);
+    if (!light) {  // a kept part: its hull becomes that of its polygons (adopt, after distribute)
+      p.excess_hull_volume = p.hull.volume;
+      return;
+    }
     p.depth = 0;
     p.depth = p.hull.max_depth(p.samples.size(), light ? 3 : 1, [&](size_t i) { return g_.samples[size_t(p.samples[i])]; });
     p.outside = outside_of(p.hull);
@@ -628,12 +722,124 @@ class Decomposer {
     } else {
       r.pos = components(a, s);
       r.neg = components(b, s);
+      std::vector<Part*> comps;
+      std::vector<int> sides;
+      for (auto& c : r.pos) comps.push_back(&c), sides.push_back(+1);
+      for (auto& c : r.neg) comps.push_back(&c), sides.push_back(-1);
+      distribute(p.polys, &pl, comps, sides, s);
+      for (Part* c : comps) adopt(*c);
     }
     double worst = 0, sum = 0;
     for (const auto* side : {&r.pos, &r.neg})
       for (const auto& c : *side) worst = std::max(worst, c.concavity), sum += c.concavity;
     r.cost = worst + 0.1 * sum;  // CoACD judges a cut by its worst part; the sum breaks ties
     return r;
+  }
+
+  // Gives each polygon of `polys` (clipped by `plane` when there is one) to one of `comps` (sides[k]: the
+  // side of the plane comps[k] lies on, 0 without a plane), so that every polygon keeps an owner: the
+  // union of the pieces covers the mesh by construction. The owner is a component of the polygon's own
+  // side holding the voxel of its centroid, else of one of its vertices; else the nearest voxel of its
+  // side among the 26 around the centroid's; else the nearest voxel of its side (rare: a scan). A
+  // polygon lying in the plane goes whole to the side behind it. The owner can be a component that does
+  // not surround the polygon (near the plane its voxel may lie across it); that part's hull, judged
+  // next (adopt), then shows it, and the part is cut again. (Owners on either side of the plane, by
+  // the voxel alone: the tape dispenser's worst piece 2.65% of D instead of 1.95%.) In parallel over
+  // chunks of polygons, concatenated in order: the result does not depend on the thread count.
+  void distribute(const Polygons& polys, const Plane* plane, const std::vector<Part*>& comps, const std::vector<int>& sides,
+                  Scratch& s) const {
+    if (comps.empty()) return;
+    if (s.comp.empty()) s.comp.assign(g_.sd.size(), -1);
+    for (size_t k = 0; k < comps.size(); ++k)
+      for (int v : comps[k]->voxels) s.comp[size_t(v)] = int(k);
+    const std::vector<int>& comp = s.comp;
+    auto owner = [&](const Polygon& poly, int side) {
+      if (comps.size() == 1) return 0;
+      Vector3d centroid = Vector3d::Zero();
+      for (const auto& x : poly) centroid += x;
+      centroid /= double(poly.size());
+      auto eligible = [&](int c) { return side == 0 || sides[size_t(c)] == side; };
+      for (int k = -1; k < int(poly.size()); ++k) {
+        const int c = comp[size_t(g_.voxel_at(k < 0 ? centroid : poly[size_t(k)]))];
+        if (c >= 0 && eligible(c)) return c;
+      }
+      const int v0 = g_.voxel_at(centroid);
+      int best = -1;
+      double bd = 1e300;
+      for (int off : g_.offsets26) {
+        const int v = v0 + off;
+        if (v < 0 || size_t(v) >= comp.size() || comp[size_t(v)] < 0 || !eligible(comp[size_t(v)])) continue;
+        const double dd = (g_.centre(v) - centroid).squaredNorm();
+        if (dd < bd) bd = dd, best = comp[size_t(v)];
+      }
+      if (best >= 0) return best;
+      for (size_t c = 0; c < comps.size(); ++c) {
+        if (!eligible(int(c))) continue;
+        for (int v : comps[c]->voxels) {
+          const double dd = (g_.centre(v) - centroid).squaredNorm();
+          if (dd < bd) bd = dd, best = int(c);
+        }
+      }
+      return best >= 0 ? best : 0;
+    };
+    const size_t n = polys.size(), chunks = std::min<size_t>(64, std::max<size_t>(1, n / 256));
+    std::vector<std::vector<Polygons>> out(chunks, std::vector<Polygons>(comps.size()));
+    tbb::parallel_for(size_t(0), chunks, [&](size_t ch) {
+      Polygon poly, pos, neg;
+      for (size_t i = ch * n / chunks; i < (ch + 1) * n / chunks; ++i) {
+        poly = polys.at(i);
+        if (!plane) {
+          out[ch][size_t(owner(poly, 0))].add(poly);
+          continue;
+        }
+        // A polygon lying in the plane (the L shape's inner faces lie in its natural cuts) goes whole
+        // to the side its solid is on, behind its outward normal. Clipping would give it to both
+        // sides, and on the side it does not bound its owner is only the nearest component (its
+        // hull then spans the face: 17% of D outside on the L read from OBJ).
+        double far = 0;
+        for (const auto& x : poly) far = std::max(far, std::abs(plane->side(x)));
+        if (far <= coplanar_) {
+          const Vector3d normal = newell_normal(poly);
+          const int side = normal.dot(plane->n) > 0 ? -1 : +1;
+          out[ch][size_t(owner(poly, side))].add(poly);
+          continue;
+        }
+        clip(poly, *plane, pos, neg);
+        if (!pos.empty()) out[ch][size_t(owner(pos, +1))].add(pos);
+        if (!neg.empty()) out[ch][size_t(owner(neg, -1))].add(neg);
+      }
+    });
+    for (size_t k = 0; k < comps.size(); ++k) {
+      comps[k]->polys.clear();
+      for (size_t ch = 0; ch < chunks; ++ch) comps[k]->polys.append(out[ch][k]);
+      for (int v : comps[k]->voxels) s.comp[size_t(v)] = -1;
+    }
+  }
+
+  // Makes a part's hull the hull its piece will have: of its polygons' points and its cap voxel
+  // centres (so what the cutting judges is the leaf's own hull, not the hull of its voxel samples,
+  // which was up to 1.7% of D smaller in "outside" on the tape dispenser). Depth and outside against
+  // that hull; the excess volume stays measured on the voxel samples' hull (finish), whose volume is
+  // consistent with the voxel estimate of the part's volume: the polygon hull reaches the cut planes
+  // exactly while the voxel volume counts a voxel by its centre's side, so comparing the two adds
+  // (cap area) x h / 2 of spurious excess (1.2% of D on the L shape's diagonal cut: it was cut again
+  // and again into 6 exact pieces).
+  void adopt(Part& p) const {
+    std::vector<Vector3d> pts = p.polys.pts;
+    std::sort(pts.begin(), pts.end(), lex_less);
+    pts.erase(std::unique(pts.begin(), pts.end()), pts.end());
+    pts.insert(pts.end(), p.caps.begin(), p.caps.end());
+    p.points = std::move(pts);
+    p.hull = hull_of(p.points);
+    // Why bounded: at 100k triangles a part's polygon hull has thousands of vertices and its exact
+    // outside (7 AABB queries per face, most of them needed) took 19 of the camera's 27 s of CPU.
+    p.bounded = Hull{};
+    if (!directions_.empty() && p.hull.vertices.size() > size_t(o_.merge_exact_points))
+      p.bounded = hull_of(distinct_points(extremes_of(p.hull.vertices, directions_)));
+    const Hull& h = p.judged();
+    p.depth = h.max_depth(p.samples.size(), 1, [&](size_t i) { return g_.samples[size_t(p.samples[i])]; });
+    p.outside = outside_of(h);
+    p.concavity = concavity_of(p);
   }
 
   // Candidate planes for a part: axes and principal axes, evenly spaced positions across its extent.
@@ -711,6 +917,8 @@ class Decomposer {
  private:
   const Voxels& g_;
   const ConcavityOptions& o_;
+  double coplanar_;  // a polygon within this of a cut plane lies in it (rounding of n.x - d: ~1e-17 m)
+  std::vector<Vector3d> directions_;  // merge_directions fixed directions (Part::bounded)
   mutable tbb::enumerable_thread_specific<Scratch> scratch_;
 
  public:
@@ -761,129 +969,6 @@ double exact_outside(const Hull& hull, const Voxels& g, const datasets::GroundTr
   return best;
 }
 
-// ---- The tree of cuts, replayed on the full mesh -----------------------------------------------------
-
-// Node: either a leaf (a part at the end of cutting) or cut by `plane` into children; each child keeps
-// which side it lies on and its voxels, so a clipped polygon finds its child.
-struct Node {
-  Plane plane;
-  bool cut = false;
-  int side = 0;                // +1 / -1 for a child of a cut (0 for the root's components)
-  std::vector<int> voxels;     // ascending
-  std::vector<int> children;
-  int leaf = -1;               // part id when a leaf
-};
-
-using Polygon = std::vector<Vector3d>;
-
-// Sutherland-Hodgman: the parts of a convex polygon with side >= 0 and <= 0.
-void clip(const Polygon& poly, const Plane& pl, Polygon& pos, Polygon& neg) {
-  pos.clear(), neg.clear();
-  const size_t n = poly.size();
-  for (size_t i = 0; i < n; ++i) {
-    const Vector3d &a = poly[i], &b = poly[(i + 1) % n];
-    const double sa = pl.side(a), sb = pl.side(b);
-    if (sa >= 0) pos.push_back(a);
-    if (sa <= 0) neg.push_back(a);
-    if ((sa > 0 && sb < 0) || (sa < 0 && sb > 0)) {
-      // Computed from the lexicographically smaller end, so the two polygons sharing this edge get the
-      // same bits (near-duplicate points would make sliver hull faces).
-      const bool ab = std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
-      const Vector3d& p = ab ? a : b;
-      const Vector3d& q = ab ? b : a;
-      const double sp = ab ? sa : sb, sq = ab ? sb : sa;
-      const Vector3d x = p + (sp / (sp - sq)) * (q - p);
-      pos.push_back(x), neg.push_back(x);
-    }
-  }
-  if (pos.size() < 3) pos.clear();
-  if (neg.size() < 3) neg.clear();
-}
-
-// The child of `children` (all on one side) that owns the polygon: the one holding the voxel of its
-// centroid, else of one of its vertices, else of the nearest neighbour of the centroid voxel, else the
-// nearest voxel centre (rare: a brute-force scan).
-int owner(const std::vector<Node>& nodes, const std::vector<int>& children, const Polygon& poly, const Voxels& g) {
-  if (children.size() == 1) return children[0];
-  auto holds = [&](int c, int v) { return std::binary_search(nodes[size_t(c)].voxels.begin(), nodes[size_t(c)].voxels.end(), v); };
-  Vector3d centroid = Vector3d::Zero();
-  for (const auto& x : poly) centroid += x;
-  centroid /= double(poly.size());
-  std::vector<Vector3d> probes = {centroid};
-  probes.insert(probes.end(), poly.begin(), poly.end());
-  for (const auto& x : probes) {
-    const int v = g.voxel_at(x);
-    for (int c : children)
-      if (holds(c, v)) return c;
-  }
-  // Near a cut the voxel centre may lie across the plane: its neighbours, nearest first.
-  const int v0 = g.voxel_at(centroid);
-  int best = -1;
-  double bd = 1e300;
-  for (int off : g.offsets26) {
-    const int v = v0 + off;
-    if (v < 0 || size_t(v) >= g.sd.size()) continue;
-    for (int c : children)
-      if (holds(c, v)) {
-        const double dd = (g.centre(v) - centroid).squaredNorm();
-        if (dd < bd) bd = dd, best = c;
-      }
-  }
-  if (best >= 0) return best;
-  best = children[0];
-  for (int c : children)
-    for (int v : nodes[size_t(c)].voxels) {
-      const double dd = (g.centre(v) - centroid).squaredNorm();
-      if (dd < bd) bd = dd, best = c;
-    }
-  return best;
-}
-
-// Clips every mesh triangle down the tree and appends the pieces' vertices to the points of their leaf.
-void replay(const TriangleMesh& mesh, const std::vector<Node>& nodes, const Voxels& g,
-            std::vector<std::vector<Vector3d>>& leaf_points) {
-  struct Item {
-    int node;
-    Polygon poly;
-  };
-  const Eigen::Index nf = mesh.num_faces();
-  // Per-triangle work is independent; per-chunk results are concatenated in triangle order.
-  const size_t chunks = 64;
-  std::vector<std::vector<std::pair<int, Vector3d>>> out(chunks);
-  tbb::parallel_for(size_t(0), chunks, [&](size_t ch) {
-    Polygon pos, neg;
-    std::vector<Item> stack;
-    for (Eigen::Index f = Eigen::Index(ch) * nf / Eigen::Index(chunks); f < Eigen::Index(ch + 1) * nf / Eigen::Index(chunks); ++f) {
-      Polygon tri = {mesh.vertices.row(mesh.faces(f, 0)), mesh.vertices.row(mesh.faces(f, 1)), mesh.vertices.row(mesh.faces(f, 2))};
-      stack.clear();
-      stack.push_back({owner(nodes, nodes[0].children, tri, g), tri});
-      while (!stack.empty()) {
-        Item it = std::move(stack.back());
-        stack.pop_back();
-        const Node& nd = nodes[size_t(it.node)];
-        if (!nd.cut) {
-          for (const auto& x : it.poly) out[ch].emplace_back(nd.leaf, x);
-          continue;
-        }
-        clip(it.poly, nd.plane, pos, neg);
-        for (int s : {+1, -1}) {
-          const Polygon& piece = s > 0 ? pos : neg;
-          if (piece.empty()) continue;
-          std::vector<int> kids;
-          for (int c : nd.children)
-            if (nodes[size_t(c)].side == s) kids.push_back(c);
-          if (kids.empty()) {  // no voxel on that side: the sliver goes to the other side's owner
-            for (int c : nd.children) kids.push_back(c);
-          }
-          stack.push_back({owner(nodes, kids, piece, g), piece});
-        }
-      }
-    }
-  });
-  for (const auto& o : out)
-    for (const auto& [leaf, x] : o) leaf_points[size_t(leaf)].push_back(x);
-}
-
 }  // namespace
 
 Json ConcavityStats::to_json() const {
@@ -903,6 +988,8 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
     throw InputError("convex decomposition: merge directions must be >= 0 (got " + std::to_string(o.merge_directions) + ")");
   if (o.merge_exact_points < 0)
     throw InputError("convex decomposition: merge exact points must be >= 0 (got " + std::to_string(o.merge_exact_points) + ")");
+  if (!(o.outside_limit >= 0))
+    throw InputError("convex decomposition: outside limit must be >= 0 (got " + std::to_string(o.outside_limit) + ")");
   if (mesh.num_faces() == 0 || mesh.num_vertices() == 0) throw InputError("convex decomposition: input mesh: empty mesh");
   datasets::require_watertight(mesh, "convex decomposition: input mesh");
   const auto t0 = Clock::now();
@@ -914,28 +1001,30 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
   st.surface_samples = int(g.samples.size());
   st.seconds_voxels = since(t0);
 
-  // Cutting.
+  // Cutting. Every part carries its pieces of the mesh's triangles (split at each cut, Decomposer::
+  // distribute), so the hull a kept part is judged on is the hull its piece will have.
   const auto t1 = Clock::now();
-  Decomposer dec(g, o);
-  std::vector<Node> nodes(1);
-  nodes[0].voxels = g.solid;
+  Decomposer dec(g, o, diag);
   // The parts that are kept (not the candidates) get the exact outside term, so the part cut next and
   // the stop test follow the target's measure; candidate planes are still ranked on the voxel estimate.
   auto exact = [&](std::vector<Part>& ps) {
     tbb::parallel_for(size_t(0), ps.size(), [&](size_t i) {
-      ps[i].outside = exact_outside(ps[i].hull, g, gt, dec.concavity_without_outside(ps[i]));
+      ps[i].outside = exact_outside(ps[i].judged(), g, gt, dec.concavity_without_outside(ps[i]));
       ps[i].concavity = dec.concavity_of(ps[i]);
     });
   };
   std::vector<Part> parts = dec.components(g.solid, dec.scratch());
-  exact(parts);
-  for (auto& p : parts) {
-    p.node = int(nodes.size());
-    nodes[0].children.push_back(p.node);
-    Node nd;
-    nd.voxels = p.voxels;
-    nodes.push_back(std::move(nd));
+  {
+    Polygons triangles;  // the input mesh, no triangle longer than a voxel (see subdivide)
+    for (Eigen::Index f = 0; f < mesh.num_faces(); ++f)
+      subdivide({mesh.vertices.row(mesh.faces(f, 0)), mesh.vertices.row(mesh.faces(f, 1)), mesh.vertices.row(mesh.faces(f, 2))},
+                g.h, triangles);
+    std::vector<Part*> comps;
+    for (auto& p : parts) comps.push_back(&p);
+    dec.distribute(triangles, nullptr, comps, std::vector<int>(parts.size(), 0), dec.scratch());
+    tbb::parallel_for(size_t(0), parts.size(), [&](size_t i) { dec.adopt(parts[i]); });
   }
+  exact(parts);
   std::vector<char> done(parts.size(), 0);  // no plane improves it
   const int max_parts = o.max_cut_parts > 0 ? o.max_cut_parts : 5 * o.max_pieces;
   while (int(parts.size()) < max_parts) {
@@ -956,38 +1045,22 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
     }
     exact(s.pos), exact(s.neg);
     ++st.cuts;
-    const int parent = parts[size_t(worst)].node;
-    nodes[size_t(parent)].cut = true;
-    nodes[size_t(parent)].plane = pl;
     std::vector<Part> born;
-    for (int side : {+1, -1})
-      for (auto& c : side > 0 ? s.pos : s.neg) {
-        c.node = int(nodes.size());
-        Node nd;
-        nd.side = side;
-        nd.voxels = c.voxels;
-        nodes[size_t(parent)].children.push_back(c.node);
-        nodes.push_back(std::move(nd));
-        born.push_back(std::move(c));
-      }
+    for (auto* side : {&s.pos, &s.neg})
+      for (auto& c : *side) born.push_back(std::move(c));
     parts[size_t(worst)] = std::move(born[0]);
     done[size_t(worst)] = 0;
     for (size_t i = 1; i < born.size(); ++i) parts.push_back(std::move(born[i])), done.push_back(0);
   }
   st.parts_after_cutting = int(parts.size());
-  for (size_t i = 0; i < parts.size(); ++i) nodes[size_t(parts[i].node)].leaf = int(i);
-  st.seconds_cutting = since(t1);
-
-  // The leaves on the full mesh: every triangle clipped down the tree (replay), plus the cap voxel
-  // centres (inside the mesh) that keep the pieces solid. Done before merging so the merges are judged
-  // on the hulls the pieces will have (the hulls of the mesh's own polygons, not of voxel samples).
-  const auto t3 = Clock::now();
+  // The leaves' points: their polygons' points and cap voxel centres (inside the mesh, they keep the
+  // pieces solid); the union of the leaves' hulls contains every mesh triangle.
   std::vector<std::vector<Vector3d>> leaf_points(parts.size());
-  replay(mesh, nodes, g, leaf_points);
-  for (size_t i = 0; i < parts.size(); ++i)
-    for (const auto& x : parts[i].points)
-      if (g.sd[size_t(g.voxel_at(x))] < 0 && g.sample_of[size_t(g.voxel_at(x))] < 0) leaf_points[i].push_back(x);
-  st.seconds_pieces = since(t3);
+  for (size_t i = 0; i < parts.size(); ++i) {
+    leaf_points[i] = parts[i].points;
+    parts[i].polys = Polygons{};
+  }
+  st.seconds_cutting = since(t1);
 
   // Merging: groups of leaves; cost of a pair = concavity of the merged part, its outside term exact.
   // The exact outside term (AABB distance queries) is most of the cost, and only the cheapest pair is
@@ -1001,8 +1074,7 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
     for (int v : parts[i].voxels) owner_of[size_t(v)] = int(i);
   std::vector<Part> group = parts;  // group i starts as leaf i; merged groups are emptied
   const std::vector<Vector3d> directions = fibonacci_directions(o.merge_directions);
-  tbb::parallel_for(size_t(0), group.size(), [&](size_t i) {
-    group[i].hull = hull_of(leaf_points[i]);
+  tbb::parallel_for(size_t(0), group.size(), [&](size_t i) {  // group hulls = leaf hulls (Decomposer::adopt)
     if (!directions.empty()) group[i].extremes = extremes_of(group[i].hull.vertices, directions);
   });
   std::atomic<size_t> judged_points_max{0};
@@ -1041,12 +1113,19 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
     tbb::parallel_for(size_t(0), todo.size(), [&](size_t i) { ms[i] = merged(todo[i].first, todo[i].second); });
     for (size_t i = 0; i < todo.size(); ++i) pairs[todo[i]] = Candidate{std::move(ms[i]), false};
   };
+  // Outside-first: a merge whose exact outside exceeds outside_limit * D comes after every merge that
+  // does not (the target (c) is on the outside; depth and excess volume only rank). The key (over,
+  // concavity) stays a lower bound: an inexact pair is never "over" and its concavity is a lower bound.
+  const double outside_limit = o.outside_limit * diag;
+  auto over = [&](const Candidate& c) { return outside_limit > 0 && c.exact && c.part.outside > outside_limit; };
   // The pairs ordered by (key, pair): the first is the one to merge once it is exact.
   auto smallest = [&](size_t count) {
     std::vector<std::map<std::pair<int, int>, Candidate>::iterator> order;
     for (auto it = pairs.begin(); it != pairs.end(); ++it) order.push_back(it);
     count = std::min(count, order.size());
-    std::partial_sort(order.begin(), order.begin() + std::ptrdiff_t(count), order.end(), [](const auto& x, const auto& y) {
+    std::partial_sort(order.begin(), order.begin() + std::ptrdiff_t(count), order.end(), [&](const auto& x, const auto& y) {
+      const bool ox = over(x->second), oy = over(y->second);
+      if (ox != oy) return oy;
       if (x->second.part.concavity != y->second.part.concavity) return x->second.part.concavity < y->second.part.concavity;
       return x->first < y->first;
     });
@@ -1063,7 +1142,8 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
         if (!it->second.exact && todo.size() < kParallelExact) todo.push_back(&it->second);
       tbb::parallel_for(size_t(0), todo.size(), [&](size_t i) {
         Part& m = todo[i]->part;
-        m.outside = exact_outside(m.hull, g, gt, m.concavity);
+        // Queried down to the limit too: above the other terms alone "over" could be missed.
+        m.outside = exact_outside(m.hull, g, gt, outside_limit > 0 ? std::min(m.concavity, outside_limit) : m.concavity);
         m.concavity = dec.concavity_of(m);
         todo[i]->exact = true;
       });

@@ -16,7 +16,7 @@
 //     solid voxel near the surface carries one surface sample: the closest point on the mesh. Its
 //     volume share is clamp(1/2 - sd/h, 0, 1) h^3.
 //  2. Cutting: a part is a 26-connected set of solid voxels. The part with the largest concavity
-//     c = max(depth, outside, k * cbrt(vol(hull) - vol(part))) is cut by the best of the candidate planes
+//     c = max(depth, outside, k * cbrt(vol(hull) - vol(part))) (kept parts: see 3) is cut by the best of the candidate planes
 //     (3 axes + 3 principal axes of its samples, `candidates_per_axis` positions each, then a finer
 //     search around the best); a plane's cost is max(c) over the resulting connected components plus
 //     a tenth of their sum (candidates are judged on a lighter hull: every second sample, no caps,
@@ -30,10 +30,16 @@
 //     tree) at the same hull points (the voxel estimate is off by up to ~sqrt(3) h, about 2% of D at
 //     48 voxels, as large as the target), so which part is cut next and when to stop follow the target's
 //     own measure. Cutting stops when every part has c <= concavity * D or there are `max_cut_parts` parts.
-//  3. Leaves on the full mesh: every triangle of the input is clipped down the tree of cuts
-//     (Sutherland-Hodgman) and each clipped polygon is given to one part; a leaf's hull is the convex
-//     hull of its polygons' vertices (plus the cap voxel centres). So the union of the pieces contains
-//     every mesh triangle: coverage holds by construction, whatever the voxel size.
+//  3. Parts on the full mesh: every part carries its pieces of the input triangles (split into pieces no
+//     longer than h first). A cut clips them (Sutherland-Hodgman) and gives each clipped polygon to a
+//     component of its side holding the voxel of its centroid (a polygon lying in the plane: whole, to
+//     the side behind it), so a kept part's hull is the hull of its polygons' vertices (plus its cap
+//     voxel centres): the hull its piece will have, and the one its depth and outside are judged on
+//     (on fine meshes, as a merge, on the hull of its extreme points in merge_directions directions
+//     when it has more than merge_exact_points vertices; its excess volume on its voxel samples' hull,
+//     the one consistent with the voxel volume). The
+//     union of the pieces contains every mesh triangle: coverage holds by construction, whatever the
+//     voxel size.
 //  4. Merging: adjacent parts (26-neighbouring voxels) are merged, cheapest merged concavity first,
 //     while there are more than N parts or the merged concavity stays <= merge_concavity * D. A merge
 //     is judged on the hull the piece will have (the hull of the two groups' hull vertices) with the
@@ -41,7 +47,8 @@
 //     more than merge_exact_points vertices (fine meshes), on the hull of their extreme points in
 //     merge_directions fixed directions instead (inside the true hull and close to it; bounded cost).
 //     Merges are evaluated lazily: every pair gets its cheap terms, a lower bound of its cost, and the
-//     exact outside term only when it is the cheapest (same merges as a full evaluation). The exact
+//     exact outside term only when it is the cheapest (same merges as a full evaluation). Merges whose
+//     exact outside exceeds outside_limit * D come after all others (the target is on the outside). The exact
 //     outside queries only the points whose proven upper bound (1-Lipschitz distance) can still win.
 //     A piece is the hull of its group's leaf points.
 #pragma once
@@ -62,6 +69,8 @@ struct ConcavityOptions {
   double merge_concavity = 0.002;  // keep merging below N while the merged concavity stays below this
   double volume_weight = 0.15;     // k in c = max(depth, outside, k cbrt(excess volume)) (CoACD's R_v weight)
   int candidates_per_axis = 7;     // plane positions per direction (6 directions)
+  double outside_limit = 0.02;     // merges keeping a piece's exact outside <= this (fraction of D, the
+                                   // issue's target (c)) go before any that does not; 0: concavity order only
   int merge_directions = 256;      // a merge of two hulls with more than merge_exact_points vertices is
   int merge_exact_points = 1024;   // judged on the hull of their extreme points in merge_directions
                                    // directions (bounded, whatever the mesh resolution), a smaller one on
@@ -75,7 +84,7 @@ struct ConcavityStats {
   double seconds_voxels = 0, seconds_cutting = 0, seconds_merging = 0, seconds_pieces = 0;
   std::vector<int> piece_leaves;          // per piece (output order): how many leaves (cut parts) it merges
   std::vector<double> piece_concavity_m;  // per piece: the concavity it was judged on (m): a leaf's from
-                                          // the cutting (on its voxel samples' hull), a group's from its last merge
+                                          // the cutting (on its own polygons' hull), a group's from its last merge
   Json to_json() const;
 };
 

@@ -78,6 +78,9 @@ CmdResult run_pong(const std::string& args) {
 
 }  // namespace
 
+// (The first cut is the diagonal, into two convex halves. With the parts judged on their mesh
+// polygons' hulls, an excess volume measured on that hull against the voxel estimate of the volume
+// made each exact half look 1.2% of D concave: 6 pieces.)
 TEST(ConcavityDecomposition, LShapeGivesTwoOrThreeTightPieces) {
   const TriangleMesh m = l_shape();
   ASSERT_TRUE(datasets::check_mesh(m).ok()) << datasets::check_mesh(m).problem();
@@ -86,6 +89,24 @@ TEST(ConcavityDecomposition, LShapeGivesTwoOrThreeTightPieces) {
   EXPECT_GE(q.pieces, 2);
   EXPECT_LE(q.pieces, 3);
   // A single hull of the L would add a third of its volume (the missing corner square, 1/3 of 3).
+  EXPECT_LT(q.excess_volume, 0.01);
+  EXPECT_LE(q.uncovered_pct, 1e-6);
+  EXPECT_LT(q.outside_pct, 0.1);
+}
+
+// The L with its coordinates rounded to float, as an OBJ reader gives it: the natural cut y = 5 cm then
+// holds the inner face of the lower arm exactly. Such a polygon goes to the side whose solid it bounds;
+// clipped, it went to both sides, and on the upper arm's side the nearest component took it: a hull
+// 17% of D outside, cut on and on into 16 pieces.
+TEST(ConcavityDecomposition, LShapeWithAFaceInTheCutPlaneGivesTwoOrThreeTightPieces) {
+  TriangleMesh m = l_shape();
+  for (Eigen::Index i = 0; i < m.num_vertices(); ++i)
+    for (int k = 0; k < 3; ++k) m.vertices(i, k) = double(float(m.vertices(i, k)));
+  ASSERT_TRUE(datasets::check_mesh(m).ok()) << datasets::check_mesh(m).problem();
+  const auto pieces = decompose_concavity(m);
+  const DecompositionMetrics q = decomposition_metrics(m, pieces);
+  EXPECT_GE(q.pieces, 2);
+  EXPECT_LE(q.pieces, 3);
   EXPECT_LT(q.excess_volume, 0.01);
   EXPECT_LE(q.uncovered_pct, 1e-6);
   EXPECT_LT(q.outside_pct, 0.1);
@@ -169,14 +190,13 @@ TEST(ConcavityDecomposition, MergesAreJudgedOnBoundedHulls) {
   EXPECT_LE(q.uncovered_pct, 1e-6);  // (a)
 }
 
-// Known issue (README, Convex decomposition): a leaf is judged while cutting on the hull of its voxel
-// samples, but its piece is the hull of the mesh polygons clipped down the cut tree, and a clipped
-// polygon whose voxel lies across a cut goes to a component of its own side that need not surround it.
-// On the tape dispenser (2000 triangles) one leaf judged 1.0% of D becomes a piece 2.71% of D outside
-// (the README's worst piece; it is a leaf, not a merge). This test states the property wanted and fails
-// on the current code; enable it with the fix. (Commit fa5ea87 tracks the polygons through the cuts:
-// it passes there, but breaks the L-shape.)
-TEST(ConcavityDecomposition, DISABLED_PiecesAreJudgedOnTheirOwnHulls) {
+// Every piece is judged on the hull it ends up with (a leaf while cutting, a merged group at its last
+// merge), up to the sampling of the two hulls' triangulations. A leaf used to be judged while cutting
+// on the hull of its voxel samples, while its piece was the hull of the mesh polygons clipped down the
+// cut tree after cutting, where a clipped polygon whose voxel lay across a cut went to a component of
+// its own side that need not surround it: on the tape dispenser (2000 triangles) a leaf judged 1.0% of
+// D became a piece 2.71% of D outside. Now the parts carry their polygons through the cuts.
+TEST(ConcavityDecomposition, PiecesAreJudgedOnTheirOwnHulls) {
   const TriangleMesh m = builtin("tape_dispenser", 2000, 64);
   ConcavityStats st;
   const auto pieces = decompose_concavity(m, ConcavityOptions{}, nullptr, &st);
@@ -199,6 +219,12 @@ TEST(ConcavityDecomposition, DISABLED_PiecesAreJudgedOnTheirOwnHulls) {
     leaves += st.piece_leaves[i];
   }
   EXPECT_EQ(leaves, st.parts_after_cutting);
+  // And the tape meets the issue's targets: its worst piece was that leaf, 2.71% of D outside.
+  // (Without the outside-first merge order it would be a merged piece, 2.24%.)
+  const DecompositionMetrics q = decomposition_metrics(m, pieces);
+  EXPECT_LE(q.outside_pct, 2.0);     // (c)
+  EXPECT_LE(q.excess_volume, 0.10);  // (b)
+  EXPECT_LE(q.uncovered_pct, 1e-6);  // (a)
 }
 
 // The per-piece diagnostics (pong_decomp_diag) account for every leaf once.
@@ -318,6 +344,11 @@ TEST(ConcavityDecomposition, BadInputsGiveClearErrors) {
   EXPECT_THROW(decompose_concavity(m, o), InputError);
   o = {};
   o.merge_exact_points = -1;
+  EXPECT_THROW(decompose_concavity(m, o), InputError);
+  o = {};
+  o.outside_limit = -0.01;
+  EXPECT_THROW(decompose_concavity(m, o), InputError);
+  o.outside_limit = std::nan("");
   EXPECT_THROW(decompose_concavity(m, o), InputError);
 
   try {

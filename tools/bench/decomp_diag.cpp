@@ -5,8 +5,9 @@
 // (pong_bench_surface BM_Decompose) gives the table rows.
 //
 //   pong_decomp_diag OBJECT FACES [--pieces 16] [--directions 256] [--exact-points 1024] [--cut-parts 0] [--concavity 0.005]
-//                    [--voxels 48] [--cache DIR]
+//                    [--voxels 48] [--outside-limit 0.02] [--cache DIR]
 //
+// OBJECT may also be a mesh file (a name with a dot: .ply, .obj, .off), decomposed as read (FACES unused).
 // FACES: the builtin object decimated to about that many triangles (resolution 64 below 50,000, the
 // full-resolution generator above, as the benchmark builds them). --cache DIR keeps the generated mesh
 // as DIR/OBJECT_FACES.ply (a 100k-triangle object takes minutes to generate).
@@ -32,9 +33,11 @@ namespace {
 
 const char* kUsage =
     "usage: pong_decomp_diag OBJECT FACES [--pieces N] [--directions K] [--exact-points E] [--cut-parts P] [--concavity C]\n"
-    "                        [--voxels V] [--cache DIR]\n";
+    "                        [--voxels V] [--outside-limit L] [--cache DIR]\n"
+    "OBJECT: a builtin object, or a mesh file (.ply / .obj / .off; FACES is then unused)\n";
 
 TriangleMesh object_mesh(const std::string& name, int faces, const std::string& cache) {
+  if (name.find('.') != std::string::npos) return datasets::read_mesh(name);  // a mesh file (FACES unused)
   const fs::path file = cache.empty() ? fs::path() : fs::path(cache) / (name + "_" + std::to_string(faces) + ".ply");
   if (!cache.empty() && fs::exists(file)) return datasets::read_mesh(file);
   datasets::BuiltinOptions bo;
@@ -85,6 +88,7 @@ int run(int argc, char** argv) {
     else if (key == "--cut-parts") o.max_cut_parts = std::stoi(value);
     else if (key == "--concavity") o.concavity = std::stod(value);
     else if (key == "--voxels") o.voxels = std::stoi(value);
+    else if (key == "--outside-limit") o.outside_limit = std::stod(value);
     else if (key == "--cache") cache = value;
     else throw InputError("pong_decomp_diag: unknown option " + key);
   }
