@@ -76,13 +76,8 @@ CmdResult run_pong(const std::string& args) {
   return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
 }
 
-}  // namespace
-
-// (The first cut is the diagonal, into two convex halves. With the parts judged on their mesh
-// polygons' hulls, an excess volume measured on that hull against the voxel estimate of the volume
-// made each exact half look 1.2% of D concave: 6 pieces.)
-TEST(ConcavityDecomposition, LShapeGivesTwoOrThreeTightPieces) {
-  const TriangleMesh m = l_shape();
+// An L decomposed into 2-3 pieces that hug it.
+void expect_tight_l_pieces(const TriangleMesh& m) {
   ASSERT_TRUE(datasets::check_mesh(m).ok()) << datasets::check_mesh(m).problem();
   const auto pieces = decompose_concavity(m);
   const DecompositionMetrics q = decomposition_metrics(m, pieces);
@@ -93,6 +88,12 @@ TEST(ConcavityDecomposition, LShapeGivesTwoOrThreeTightPieces) {
   EXPECT_LE(q.uncovered_pct, 1e-6);
   EXPECT_LT(q.outside_pct, 0.1);
 }
+}  // namespace
+
+// (The first cut is the diagonal, into two convex halves. With the parts judged on their mesh
+// polygons' hulls, an excess volume measured on that hull against the voxel estimate of the volume
+// made each exact half look 1.2% of D concave: 6 pieces.)
+TEST(ConcavityDecomposition, LShapeGivesTwoOrThreeTightPieces) { expect_tight_l_pieces(l_shape()); }
 
 // The L with its coordinates rounded to float, as an OBJ reader gives it: the natural cut y = 5 cm then
 // holds the inner face of the lower arm exactly. Such a polygon goes to the side whose solid it bounds;
@@ -102,14 +103,7 @@ TEST(ConcavityDecomposition, LShapeWithAFaceInTheCutPlaneGivesTwoOrThreeTightPie
   TriangleMesh m = l_shape();
   for (Eigen::Index i = 0; i < m.num_vertices(); ++i)
     for (int k = 0; k < 3; ++k) m.vertices(i, k) = double(float(m.vertices(i, k)));
-  ASSERT_TRUE(datasets::check_mesh(m).ok()) << datasets::check_mesh(m).problem();
-  const auto pieces = decompose_concavity(m);
-  const DecompositionMetrics q = decomposition_metrics(m, pieces);
-  EXPECT_GE(q.pieces, 2);
-  EXPECT_LE(q.pieces, 3);
-  EXPECT_LT(q.excess_volume, 0.01);
-  EXPECT_LE(q.uncovered_pct, 1e-6);
-  EXPECT_LT(q.outside_pct, 0.1);
+  expect_tight_l_pieces(m);
 }
 
 TEST(ConcavityDecomposition, ConvexInputGivesOnePiece) {
