@@ -44,14 +44,14 @@ void FitOptions::check() const {
     if (i < 1) fail("iterations: must be positive");
   if (!(loss.rgb >= 0) || !(loss.mask >= 0) || !(tv_density >= 0) || !(tv_color >= 0))
     fail("loss weights must be non-negative");
-  if (!(loss.distortion >= 0) || !std::isfinite(loss.distortion))
-    fail("distortion: weight must be finite and non-negative, got " + std::to_string(loss.distortion));
-  if (!(laplacian_density >= 0) || !std::isfinite(laplacian_density))
-    fail("laplacian_density: weight must be finite and non-negative, got " + std::to_string(laplacian_density));
-  if (laplacian_density > 0 && solver == Solver::kLmCgnr)
-    fail("laplacian_density: not available with the lm solver (its residuals have no Laplacian term); use lbfgs");
-  if (loss.distortion > 0 && solver == Solver::kLmCgnr)
-    fail("distortion: not available with the lm solver (its residuals have no distortion term); use lbfgs");
+  // Terms only the L-BFGS objective has (the LM residuals do not carry them).
+  auto lbfgs_only_weight = [&](const std::string& name, double w, const std::string& term) {
+    if (!(w >= 0) || !std::isfinite(w)) fail(name + ": weight must be finite and non-negative, got " + std::to_string(w));
+    if (w > 0 && solver == Solver::kLmCgnr)
+      fail(name + ": not available with the lm solver (its residuals have no " + term + " term); use lbfgs");
+  };
+  lbfgs_only_weight("distortion", loss.distortion, "distortion");
+  lbfgs_only_weight("laplacian_density", laplacian_density, "Laplacian");
   if (!(init_alpha > 0 && init_alpha < 1)) fail("init_alpha: must be in (0, 1)");
   if (!(march.step_ratio > 0 && march.step_ratio <= 2)) fail("step_ratio: must be in (0, 2]");
   if (threads < 1) fail("threads: must be at least 1");

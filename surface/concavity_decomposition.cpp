@@ -672,8 +672,7 @@ class Decomposer {
       p.excess_hull_volume = p.hull.volume;
       return;
     }
-    p.depth = 0;
-    p.depth = p.hull.max_depth(p.samples.size(), light ? 3 : 1, [&](size_t i) { return g_.samples[size_t(p.samples[i])]; });
+    p.depth = p.hull.max_depth(p.samples.size(), 3, [&](size_t i) { return g_.samples[size_t(p.samples[i])]; });
     p.outside = outside_of(p.hull);
     p.concavity = concavity_of(p);
   }
@@ -922,6 +921,7 @@ class Decomposer {
   mutable tbb::enumerable_thread_specific<Scratch> scratch_;
 
  public:
+  const std::vector<Vector3d>& directions() const { return directions_; }
   Scratch& scratch() const { return scratch_.local(); }
 };
 
@@ -1055,11 +1055,8 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
   st.parts_after_cutting = int(parts.size());
   // The leaves' points: their polygons' points and cap voxel centres (inside the mesh, they keep the
   // pieces solid); the union of the leaves' hulls contains every mesh triangle.
-  std::vector<std::vector<Vector3d>> leaf_points(parts.size());
-  for (size_t i = 0; i < parts.size(); ++i) {
-    leaf_points[i] = parts[i].points;
-    parts[i].polys = Polygons{};
-  }
+  // A leaf's points are parts[i].points (Decomposer::adopt); its polygons are no longer needed.
+  for (auto& p : parts) p.polys = Polygons{};
   st.seconds_cutting = since(t1);
 
   // Merging: groups of leaves; cost of a pair = concavity of the merged part, its outside term exact.
@@ -1073,7 +1070,7 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
   for (size_t i = 0; i < parts.size(); ++i)
     for (int v : parts[i].voxels) owner_of[size_t(v)] = int(i);
   std::vector<Part> group = parts;  // group i starts as leaf i; merged groups are emptied
-  const std::vector<Vector3d> directions = fibonacci_directions(o.merge_directions);
+  const std::vector<Vector3d>& directions = dec.directions();
   tbb::parallel_for(size_t(0), group.size(), [&](size_t i) {  // group hulls = leaf hulls (Decomposer::adopt)
     if (!directions.empty()) group[i].extremes = extremes_of(group[i].hull.vertices, directions);
   });
@@ -1202,7 +1199,7 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
   std::vector<std::vector<Vector3d>> group_points(parts.size());
   for (size_t i = 0; i < parts.size(); ++i) {
     auto& gp = group_points[size_t(group_of[i])];
-    gp.insert(gp.end(), leaf_points[i].begin(), leaf_points[i].end());
+    gp.insert(gp.end(), parts[i].points.begin(), parts[i].points.end());
   }
   std::vector<ConvexPiece> pieces;
   for (size_t i = 0; i < group_points.size(); ++i) {

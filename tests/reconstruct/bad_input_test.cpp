@@ -23,12 +23,12 @@ fs::path copy_capture(const std::string& name) {
   return dst;
 }
 
-// Runs the fit through the binary: it must fail with exit code 2 (InputError), one line that
-// contains `expect`, and no output folder.
-void expect_refused(const fs::path& capture, const std::string& expect) {
+// Runs the fit through the binary (with `flags` added): it must fail with exit code 2 (InputError),
+// one line that contains `expect`, and no output folder.
+void expect_refused(const fs::path& capture, const std::string& expect, const std::string& flags = "") {
   const fs::path out = capture.parent_path() / "fit_out";
   const auto r = pong::testing::run_pong("reconstruct fit " + capture.string() + " --out " + out.string() +
-                                         " --resolution 16 --levels 1 -q");
+                                         " --resolution 16 --levels 1 -q" + (flags.empty() ? "" : " " + flags));
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_EQ(pong::testing::line_count(r.output), 1) << r.output;
   EXPECT_NE(r.output.find(expect), std::string::npos) << r.output;
@@ -109,12 +109,7 @@ TEST(BadInput, BadDistortionWeight) {
   // Through the binary: one line, exit code 2, no output.
   const fs::path cap = copy_capture("distortion");
   const fs::path out = cap.parent_path() / "fit_out";
-  const auto r = pong::testing::run_pong("reconstruct fit " + cap.string() + " --out " + out.string() +
-                                         " --resolution 16 --levels 1 --distortion -1 -q");
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_EQ(pong::testing::line_count(r.output), 1) << r.output;
-  EXPECT_NE(r.output.find("distortion: weight must be finite and non-negative"), std::string::npos) << r.output;
-  EXPECT_FALSE(fs::exists(out));
+  expect_refused(cap, "distortion: weight must be finite and non-negative", "--distortion -1");
   // Asked for explicitly with LM: refused (without --distortion, LM runs with 0, tests/reconstruct binary_test).
   const auto lm = pong::testing::run_pong("reconstruct fit " + cap.string() + " --out " + out.string() +
                                           " --resolution 16 --levels 1 --solver lm --distortion 0.1 -q");
@@ -142,14 +137,7 @@ TEST(BadInput, BadLaplacianWeight) {
         << e.what();
   }
   // Through the binary: one line, exit code 2, no output.
-  const fs::path cap = copy_capture("laplacian");
-  const fs::path out = cap.parent_path() / "fit_out";
-  const auto r = pong::testing::run_pong("reconstruct fit " + cap.string() + " --out " + out.string() +
-                                         " --resolution 16 --levels 1 --laplacian-density -1 -q");
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_EQ(pong::testing::line_count(r.output), 1) << r.output;
-  EXPECT_NE(r.output.find("laplacian_density: weight must be finite and non-negative"), std::string::npos) << r.output;
-  EXPECT_FALSE(fs::exists(out));
+  expect_refused(copy_capture("laplacian"), "laplacian_density: weight must be finite and non-negative", "--laplacian-density -1");
 }
 
 TEST(BadInput, ResolutionThatDoesNotFitInMemory) {
