@@ -14,6 +14,7 @@ find_path(PONG_EXEC_URDFDOM_HEADERS_INCLUDE_DIR urdf_model/model.h PATH_SUFFIXES
 add_library(pong_execute
   grasp_input.cpp       # grasps.json (format pong.grasps v1) + convex pieces, validated against the robot
   squeeze.cpp           # eq. 14 squeeze targets and the fingertip IK giving q_new (eq. 15 set-points)
+  holding_forces.cpp    # fingertip forces carrying the weight with the largest friction reserve (GLPK LP)
   mjcf.cpp              # MJCF generated from a RobotModel + URDF inertials, object pieces, table
   simulation.cpp        # the shaky pickup in MuJoCo and the FRoGGeR success test
   render.cpp            # offscreen frames (OSMesa) of a simulated pick
@@ -23,10 +24,11 @@ add_library(pong_execute
 )
 target_include_directories(pong_execute PUBLIC ${PONG_SOURCE_ROOT})
 target_include_directories(pong_execute SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS} ${PONG_EXEC_URDFDOM_INCLUDE_DIR}
-                           ${PONG_EXEC_URDFDOM_HEADERS_INCLUDE_DIR})
+                           ${PONG_EXEC_URDFDOM_HEADERS_INCLUDE_DIR} ${PONG_GLPK_INCLUDE_DIR})
 target_link_libraries(pong_execute
   PUBLIC pong_robot pong_surface pong_datasets pong_core Eigen3::Eigen
-  PRIVATE mujoco::mujoco opencv_imgcodecs ${OMPL_LIBRARIES} ${PONG_OSMESA_LIBRARY} ${PONG_EXEC_URDFDOM_LIBRARY} pong_warnings)
+  PRIVATE mujoco::mujoco opencv_imgcodecs ${OMPL_LIBRARIES} ${PONG_OSMESA_LIBRARY} ${PONG_EXEC_URDFDOM_LIBRARY} ${PONG_GLPK_LIBRARY}
+          pong_warnings)
 
 # The `pong execute ...` subcommands.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/commands.cpp)

@@ -52,7 +52,8 @@ void add_simulate(CLI::App& group) {
   c->add_option("--kp", a->kp, "hand joint P gain in N m/rad (eq. 15 K_p, default 3)");
   c->add_option("--squeeze-depth", a->squeeze_depth, "eq. 14 squeeze depth in m (default 0.01)");
   c->add_option("--squeeze-mode", a->squeeze_mode,
-                "uniform (eq. 14, default) or balanced (per-finger depths whose net push has no downward part)");
+                "holding (default: set-points whose forces carry the weight with the largest friction reserve), uniform "
+                "(eq. 14, the paper's 1 cm) or balanced (per-finger depths whose net push has no downward part)");
   c->add_option("--robot", a->robot,
                 "what is simulated: arm_hand (FR3 + Allegro, joint impedance), hand (the hand on a welded free palm) or "
                 "auto (arm_hand for arm_hand grasps; default)");
@@ -103,6 +104,8 @@ struct TrajArgs {
   int rank = 0;
   double rate = 100, hand_rate = 100, velocity_scale = 0.4, lift = 0.2, backoff = 0.1, planning_time = 5;
   uint64_t seed = 1;
+  std::string squeeze_mode = "uniform";
+  std::optional<double> mass_kg;
 };
 
 void add_trajectory(CLI::App& group) {
@@ -124,8 +127,15 @@ void add_trajectory(CLI::App& group) {
   c->add_option("--backoff", a->backoff, "pre-grasp back-off along the approach (m)")->capture_default_str();
   c->add_option("--planning-time", a->planning_time, "RRTConnect budget (s)")->capture_default_str();
   c->add_option("--seed", a->seed, "OMPL seed")->capture_default_str();
+  c->add_option("--squeeze-mode", a->squeeze_mode,
+                "the squeeze set-points q_new: uniform (eq. 14), balanced or holding (needs --mass-kg); the execute "
+                "stage passes its simulated mode (default holding)")
+      ->capture_default_str();
+  c->add_option("--mass-kg", a->mass_kg, "object mass, for --squeeze-mode holding");
   c->callback([a] {
     TrajectoryRequest rq;
+    rq.squeeze.mode = parse_squeeze_mode(a->squeeze_mode);
+    if (a->mass_kg) rq.squeeze.mass_kg = *a->mass_kg;
     rq.grasps = a->grasps;
     rq.robot_files = {a->robot_urdf, a->robot_config};
     rq.rank = a->rank;
@@ -180,7 +190,7 @@ void add_run(CLI::App& group) {
   c->add_flag("--no-trajectory", a->no_trajectory, "no pick trajectory");
   c->add_option("--kp", a->kp, "hand joint P gain in N m/rad (pickup.model.kp_hand)");
   c->add_option("--squeeze-depth", a->squeeze_depth, "eq. 14 squeeze depth in m (pickup.squeeze_depth_m)");
-  c->add_option("--squeeze-mode", a->squeeze_mode, "uniform (eq. 14) or balanced (pickup.squeeze_mode)");
+  c->add_option("--squeeze-mode", a->squeeze_mode, "holding (default), uniform (eq. 14) or balanced (pickup.squeeze_mode)");
   c->add_option("--order", a->order,
                 "which feasible grasps first: rank (L_fc), static_capacity or squeeze_capacity (predicted hold, default)");
   c->add_option("--robot", a->robot, "auto | arm_hand | hand (pickup.robot)");

@@ -20,6 +20,18 @@ Json vecs_json(const std::vector<Eigen::Vector3d>& v) {
   return a;
 }
 
+// The holding squeeze's planned forces (squeeze.h, holding_forces.h).
+Json holding_json(const HoldingForces& h) {
+  return {{"solved", h.solved},
+          {"holds", h.holds},
+          {"friction_reserve_N", h.margin_N},
+          {"forces_world_N", vecs_json(h.forces_world)},
+          {"normal_forces_N", h.normal_N},
+          {"total_normal_force_N", h.total_normal_N},
+          {"mass_kg", h.mass_kg},
+          {"com_world_m", {h.com_world.x(), h.com_world.y(), h.com_world.z()}}};
+}
+
 double pieces_volume(const std::vector<TriangleMesh>& pieces) {
   double total = 0;
   for (const TriangleMesh& m : pieces) {
@@ -106,6 +118,7 @@ Json simulate_loaded(const SimulateRequest& rq, const GraspsFile& file, std::vec
               {"ik_converged", p.squeeze.ik.converged}}},
             {"result", r.to_json()},
             {"timing", {{"wall_s", r.wall_s}, {"realtime_factor", r.wall_s > 0 ? r.simulated_s / r.wall_s : 0.0}}}};
+  if (p.squeeze.mode == SqueezeMode::Holding) j["squeeze"]["holding"] = holding_json(p.squeeze.holding);
   write_json_atomic(out_dir / "sim.json", j);
   if (result_out) *result_out = r;
   return j;
@@ -137,7 +150,10 @@ Json plan_trajectory_file(const TrajectoryRequest& rq, const fs::path& out_dir) 
   }
   const std::vector<TriangleMesh> pieces = load_convex_pieces(pieces_dir);
   const grasp::RobotModel model = load_grasp_robot(file);
-  const SqueezeTargets sq = squeeze_targets(model, g.q, g.contacts, file.T_world_object, rq.squeeze);
+  if (rq.squeeze.mode == SqueezeMode::Holding && !(rq.squeeze.mass_kg > 0))
+    throw InputError("trajectory: the holding squeeze needs the object's mass (mass_kg > 0)");
+  const SqueezeTargets sq = squeeze_targets(model, g.q, g.contacts, file.T_world_object,
+                                            with_holding_load(rq.squeeze, file, pieces, rq.squeeze.mass_kg));
   const PickTrajectory t = plan_pick(model, g.q, sq.ik.q, pieces, file.T_world_object, rq.options);
   const TrajectoryCheck c = check_trajectory(model, t, pieces, file.T_world_object, rq.options);
   fs::create_directories(out_dir);
@@ -339,6 +355,8 @@ Json run_execute_stage(const fs::path& run_dir, const Json& config) {
       // the figures), not a failure of the simulations above.
       Json attempts = Json::array();
       Json chosen;  // {rank, duration_s, check_ok} of the trajectory whose files the stage keeps
+      std::string mass_source;
+      const double mass = object_mass(rq, pieces, mass_source);
       for (int rank : order) {
         const GraspRecord& g = grasp_by_rank(file, rank);
         TrajectoryRequest tr;
@@ -346,7 +364,8 @@ Json run_execute_stage(const fs::path& run_dir, const Json& config) {
         tr.robot_files = rq.robot_files;
         tr.rank = g.rank;
         tr.pieces = rq.pieces;
-        tr.squeeze = rq.options.squeeze_spec();
+        tr.squeeze = rq.options.squeeze_spec();  // the simulated squeeze, so the exported q_new is the simulated one
+        tr.squeeze.mass_kg = mass;
         try {
           const Json tj = plan_trajectory_file(tr, stage.path());
           const bool check_ok = tj["check"]["ok"].get<bool>();

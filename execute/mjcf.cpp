@@ -151,6 +151,29 @@ std::vector<Eigen::Vector3d> halfspace_vertices(const std::vector<Plane>& planes
 
 }  // namespace
 
+Eigen::Vector3d pieces_centre_of_mass(const std::vector<TriangleMesh>& pieces) {
+  // Each piece uniform, its mass in proportion to its volume (as write_mjcf splits the object's mass), so
+  // the centre is the volume-weighted mean of the pieces' centroids (divergence theorem per triangle).
+  Eigen::Vector3d moment = Eigen::Vector3d::Zero();
+  double total = 0;
+  for (const TriangleMesh& m : pieces) {
+    double v = 0;
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
+      const Eigen::Vector3d a = m.vertices.row(m.faces(f, 0)).transpose(), b = m.vertices.row(m.faces(f, 1)).transpose(),
+                            d = m.vertices.row(m.faces(f, 2)).transpose();
+      const double t = a.dot(b.cross(d)) / 6.0;  // signed volume of the tetrahedron (0, a, b, d)
+      v += t;
+      c += t * (a + b + d) / 4.0;
+    }
+    if (std::abs(v) <= 0) continue;
+    moment += std::abs(v) * (c / v);
+    total += std::abs(v);
+  }
+  if (!(total > 0)) throw InputError("centre of mass: the convex pieces enclose no volume");
+  return moment / total;
+}
+
 TriangleMesh bounding_hull(const TriangleMesh& piece, int max_vertices, double tolerance_m, double* excess_m) {
   std::vector<Eigen::Vector3d> pts(piece.num_vertices());
   for (Eigen::Index v = 0; v < piece.num_vertices(); ++v) pts[v] = piece.vertices.row(v).transpose();

@@ -105,6 +105,10 @@ struct SimScene {
 // Throws NumericalError for a degenerate (flat) piece.
 TriangleMesh bounding_hull(const TriangleMesh& piece, int max_vertices, double tolerance_m, double* excess_m = nullptr);
 
+// The object's centre of mass in the pieces' frame as the MJCF gives it: the object's mass split over the
+// pieces by volume, each piece uniform. InputError if the pieces enclose no volume.
+Eigen::Vector3d pieces_centre_of_mass(const std::vector<TriangleMesh>& pieces);
+
 // The MJCF text. Names: bodies = link names, joints = URDF joint names, actuators "act_<joint>" (arm joints
 // first in ArmHand mode), object body "object" with geoms "piece_<i>", table geom "table", mocap body
 // "wrist_target" (hand-only mode). Throws InputError for a q_hand / q_arm of the wrong size, arm gains of the

@@ -223,6 +223,8 @@ SqueezeSpec PickupOptions::squeeze_spec() const {
   s.mode = squeeze_mode;
   s.min_fraction = squeeze_min_fraction;
   s.max_fraction = squeeze_max_fraction;
+  s.kp = model.kp_hand;
+  s.mu = model.friction;
   return s;
 }
 
@@ -295,7 +297,7 @@ PickupOptions PickupOptions::from_json(const Json& j, PickupOptions o) {
   }
   num("squeeze_depth_m", o.squeeze_depth_m);
   if (j.contains("squeeze_mode")) {
-    if (!j["squeeze_mode"].is_string()) throw InputError("pickup option squeeze_mode: expected \"uniform\" or \"balanced\"");
+    if (!j["squeeze_mode"].is_string()) throw InputError("pickup option squeeze_mode: expected \"uniform\", \"balanced\" or \"holding\"");
     try {
       o.squeeze_mode = parse_squeeze_mode(j["squeeze_mode"].get<std::string>());
     } catch (const InputError& e) {
@@ -835,6 +837,25 @@ PickupResult simulate_pickup(const PickupScene& scene, const PickupOptions& o, c
 
 // ---- from a grasp file ------------------------------------------------------------------------------------
 
+SqueezeSpec with_holding_load(SqueezeSpec spec, const GraspsFile& file, const std::vector<TriangleMesh>& simulated_pieces,
+                              double object_mass_kg) {
+  if (spec.mode != SqueezeMode::Holding) return spec;
+  // The weight and where it acts, as the planner knows them: the centre of mass of the pieces the grasp was
+  // planned with (the grasp file's object.hulls; a grasp planned on a reconstruction must not learn the true
+  // object's centre from the simulated pieces), else of the simulated pieces. The mass is the stage's (given,
+  // the dataset object's, or density x volume).
+  spec.mass_kg = object_mass_kg;
+  Eigen::Vector3d com;
+  if (file.hulls && std::filesystem::exists(*file.hulls))
+    com = pieces_centre_of_mass(load_convex_pieces(*file.hulls));
+  else if (!simulated_pieces.empty())
+    com = pieces_centre_of_mass(simulated_pieces);
+  else
+    throw InputError(file.path.string() + ": object.hulls: the holding squeeze needs the object's pieces for its centre of mass");
+  spec.com_world = file.T_world_object * com;
+  return spec;
+}
+
 PreparedGrasp prepare_grasp(const GraspsFile& file, const GraspRecord& g, std::vector<TriangleMesh> pieces,
                             double object_mass_kg, double squeeze_depth_m, std::unique_ptr<grasp::RobotModel>& hand_model,
                             SimRobot robot) {
@@ -889,7 +910,8 @@ PreparedGrasp prepare_grasp(const GraspsFile& file, const GraspRecord& g, std::v
   q_free.head<6>() = grasp::free_palm_coordinates(hand, palm);
   q_free.tail(hand.num_joints()) = qh;
   PreparedGrasp p;
-  p.squeeze = squeeze_targets(hand, q_free, g.contacts, file.T_world_object, squeeze_spec);
+  p.squeeze = squeeze_targets(hand, q_free, g.contacts, file.T_world_object,
+                              with_holding_load(squeeze_spec, file, pieces, object_mass_kg));
   const Eigen::VectorXd qh_new = p.squeeze.ik.q.tail(hand.num_joints());
   // The simulated model: the same robot, hand only or arm + hand; its hand joints mapped by name.
   hand_model = std::make_unique<grasp::RobotModel>(

@@ -60,8 +60,11 @@ SimRobot parse_sim_robot(const std::string& name);  // InputError naming the val
 struct PickupOptions {
   SimRobot robot = SimRobot::Auto;
   double squeeze_depth_m = 0.01;      // eq. 14
-  // eq. 14's uniform depth or per-finger depths whose net push has no downward part (squeeze.h).
-  SqueezeMode squeeze_mode = SqueezeMode::Uniform;
+  // The squeeze's set-points (squeeze.h): `holding` (default, ours: fingertip forces that carry the weight with
+  // the largest friction reserve at eq. 14's grip; measured on the sim5 ground truth, README Execute, "Session
+  // 10": 53% / 37% -> 70% / 45% held unperturbed / perturbed), `uniform` (eq. 14 as the paper writes it: every
+  // fingertip 1 cm along its normal) or `balanced` (per-finger depths whose net push has no downward part).
+  SqueezeMode squeeze_mode = SqueezeMode::Holding;
   double squeeze_min_fraction = 0.25, squeeze_max_fraction = 2.0;  // balanced: depth bounds / squeeze_depth_m
   SqueezeSpec squeeze_spec() const;
   double squeeze_duration_s = 0.5;    // t_lift
@@ -189,6 +192,12 @@ std::string pickup_mjcf(const PickupScene& scene, const PickupOptions& options);
 // file: FK of the arm joints); ArmHand (or Auto with an arm_hand file) the ArmHand model with the grasp's arm
 // joints (InputError for a free_hand file: it has no arm configuration). `hand_model` receives the model and
 // must outlive the scene.
+// The holding squeeze's load (squeeze.h): spec with the object's mass and centre of mass (world) filled in when
+// its mode is holding (unchanged otherwise). The centre is that of the grasp file's object.hulls (the pieces
+// the grasp was planned with) when the folder exists, else of simulated_pieces; InputError when neither.
+SqueezeSpec with_holding_load(SqueezeSpec spec, const GraspsFile& file, const std::vector<TriangleMesh>& simulated_pieces,
+                              double object_mass_kg);
+
 struct PreparedGrasp {
   PickupScene scene;
   SqueezeTargets squeeze;

@@ -81,18 +81,31 @@ FingertipIkResult fingertip_ik(const grasp::RobotModel& model, const Eigen::Vect
   return res;
 }
 
-const char* squeeze_mode_name(SqueezeMode m) { return m == SqueezeMode::Balanced ? "balanced" : "uniform"; }
+const char* squeeze_mode_name(SqueezeMode m) {
+  switch (m) {
+    case SqueezeMode::Balanced: return "balanced";
+    case SqueezeMode::Holding: return "holding";
+    default: return "uniform";
+  }
+}
 
 SqueezeMode parse_squeeze_mode(const std::string& name) {
   if (name == "uniform") return SqueezeMode::Uniform;
   if (name == "balanced") return SqueezeMode::Balanced;
-  throw InputError("squeeze mode: '" + name + "' is not uniform or balanced");
+  if (name == "holding") return SqueezeMode::Holding;
+  throw InputError("squeeze mode: '" + name + "' is not uniform, balanced or holding");
 }
 
 void SqueezeSpec::check() const {
   if (!(depth_m >= 0) || !std::isfinite(depth_m)) throw InputError("squeeze: depth must be finite and >= 0");
   if (!(min_fraction >= 0 && min_fraction <= 1)) throw InputError("squeeze: min_fraction must be in [0, 1]");
   if (!(max_fraction >= 1) || !std::isfinite(max_fraction)) throw InputError("squeeze: max_fraction must be finite and >= 1");
+  if (mode == SqueezeMode::Holding) {
+    if (!(kp > 0) || !std::isfinite(kp)) throw InputError("squeeze (holding): kp must be finite and > 0");
+    if (!(mu > 0) || !std::isfinite(mu)) throw InputError("squeeze (holding): mu must be finite and > 0");
+    if (!(mass_kg > 0) || !std::isfinite(mass_kg)) throw InputError("squeeze (holding): the object's mass must be finite and > 0");
+    if (!com_world.allFinite()) throw InputError("squeeze (holding): the object's centre of mass is not set");
+  }
 }
 
 std::vector<double> balanced_depths(const std::vector<Eigen::Vector3d>& normals, const std::vector<double>& k,
@@ -163,34 +176,60 @@ SqueezeTargets squeeze_targets(const grasp::RobotModel& model, const Eigen::Vect
   kin.update(q_star);
   // The P control's stiffness along each inward normal (relative: / K_p), from the hand-joint columns.
   const std::vector<bool> hand = model.hand_joints();
-  std::vector<Eigen::Vector3d> normals_world;
+  std::vector<Eigen::Vector3d> normals_world, points_world;
   Eigen::Matrix3Xd Jp;
   for (int f = 0; f < nf; ++f) {
     const Eigen::Vector3d n = T_world_object.linear() * contacts[f].normal_inward.normalized();
     normals_world.push_back(n);
+    points_world.push_back(T_world_object * contacts[f].point_object);
     s.normals_world.push_back(n);
     kin.point_jacobian(model.fingertip_links()[f], kin.fingertip_centre(f), Jp);
+    Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
     double c = 0;
     for (int j = 0; j < model.dof(); ++j)
-      if (hand[j]) c += std::pow(n.dot(Jp.col(j)), 2);
+      if (hand[j]) {
+        C += Jp.col(j) * Jp.col(j).transpose();
+        c += std::pow(n.dot(Jp.col(j)), 2);
+      }
+    s.compliance_rel.push_back(C);
     s.stiffness_rel.push_back(c > 1e-12 ? 1.0 / c : 1e12);
   }
-  if (spec.mode == SqueezeMode::Balanced) {
-    s.depths_m = balanced_depths(normals_world, s.stiffness_rel, spec, &s.balanced);
+  // Per finger, the displacement of the set-point from the fingertip centre (object and world frames).
+  std::vector<Eigen::Vector3d> shift_object(nf), shift_world(nf);
+  if (spec.mode == SqueezeMode::Holding) {
+    HoldingForcesSpec hs;
+    hs.mass_kg = spec.mass_kg;
+    hs.gravity_m_s2 = kGravity_m_s2;
+    hs.mu = spec.mu;
+    for (int f = 0; f < nf; ++f) hs.total_normal_N += spec.kp * s.stiffness_rel[f] * spec.depth_m;  // eq. 14's grip
+    if (hs.total_normal_N > 0) s.holding = holding_forces(points_world, normals_world, spec.com_world, hs);
+  }
+  if (spec.mode == SqueezeMode::Holding && s.holding.solved) {
+    for (int f = 0; f < nf; ++f) {
+      shift_world[f] = s.compliance_rel[f] * s.holding.forces_world[f] / spec.kp;
+      shift_object[f] = T_world_object.linear().transpose() * shift_world[f];
+      s.depths_m.push_back(normals_world[f].dot(shift_world[f]));
+      s.net_force_rel += s.holding.forces_world[f] / spec.kp;
+    }
   } else {
-    s.depths_m.assign(nf, spec.depth_m);
+    if (spec.mode == SqueezeMode::Balanced)
+      s.depths_m = balanced_depths(normals_world, s.stiffness_rel, spec, &s.balanced);
+    else
+      s.depths_m.assign(nf, spec.depth_m);
+    for (int f = 0; f < nf; ++f) {
+      // eq. 14: x_new = x - depth grad s / |grad s| = x + depth * nbar (nbar inward); per finger when balanced.
+      shift_object[f] = s.depths_m[f] * contacts[f].normal_inward;
+      shift_world[f] = T_world_object.linear() * shift_object[f];
+      s.net_force_rel += s.stiffness_rel[f] * s.depths_m[f] * normals_world[f];
+    }
   }
   for (int f = 0; f < nf; ++f) {
-    // eq. 14: x_new = x - depth grad s / |grad s| = x + depth * nbar (nbar inward, object frame); per finger
-    // when balanced.
-    const Eigen::Vector3d shift_object = s.depths_m[f] * contacts[f].normal_inward;
     const Eigen::Vector3d c = kin.fingertip_centre(f);
     s.tip_centres_world.push_back(c);
-    s.tip_targets_world.push_back(c + T_world_object.linear() * shift_object);
-    s.contact_targets_object.push_back(contacts[f].point_object + shift_object);
-    s.net_force_rel += s.stiffness_rel[f] * s.depths_m[f] * normals_world[f];
+    s.tip_targets_world.push_back(c + shift_world[f]);
+    s.contact_targets_object.push_back(contacts[f].point_object + shift_object[f]);
   }
-  if (spec.mode == SqueezeMode::Uniform) s.balanced = s.net_force_rel.z() >= 0;
+  if (spec.mode != SqueezeMode::Balanced) s.balanced = s.net_force_rel.z() >= 0;
   s.ik = fingertip_ik(model, q_star, s.tip_targets_world, options);
   return s;
 }

@@ -17,14 +17,22 @@
 //    constraint (bisection; the constraint is monotone in lambda). When even lambda -> infinity does not
 //    (every contact's normal points down, e.g. a grasp on the top edges), the depths of that limit are used
 //    (the least downward squeeze within the bounds) and `balanced` is false.
+//  - `holding` (ours, an option): the fingertip forces are chosen first, as the grip that carries the
+//    object's weight with no moment about its centre of mass and the largest friction reserve at eq. 14's
+//    total normal force (sum_i K_p k_i d0; holding_forces.h, an LP); each set-point is then displaced by
+//    the P control's compliance times its force, dx_i = J_i J_i^T f_i / K_p (J_i: the tip's hand-joint
+//    Jacobian), so a blocked fingertip pushes with f_i, tangential part included. `depths_m` records
+//    n_i . dx_i. If the LP has no solution the uniform depths are used and `holding.solved` is false.
 #pragma once
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cmath>
 #include <string>
 #include <vector>
 
 #include "execute/grasp_input.h"
+#include "execute/holding_forces.h"
 #include "grasp/robot_model.h"
 
 namespace pong::execute {
@@ -49,8 +57,8 @@ struct FingertipIkResult {
 FingertipIkResult fingertip_ik(const grasp::RobotModel& model, const Eigen::VectorXd& q0,
                                const std::vector<Eigen::Vector3d>& targets_world, const FingertipIkOptions& options = {});
 
-enum class SqueezeMode { Uniform, Balanced };
-const char* squeeze_mode_name(SqueezeMode m);            // "uniform", "balanced"
+enum class SqueezeMode { Uniform, Balanced, Holding };
+const char* squeeze_mode_name(SqueezeMode m);            // "uniform", "balanced", "holding"
 SqueezeMode parse_squeeze_mode(const std::string& name);  // InputError naming the value
 
 struct SqueezeSpec {
@@ -58,6 +66,12 @@ struct SqueezeSpec {
   SqueezeMode mode = SqueezeMode::Uniform;
   double min_fraction = 0.25;       // balanced: lo = min_fraction d0
   double max_fraction = 2.0;        // balanced: hi = max_fraction d0
+  // holding: the P control's gain (N m / rad, eq. 15's K_p), the contacts' friction, the object's mass and
+  // centre of mass (world; the simulation's: the pieces' volume-weighted centroid).
+  double kp = 3.0;
+  double mu = 0.7;
+  double mass_kg = 0;
+  Eigen::Vector3d com_world = Eigen::Vector3d::Constant(std::nan(""));
   void check() const;               // InputError naming the field
 };
 
@@ -72,9 +86,11 @@ struct SqueezeTargets {
   SqueezeMode mode = SqueezeMode::Uniform;
   std::vector<double> depths_m;                     // per fingertip (all depth_m when uniform)
   std::vector<double> stiffness_rel;                // n^T J J^T n inverted (x K_p = N/m along the normal)
+  std::vector<Eigen::Matrix3d> compliance_rel;      // J J^T over the hand joints (/ K_p = the tip's m/N), world
   std::vector<Eigen::Vector3d> normals_world;       // inward unit contact normals (world)
   Eigen::Vector3d net_force_rel = Eigen::Vector3d::Zero();  // sum_i k_i d_i n_i (world), the spring model's net push
-  bool balanced = true;                             // net_force_rel.z() >= 0 (balanced mode; uniform: its value)
+  bool balanced = true;                             // net_force_rel.z() >= 0 (balanced mode: reached; else its value)
+  HoldingForces holding;                            // holding mode: the LP's forces (world, N) and friction reserve
   std::vector<Eigen::Vector3d> tip_centres_world;   // at q*
   std::vector<Eigen::Vector3d> tip_targets_world;   // eq. 14 applied to the centres
   std::vector<Eigen::Vector3d> contact_targets_object;  // eq. 14 applied to the contact points (object frame)
