@@ -7,7 +7,9 @@
 //                 "seed", "settings": PickupOptions::to_json(),
 //                 "squeeze": {"depth_m", "mode", "depths_m", "stiffness_per_kp", "net_force_per_kp" (the spring
 //                             model's net push sum k_i d_i n_i / K_p, squeeze.h), "no_downward_push", "tip_centres_world_m", "tip_targets_world_m", "q_star_hand", "q_new_hand",
-//                             "ik_residual_m", "ik_converged"},
+//                             "ik_residual_m", "ik_converged", and in holding mode "holding": {"solved", "holds",
+//                             "friction_reserve_N", "forces_world_N", "normal_forces_N", "total_normal_force_N",
+//                             "mass_kg", "com_world_m"} (holding_forces.h)},
 //                 "result": PickupResult::to_json() (success, reason, failure_time_s, object trajectory, ...),
 //                 "timing": {"wall_s", "realtime_factor"}}   (timing is the only non-deterministic field)
 //   model.xml    the generated MJCF (open it in MuJoCo's `simulate` viewer)
@@ -52,7 +54,8 @@ struct TrajectoryRequest {
   RobotFiles robot_files;          // as SimulateRequest
   int rank = 0;
   fs::path pieces;                 // empty = the grasp file's object.hulls
-  SqueezeSpec squeeze;             // q_new: eq. 14 (uniform 1 cm) or balanced depths (squeeze.h)
+  SqueezeSpec squeeze;             // q_new: eq. 14 (uniform 1 cm), balanced depths or holding forces (squeeze.h;
+                                   // holding needs squeeze.mass_kg > 0, its centre of mass comes from the pieces)
   double hand_rate_hz = 100;
   TrajectoryOptions options;
 };
