@@ -48,6 +48,10 @@ struct Frame {
   Eigen::Matrix4d c2w_gl = Eigen::Matrix4d::Identity();  // camera-to-world, OpenGL axes
   std::optional<fs::path> mask_path;    // 8-bit, nonzero = object
   std::optional<fs::path> depth_path;   // 16-bit PNG, depth along the optical axis x depth_unit_scale
+                                        // (nerfstudio's depth_file_path: what the depth camera gives;
+                                        // in synthetic captures with depth noise, the noisy map)
+  std::optional<fs::path> true_depth_path;  // pong_true_depth_file_path: exact depth, same encoding;
+                                            // synthetic captures with depth noise only (evaluation)
   std::optional<fs::path> normal_path;  // 8-bit RGB, world-frame normal n mapped to (n + 1) / 2
   bool mask_in_alpha = false;           // the image is RGBA and its alpha is the object mask (Blender)
   std::string split;                    // "train", "val", "test" or empty (no split recorded)

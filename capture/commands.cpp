@@ -87,6 +87,8 @@ void add_render_command(CLI::App& group) {
     int spp = 4, resolution = 0;
     bool no_shadows = false, no_table = false, no_depth = false, no_normals = false, quiet = false;
     double image_noise = 0, pose_rot = 0, pose_trans = 0, fill = SyntheticOptions{}.fill;
+    bool depth_noise = false;
+    DepthNoise dn;
     uint64_t seed = 0;
   };
   auto a = std::make_shared<Args>();
@@ -106,7 +108,17 @@ void add_render_command(CLI::App& group) {
   c->add_option("--image-noise", a->image_noise, "Gaussian image noise sigma (8-bit counts)")->capture_default_str();
   c->add_option("--pose-noise-rot", a->pose_rot, "Pose noise: rotation sigma per axis (degrees)")->capture_default_str();
   c->add_option("--pose-noise-trans", a->pose_trans, "Pose noise: translation sigma per axis (m)")->capture_default_str();
-  c->add_option("--seed", a->seed, "Seed for image and pose noise")->capture_default_str();
+  c->add_flag("--depth-noise", a->depth_noise,
+              "Simulate a stereo depth camera: depth_file_path -> sensor_depth/ (noisy, invalid at edges), "
+              "the exact maps kept as pong_true_depth_file_path");
+  c->add_option("--depth-noise-sigma", a->dn.sigma_ref_m, "Depth noise sigma at --depth-noise-ref (m; grows with depth^2)")
+      ->capture_default_str();
+  c->add_option("--depth-noise-ref", a->dn.ref_depth_m, "Depth at which the sigma applies (m)")->capture_default_str();
+  c->add_option("--depth-edge-px", a->dn.edge_px, "Invalid pixels within this many pixels of a depth discontinuity")
+      ->capture_default_str();
+  c->add_option("--depth-jump", a->dn.jump_m, "A depth step larger than this is a discontinuity (m)")->capture_default_str();
+  c->add_option("--depth-dropout", a->dn.dropout, "Fraction of valid depth pixels randomly invalid")->capture_default_str();
+  c->add_option("--seed", a->seed, "Seed for image, pose and depth noise")->capture_default_str();
   c->add_option("--resolution", a->resolution, "Builtin objects: grid cells along the longest side (0 = default)");
   c->add_flag("-q,--quiet", a->quiet, "No progress output");
   c->callback([a] {
@@ -133,6 +145,8 @@ void add_render_command(CLI::App& group) {
     o.pose_noise_trans_m = a->pose_trans;
     o.write_depth = !a->no_depth;
     o.write_normals = !a->no_normals;
+    o.depth_noise = a->dn;
+    o.depth_noise.enabled = a->depth_noise;
     o.seed = a->seed;
     o.quiet = a->quiet;
     const SyntheticSummary s = render_synthetic_capture(object, o, a->out);

@@ -46,7 +46,7 @@ Eigen::Matrix4d perturb_pose(const Eigen::Matrix4d& c2w, double rot_sigma_rad, d
 
 Json options_json(const SyntheticOptions& o, const Plan& plan) {
   const auto& r = o.render;
-  return {{"views", o.plan.views},
+  Json j = {{"views", o.plan.views},
           {"elevations_deg", o.plan.elevations_deg},
           {"radius_m", plan.options.radius_m},
           {"target", to_json_vector(plan.options.target)},
@@ -59,9 +59,52 @@ Json options_json(const SyntheticOptions& o, const Plan& plan) {
           {"pose_noise_rot_deg", o.pose_noise_rot_deg},
           {"pose_noise_trans_m", o.pose_noise_trans_m},
           {"seed", o.seed}};
+  const DepthNoise& d = o.depth_noise;
+  if (d.enabled)  // only then: captures without depth noise keep their synthetic.json unchanged
+    j["depth_noise"] = {{"sigma_ref_m", d.sigma_ref_m}, {"ref_depth_m", d.ref_depth_m}, {"edge_px", d.edge_px},
+                        {"jump_m", d.jump_m},           {"dropout", d.dropout}};
+  return j;
 }
 
 }  // namespace
+
+void DepthNoise::check() const {
+  auto fail = [](const std::string& m) { throw InputError("synthetic: depth_noise: " + m); };
+  if (!(sigma_ref_m >= 0) || !std::isfinite(sigma_ref_m)) fail("sigma_m must be finite and >= 0");
+  if (!(ref_depth_m > 0) || !std::isfinite(ref_depth_m)) fail("ref_m must be positive");
+  if (edge_px < 0 || edge_px > 16) fail("edge_px must be 0..16, got " + std::to_string(edge_px));
+  if (!(jump_m > 0) || !std::isfinite(jump_m)) fail("jump_m must be positive");
+  if (!(dropout >= 0 && dropout < 1)) fail("dropout must be in [0, 1)");
+}
+
+ImageF noisy_depth(const ImageF& exact, const DepthNoise& n, uint64_t seed, int view) {
+  const int W = exact.width, H = exact.height;
+  ImageF out = exact;
+  const uint64_t base = mix64(seed ^ 0x4445505448ULL) + uint64_t(view) * 0x9e3779b97f4a7c15ULL;  // "DEPTH"
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const size_t i = size_t(y) * W + x;
+      const float z = exact.data[i];
+      if (!(z > 0)) continue;
+      bool edge = false;
+      for (int dy = -n.edge_px; dy <= n.edge_px && !edge; ++dy)
+        for (int dx = -n.edge_px; dx <= n.edge_px && !edge; ++dx) {
+          const int u = x + dx, v = y + dy;
+          if (u < 0 || v < 0 || u >= W || v >= H) continue;
+          const float zn = exact.data[size_t(v) * W + u];
+          edge = !(zn > 0) || std::abs(zn - z) > n.jump_m;
+        }
+      const uint64_t key = mix64(base + i);
+      if (edge || uniform_from_key(key ^ 0x44524f50ULL) < n.dropout) {  // "DROP"
+        out.data[i] = 0;
+        continue;
+      }
+      const double r = z / n.ref_depth_m;
+      // Kept positive (a valid pixel stays valid); the clamp never binds at realistic sigmas.
+      out.data[i] = float(std::max(1e-4, z + n.sigma_ref_m * r * r * normal_from_key(key)));
+    }
+  return out;
+}
 
 void SyntheticOptions::check() const {
   plan.check();
@@ -69,13 +112,17 @@ void SyntheticOptions::check() const {
   if (!(fill > 0.05 && fill <= 1.0)) throw InputError("synthetic: fill: must be in (0.05, 1]");
   if (!(pose_noise_rot_deg >= 0) || !(pose_noise_trans_m >= 0))
     throw InputError("synthetic: pose noise must be >= 0");
+  depth_noise.check();
+  if (depth_noise.enabled && !write_depth) throw InputError("synthetic: depth_noise: needs depth maps (depth is off)");
 }
 
 SyntheticOptions synthetic_options_from_json(const JsonReader& r, const SyntheticOptions& defaults,
                                              const std::vector<std::string>& allowed) {
   static const std::vector<std::string> known = {"views", "size", "elevations_deg", "fov_deg", "fill", "spp",
                                                  "table", "shadows", "image_noise", "pose_noise_rot_deg",
-                                                 "pose_noise_trans_m", "top_view", "depth", "normals"};
+                                                 "pose_noise_trans_m", "top_view", "depth", "normals",
+                                                 "depth_noise", "depth_noise_sigma_m", "depth_noise_ref_m",
+                                                 "depth_noise_edge_px", "depth_noise_jump_m", "depth_noise_dropout"};
   for (const auto& k : r.keys())
     if (std::find(known.begin(), known.end(), k) == known.end() &&
         std::find(allowed.begin(), allowed.end(), k) == allowed.end())
@@ -102,6 +149,12 @@ SyntheticOptions synthetic_options_from_json(const JsonReader& r, const Syntheti
   o.render.image_noise_sigma = r.number_or("image_noise", o.render.image_noise_sigma);
   o.pose_noise_rot_deg = r.number_or("pose_noise_rot_deg", o.pose_noise_rot_deg);
   o.pose_noise_trans_m = r.number_or("pose_noise_trans_m", o.pose_noise_trans_m);
+  if (r.has("depth_noise")) o.depth_noise.enabled = r.at("depth_noise").boolean();
+  o.depth_noise.sigma_ref_m = r.number_or("depth_noise_sigma_m", o.depth_noise.sigma_ref_m);
+  o.depth_noise.ref_depth_m = r.number_or("depth_noise_ref_m", o.depth_noise.ref_depth_m);
+  if (r.has("depth_noise_edge_px")) o.depth_noise.edge_px = static_cast<int>(r.at("depth_noise_edge_px").integer());
+  o.depth_noise.jump_m = r.number_or("depth_noise_jump_m", o.depth_noise.jump_m);
+  o.depth_noise.dropout = r.number_or("depth_noise_dropout", o.depth_noise.dropout);
   try {
     o.check();
   } catch (const InputError& e) {
@@ -174,6 +227,15 @@ SyntheticSummary render_synthetic_capture(const datasets::Object& object, const 
     if (options.write_depth) {
       f.depth_path = out_folder / "depth" / (v.name + ".png");
       write_image_atomic(root / "depth" / (v.name + ".png"), depth_to_u16(view.depth, cap.depth_unit_scale));
+      if (options.depth_noise.enabled) {
+        // depth_file_path is what a real capture's depth camera gives: the noisy map; the exact one
+        // stays for evaluation only.
+        f.true_depth_path = f.depth_path;
+        f.depth_path = out_folder / "sensor_depth" / (v.name + ".png");
+        write_image_atomic(root / "sensor_depth" / (v.name + ".png"),
+                           depth_to_u16(noisy_depth(view.depth, options.depth_noise, options.seed, int(i)),
+                                        cap.depth_unit_scale));
+      }
     }
     if (options.write_normals) {
       f.normal_path = out_folder / "normals" / (v.name + ".png");

@@ -207,7 +207,7 @@ const std::set<std::string>& frame_keys() {
   static const std::set<std::string> k = [] {
     std::set<std::string> s = intrinsic_keys();
     for (const char* key : {"file_path", "transform_matrix", "mask_path", "depth_file_path", "depth_path",
-                            "normal_path", "pong_mask_in_alpha"})
+                            "pong_true_depth_file_path", "normal_path", "pong_mask_in_alpha"})
       s.insert(key);
     return s;
   }();
@@ -540,6 +540,9 @@ void Parser::read_frames(FileState& file, Capture& capture) {
       else if (auto d = fr.find("depth_path")) frame.depth_path = resolve(capture.root, d->string());
     });
     guard(path, index, [&] {
+      if (auto r = fr.find("pong_true_depth_file_path")) frame.true_depth_path = resolve(capture.root, r->string());
+    });
+    guard(path, index, [&] {
       if (auto r = fr.find("normal_path")) frame.normal_path = resolve(capture.root, r->string());
     });
     guard(path, index, [&] {
@@ -725,6 +728,7 @@ void Parser::check_files(const Capture& capture) {
     if (!f.file_path.empty()) need(f.image_path, "image");
     need(f.mask_path, "mask");
     need(f.depth_path, "depth map");
+    need(f.true_depth_path, "true depth map");
     need(f.normal_path, "normal map");
   }
 }
@@ -857,6 +861,7 @@ Json capture_to_json(const Capture& c) {
     j["transform_matrix"] = to_json(f.c2w_gl);
     if (f.mask_path) j["mask_path"] = relative_to_root(*f.mask_path, c.root);
     if (f.depth_path) j["depth_file_path"] = relative_to_root(*f.depth_path, c.root);
+    if (f.true_depth_path) j["pong_true_depth_file_path"] = relative_to_root(*f.true_depth_path, c.root);
     if (f.normal_path) j["normal_path"] = relative_to_root(*f.normal_path, c.root);
     if (f.mask_in_alpha) j["pong_mask_in_alpha"] = true;
     put_intrinsics(j, k, false);
@@ -900,6 +905,7 @@ bool same_capture(const Capture& a, const Capture& b, std::string* difference) {
     if (x.c2w_gl != y.c2w_gl) return differ(f + "c2w_gl");
     if (x.mask_path != y.mask_path) return differ(f + "mask_path");
     if (x.depth_path != y.depth_path) return differ(f + "depth_path");
+    if (x.true_depth_path != y.true_depth_path) return differ(f + "true_depth_path");
     if (x.normal_path != y.normal_path) return differ(f + "normal_path");
     if (x.mask_in_alpha != y.mask_in_alpha) return differ(f + "mask_in_alpha");
     if (x.split != y.split) return differ(f + "split");

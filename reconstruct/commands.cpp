@@ -81,6 +81,8 @@ void add_fit(CLI::App& group) {
   auto* distortion = c->add_option("--distortion", f.loss.distortion,
                                    "Distortion loss weight (Mip-NeRF 360; thin opaque surfaces; lbfgs only: "
                                    "0 with --solver lm unless given)")->capture_default_str();
+  c->add_option("--depth-weight", f.loss.depth,
+                "Depth supervision weight (the training views' depth_file_path maps; lbfgs only)")->capture_default_str();
   c->add_option("--tv-density", f.tv_density, "Density total-variation weight")->capture_default_str();
   c->add_option("--tv-color", f.tv_color, "Colour total-variation weight")->capture_default_str();
   c->add_option("--laplacian-density", f.laplacian_density,
@@ -112,6 +114,7 @@ void add_fit(CLI::App& group) {
     LoadOptions lo;
     lo.holdout_every = a->holdout;
     lo.use_masks = !a->no_masks;
+    lo.train_depth = o.loss.depth > 0;
     lo.background = Eigen::Vector3d(bg[0], bg[1], bg[2]);
     const capture::Capture cap = capture::read_capture(a->capture);
     const Dataset data = load_dataset(cap, lo);
@@ -144,6 +147,7 @@ void add_fit(CLI::App& group) {
               {"loss", {{"rgb", o.loss.rgb},
                         {"mask", o.loss.mask},
                         {"distortion", o.loss.distortion},
+                        {"depth", o.loss.depth},
                         {"tv_density", o.tv_density},
                         {"tv_color", o.tv_color},
                         {"laplacian_density", o.laplacian_density}}},

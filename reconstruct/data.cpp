@@ -118,12 +118,25 @@ Dataset load_dataset(const capture::Capture& cap, const LoadOptions& o) {
     try {
       views[k] = load_view(cap, order[k], o, d.has_masks);
       const auto& f = cap.frames[order[k]];
-      if (is_held_out(order[k], o.holdout_every) && f.depth_path) {
-        const capture::ImageU16 dm = capture::read_image_u16(*f.depth_path);
+      const bool held_out = is_held_out(order[k], o.holdout_every);
+      // Evaluation: the exact map when the capture keeps one apart from the sensor's.
+      const std::optional<fs::path>& truth = f.true_depth_path ? f.true_depth_path : f.depth_path;
+      if (held_out && truth) {
+        const capture::ImageU16 dm = capture::read_image_u16(*truth);
         if (dm.width == views[k].width && dm.height == views[k].height) {
           views[k].depth.resize(dm.data.size());
           for (size_t p = 0; p < dm.data.size(); ++p) views[k].depth[p] = float(dm.data[p] * cap.depth_unit_scale);
         }
+      }
+      // Training: the sensor's map only (depth_file_path), never a held-out view's.
+      if (!held_out && o.train_depth && f.depth_path) {
+        const capture::ImageU16 dm = capture::read_image_u16(*f.depth_path);
+        if (dm.width != views[k].width || dm.height != views[k].height)
+          throw InputError(f.depth_path->string() + ": frames[" + std::to_string(order[k]) + "]: depth map is " +
+                           std::to_string(dm.width) + "x" + std::to_string(dm.height) + " but the image is " +
+                           std::to_string(views[k].width) + "x" + std::to_string(views[k].height));
+        views[k].sensor_depth.resize(dm.data.size());
+        for (size_t p = 0; p < dm.data.size(); ++p) views[k].sensor_depth[p] = float(dm.data[p] * cap.depth_unit_scale);
       }
     } catch (const Error& e) {
       std::lock_guard lock(mu);
@@ -140,6 +153,7 @@ Dataset load_dataset(const capture::Capture& cap, const LoadOptions& o) {
   }
   for (size_t k = 0; k < order.size(); ++k)
     (is_held_out(order[k], o.holdout_every) ? d.test : d.train).push_back(std::move(views[k]));
+  for (const View& v : d.train) d.train_depth_views += !v.sensor_depth.empty();
   return d;
 }
 

@@ -26,8 +26,14 @@ struct View {
   std::vector<float> rgb;
   std::vector<float> mask;              // height * width, 1 object / 0 background; empty without masks
   // Held-out views of synthetic captures: ground-truth depth along the optical axis (world units,
-  // 0 = no hit), height * width; empty when the capture has no depth maps.
+  // 0 = no hit), height * width; empty when the capture has no depth maps. From the frame's
+  // pong_true_depth_file_path when it has one (a synthetic capture with depth noise), else its
+  // depth_file_path.
   std::vector<float> depth;
+  // Training views, with LoadOptions::train_depth: the frame's depth_file_path map (what the depth
+  // camera gives; never the exact map of pong_true_depth_file_path), along the optical axis, world
+  // units, 0 = invalid; height * width, empty when the frame has none.
+  std::vector<float> sensor_depth;
 };
 
 struct LoadOptions {
@@ -37,11 +43,13 @@ struct LoadOptions {
   Eigen::Vector3d background = Eigen::Vector3d::Ones();  // compositing colour with masks (sRGB)
   bool load_test = true;                // decode the held-out images too
   bool load_train = true;
+  bool train_depth = false;             // decode the training views' depth maps (depth supervision)
 };
 
 struct Dataset {
   std::vector<View> train, test;
   bool has_masks = false;
+  int train_depth_views = 0;            // training views with a sensor_depth map
   Eigen::Vector3d background = Eigen::Vector3d::Ones();
   double metres_per_unit = 1;
   std::optional<Eigen::AlignedBox3d> workspace;
@@ -54,7 +62,8 @@ inline bool is_held_out(int frame, int holdout_every) { return holdout_every > 0
 // Decodes the capture's images (and masks). Throws InputError naming the file and frame for: too
 // few training views, a distorted camera model (undistort first), an all-black or saturated image,
 // some frames with masks and others without, a mask whose size differs from its image, an empty
-// mask; IoError for unreadable files.
+// mask, a training depth map (with train_depth) whose size differs from its image; IoError for
+// unreadable files.
 Dataset load_dataset(const capture::Capture& capture, const LoadOptions& options);
 
 // Number of rays (pixels) in a set of views.

@@ -52,6 +52,7 @@ void FitOptions::check() const {
   };
   lbfgs_only_weight("distortion", loss.distortion, "distortion");
   lbfgs_only_weight("laplacian_density", laplacian_density, "Laplacian");
+  lbfgs_only_weight("depth", loss.depth, "depth");
   if (!(init_alpha > 0 && init_alpha < 1)) fail("init_alpha: must be in (0, 1)");
   if (!(march.step_ratio > 0 && march.step_ratio <= 2)) fail("step_ratio: must be in (0, 2]");
   if (threads < 1) fail("threads: must be at least 1");
@@ -134,6 +135,19 @@ struct Trainer::Impl {
       const View& v = data.train[r.view];
       for (int c = 0; c < 3; ++c) targets[i].rgb[c] = v.rgb[size_t(r.pixel) * 3 + c];
       targets[i].mask = v.mask.empty() ? -1.0f : v.mask[r.pixel];
+      // Depth target: this ray's own pixel of its own (training) view's sensor map, valid (> 0),
+      // and with masks on object pixels only (a background pixel's depth is the table's, which the
+      // mask term says must render empty). The map holds depth along the optical axis: the ray
+      // distance is z / cos(angle to the axis), the axis being -z of the OpenGL camera.
+      targets[i].depth = 0;
+      if (o.loss.depth > 0 && !v.sensor_depth.empty()) {
+        const float z = v.sensor_depth[r.pixel];
+        const bool object = v.mask.empty() || v.mask[r.pixel] > 0;
+        if (z > 0 && object) {
+          const double cos_axis = -rays[i].dir.dot(v.c2w_gl.block<3, 1>(0, 2));
+          targets[i].depth = float(z / cos_axis);
+        }
+      }
     }
   }
 
@@ -656,6 +670,9 @@ void release_free_memory() {
 
 FitResult fit(const Dataset& data, const FitOptions& options) {
   options.check();
+  if (options.loss.depth > 0 && data.train_depth_views == 0)
+    throw InputError("depth: weight " + std::to_string(options.loss.depth) +
+                     " but no training view has a depth map (depth_file_path, loaded with train_depth)");
   keep_large_blocks_in_heap();
   FitOptions o = options;
   const auto start = Clock::now();

@@ -1,7 +1,7 @@
 // Fitting the grid to a capture with Ceres.
 //
 // Objective (both solvers minimise the same function of the active grid values x):
-//   F(x) = 1/2 [ mean_rays( w_rgb |C - gt|^2 + w_mask (O - M)^2 + w_dist L_dist )
+//   F(x) = 1/2 [ mean_rays( w_rgb |C - gt|^2 + w_mask (O - M)^2 + w_dist L_dist + w_depth L_depth )
 //                + w_tv_density * sum_edges (d_p - d_q)^2 / A + w_tv_color * sum_edges |c_p - c_q|^2 / A ]
 // over a fixed random subset of training rays, resampled between solves (L-BFGS needs a
 // deterministic function within one solve). Edges are grid neighbours with at least one active
@@ -63,7 +63,11 @@ struct FitOptions {
   // (was 1e-4): rubiks_cube +0.26 dB with 3 solves at 128^3 (3e-5: -0.6 dB); 3/4 of that MSE drop is
   // outside the true silhouette (the 1-pixel ring just outside, which held 40% of the cube's
   // held-out MSE, and stray density further out).
-  RayLossWeights loss = {1.0, 0.1, 0.1};
+  // Depth supervision (loss.depth, volume_render.h L_depth; L-BFGS only): on training rays whose
+  // view has a depth map (View::sensor_depth, load with LoadOptions::train_depth) and whose pixel is
+  // valid and, with masks, on the object. Off by default; figures in the README (Surface, "Depth
+  // supervision").
+  RayLossWeights loss = {1.0, 0.1, 0.1, 0.0};
   double tv_density = 3e-4;
   double tv_color = 3e-3;
   // Second-order smoothness of the raw density: w_lap * sum_p (Laplacian_p d)^2 / A over active

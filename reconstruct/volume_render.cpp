@@ -132,18 +132,35 @@ double ray_loss(const Grid& grid, const Occupancy& occ, const ParameterMap& para
   std::vector<Sample>& samples = *scratch;
   samples.clear();
   const bool distortion = wt.distortion > 0;
-  double T = 1;
+  // Depth term (volume_render.h): t_far is where the ray leaves the grid's box, which does not move
+  // with the occupancy (a ray that misses it has no samples and no depth term).
+  double t_far = 0;
+  bool depth = false;
+  if (wt.depth > 0 && target.depth > 0) {
+    const Eigen::AlignedBox3d box(grid.origin, grid.origin + grid.voxel * (grid.dims - Eigen::Vector3i::Ones()).cast<double>());
+    double t_in;
+    depth = intersect_box(ray, box, &t_in, &t_far);
+  }
+  double T = 1, Dsum = 0;
   Eigen::Vector3d C = Eigen::Vector3d::Zero();
   march<true>(grid, occ, ray, o, [&](const Sample& s) {
     const double alpha = s.alpha;
     const double w = T * alpha;
     for (int c = 0; c < 3; ++c) C[c] += w * s.rgb[c];
+    if (depth) Dsum += w * s.t;
     T *= 1 - alpha;
     if (grad || distortion) samples.push_back(s);
     return T >= o.min_transmittance;
   });
   C += T * o.background;
-  const double l_dist = distortion ? wt.distortion * distortion_loss(grid, o, &samples) : 0.0;
+  double l_dist = distortion ? wt.distortion * distortion_loss(grid, o, &samples) : 0.0;
+  // L_depth, added to l_dist's slot in the sum (the depth term is off: unchanged arithmetic).
+  const double L_box = grid.voxel * (grid.dims.maxCoeff() - 1);
+  const double D = Dsum + T * t_far;
+  if (depth) {
+    const double r = (D - target.depth) / L_box;
+    l_dist += wt.depth * r * r;
+  }
   const double O = 1 - T;
   const Eigen::Vector3d e = C - Eigen::Vector3d(target.rgb[0], target.rgb[1], target.rgb[2]);
   const bool has_mask = target.mask >= 0;
@@ -165,6 +182,8 @@ double ray_loss(const Grid& grid, const Occupancy& occ, const ParameterMap& para
 
   const Eigen::Vector3d dLdC = 2 * wt.rgb * e;
   const double dLdO = has_mask ? 2 * wt.mask * em : 0.0;
+  const double dLdD = depth ? 2 * wt.depth * (D - target.depth) / (L_box * L_box) : 0.0;
+  double Pd = 0;  // sum_{j<=k} w_j t_j
   const double dt = o.step_ratio * grid.voxel;
   const int64_t sy = grid.dims.z(), sx = int64_t(grid.dims.y()) * grid.dims.z();
   const int64_t off[8] = {0, 1, sy, sy + 1, sx, sx + 1, sx + sy, sx + sy + 1};
@@ -178,6 +197,10 @@ double ray_loss(const Grid& grid, const Occupancy& occ, const ParameterMap& para
     if (distortion) {
       dist_prefix += w * s.dist_grad;
       dLdtau += wt.distortion * (Tnext * s.dist_grad - (dist_total - dist_prefix));
+    }
+    if (depth) {
+      Pd += w * s.t;
+      dLdtau += dLdD * (Tnext * s.t - (D - Pd));
     }
     double g[kChannels];
     for (int c = 0; c < 3; ++c) {

@@ -13,6 +13,16 @@
 // small when the weights of a ray sit in one short interval: it pulls the density toward a thin,
 // opaque shell (a sharp level set) instead of a thick semi-transparent one. With g_k = dL/dw_k,
 //   dL/dtau_j = T_{j+1} g_j - sum_{k>j} w_k g_k      (w_k = T_k alpha_k; dw_k/dtau_j = -w_k for j < k).
+// Depth (rays with a depth target d, a ray distance): the expected termination distance with the
+// background term, D = sum_k w_k t_k + T_N t_far (t_far: where the ray leaves the grid box), and
+//   L_depth = ((D - d) / L)^2,   dD/dtau_k = T_{k+1} t_k - (D - sum_{j<=k} w_j t_j)
+// (the colour's backward pass with t as the colour and t_far as the background). Why this form:
+//  - L2 on D is the maximum-likelihood fit to Gaussian sensor noise (the unbiased D = E[d]); with
+//    the distortion loss keeping each ray's weights compact, D is the surface's distance;
+//  - the background term makes an empty or semi-transparent ray pay (D -> t_far): depth pins both
+//    where the surface is and that it is opaque there, which the one-colour faces' pixels cannot;
+//  - unlike the median depth it is differentiable everywhere, unlike DS-NeRF's KL it needs no
+//    per-ray sigma; L (the box's longest side, as for L_dist) makes the weight unit-free.
 #pragma once
 
 #include <Eigen/Core>
@@ -47,13 +57,16 @@ struct RayOutput {
 struct RayTarget {
   float rgb[3] = {0, 0, 0};
   float mask = -1;
+  float depth = 0;  // ray distance (world units) to the surface, from a depth map; <= 0: none
 };
 
-// Weights of the per-ray loss  w_rgb |C - gt|^2 + w_mask (O - M)^2  (see fit.h for defaults).
+// Weights of the per-ray loss  w_rgb |C - gt|^2 + w_mask (O - M)^2 + w_dist L_dist + w_depth L_depth
+// (see fit.h for defaults).
 struct RayLossWeights {
   double rgb = 1.0;
   double mask = 0.1;
   double distortion = 0.0;  // weight of L_dist (above); 0 disables it
+  double depth = 0.0;       // weight of L_depth (above), on rays with a depth target; 0 disables it
 };
 
 // One sample kept between the forward and backward passes.
@@ -74,7 +87,7 @@ bool intersect_box(const Ray& ray, const Eigen::AlignedBox3d& box, double* t_ent
 
 RayOutput render_ray(const Grid& grid, const Occupancy& occ, const Ray& ray, const MarchOptions& options);
 
-// Loss of one ray (w_rgb |C - gt|^2 + w_mask (O - M)^2 + w_dist L_dist); when `grad` is given, adds grad_scale * d loss / d parameters into it
+// Loss of one ray (w_rgb |C - gt|^2 + w_mask (O - M)^2 + w_dist L_dist + w_depth L_depth); when `grad` is given, adds grad_scale * d loss / d parameters into it
 // (kChannels values per active parameter, see ParameterMap). `scratch` avoids allocations.
 // `squared_error` (optional) receives |C - gt|^2 (for PSNR).
 double ray_loss(const Grid& grid, const Occupancy& occ, const ParameterMap& params, const Ray& ray,

@@ -25,7 +25,7 @@
 //    "capture":     {views, size, elevations_deg, fov_deg, ... (capture/synthetic.h)},
 //    "reconstruct": {resolution, levels, solver, rays[], solves[], iterations[], time_budget_s,
 //                    holdout_every, masks, background[3], tv_density, tv_color, rgb_weight,
-//                    mask_weight, distortion, orbit_views, orbit_size[2], memory_limit_gb},
+//                    mask_weight, distortion, depth_weight, orbit_views, orbit_size[2], memory_limit_gb},
 //    "surface":     {level ("auto" | number), smoothing_m, faces, sigma_model, k_curv_m, sigma0,
 //                    decompose, pieces, hull_vertices, concavity, decompose_faces},
 //    "grasp": {...}, "execute": {...}   passed to those stages' run functions as they are,

@@ -135,6 +135,7 @@ Json reconstruct_defaults_json() {
           {"rgb_weight", f.loss.rgb},
           {"mask_weight", f.loss.mask},
           {"distortion", f.loss.distortion},
+          {"depth_weight", f.loss.depth},
           {"tv_density", f.tv_density},
           {"tv_color", f.tv_color},
           {"laplacian_density", f.laplacian_density},
@@ -146,8 +147,8 @@ Json reconstruct_defaults_json() {
 ReconstructSettings reconstruct_settings(const StageContext& c) {
   const JsonReader s = c.section("reconstruct");
   refuse_unknown(s, {"resolution", "levels", "solver", "rays", "solves", "iterations", "time_budget_s", "holdout_every",
-                     "masks", "background", "rgb_weight", "mask_weight", "distortion", "tv_density", "tv_color",
-                     "laplacian_density", "memory_limit_gb", "orbit_views", "orbit_size"});
+                     "masks", "background", "rgb_weight", "mask_weight", "distortion", "depth_weight", "tv_density",
+                     "tv_color", "laplacian_density", "memory_limit_gb", "orbit_views", "orbit_size"});
   ReconstructSettings r;
   reconstruct::FitOptions& f = r.fit;
   f.resolution = int(s.at("resolution").integer());
@@ -160,6 +161,7 @@ ReconstructSettings reconstruct_settings(const StageContext& c) {
   f.loss.rgb = s.at("rgb_weight").number();
   f.loss.mask = s.at("mask_weight").number();
   f.loss.distortion = s.at("distortion").number();
+  f.loss.depth = s.at("depth_weight").number();
   f.tv_density = s.at("tv_density").number();
   f.tv_color = s.at("tv_color").number();
   f.laplacian_density = s.at("laplacian_density").number();
@@ -175,6 +177,7 @@ ReconstructSettings reconstruct_settings(const StageContext& c) {
   r.load.holdout_every = int(s.at("holdout_every").integer());
   if (r.load.holdout_every < 1) s.at("holdout_every").fail("must be at least 1 (the driver evaluates held-out views)");
   r.load.use_masks = s.at("masks").boolean();
+  r.load.train_depth = f.loss.depth > 0;
   const Eigen::VectorXd bg = s.at("background").vector(3);
   r.load.background = bg;
   r.orbit_views = int(s.at("orbit_views").integer());

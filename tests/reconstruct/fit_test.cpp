@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include "capture/transforms.h"
+#include "datasets/object.h"
+#include "datasets/core/error.h"
 #include "datasets/core/files.h"
 #include "reconstruct/fit.h"
 #include "reconstruct/render.h"
@@ -138,6 +140,70 @@ TEST(Fit, LaplacianPriorSmoothsTheDensity) {
               "PSNR %.2f dB with it\n", e_plain, e_smooth, ev.psnr);
   EXPECT_LT(e_smooth, 0.5 * e_plain);
   EXPECT_GT(ev.psnr, 24.0);
+}
+
+// RMS distance (m) of the fitted surface (median depth, the opacity-1/2 level set) from two flat
+// faces of the builtin box, probed by rays along the faces' normals over their inner 70%: the top
+// (z = z_max) and the +x side (x = x_max). A probe ray that never reaches opacity 1/2 counts as
+// 1 cm off.
+double flat_face_rms(const FitResult& r, const Eigen::AlignedBox3d& truth) {
+  MarchOptions m;
+  m.background = r.background;
+  const Eigen::Vector3d hi = truth.max(), c = truth.center(), h = 0.35 * truth.sizes();
+  double sum = 0;
+  int n = 0;
+  auto probe = [&](const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double face_t) {
+    Ray ray;
+    ray.origin = origin;
+    ray.dir = dir;
+    const RayOutput out = render_ray(r.grid, r.occupancy, ray, m);
+    const double e = out.median_depth > 0 ? out.median_depth - face_t : 0.01;
+    sum += e * e;
+    ++n;
+  };
+  for (int i = 0; i <= 10; ++i)
+    for (int j = 0; j <= 10; ++j) {
+      const double a = -1 + 0.2 * i, b = -1 + 0.2 * j;
+      probe(Eigen::Vector3d(c.x() + a * h.x(), c.y() + b * h.y(), hi.z() + 0.03), -Eigen::Vector3d::UnitZ(), 0.03);
+      probe(Eigen::Vector3d(hi.x() + 0.03, c.y() + a * h.y(), c.z() + b * h.z()), -Eigen::Vector3d::UnitX(), 0.03);
+    }
+  return std::sqrt(sum / n);
+}
+
+TEST(Fit, DepthSupervisionFlattensAOneColourFace) {
+  // The builtin box is one colour: on its faces the photometric loss cannot see the shape (issue 5,
+  // README Surface "Depth supervision"). With the capture's depth maps as targets the faces come
+  // out flatter and in place; without the term the same check fails.
+  const capture::Capture cap = capture::read_capture(testing::tiny_capture("box", 24, 64, true));
+  LoadOptions lo;
+  lo.train_depth = true;
+  const Dataset data = load_dataset(cap, lo);
+  ASSERT_EQ(data.train_depth_views, 21);
+  for (const View& v : data.test) ASSERT_TRUE(v.sensor_depth.empty());  // held-out views never train
+  datasets::BuiltinOptions bo;
+  bo.resolution = 48;
+  const datasets::Object obj = datasets::make_builtin_object("box", bo);
+  const Eigen::AlignedBox3d truth(obj.mesh.bbox_min().cast<double>(), obj.mesh.bbox_max().cast<double>());
+  FitOptions o = testing::fast_options(32);
+  const FitResult plain = fit(data, o);
+  o.loss.depth = 10;
+  const FitResult depth = fit(data, o);
+  const double e_plain = flat_face_rms(plain, truth), e_depth = flat_face_rms(depth, truth);
+  MarchOptions m;
+  m.background = depth.background;
+  const EvalResult ev = evaluate_views(depth.grid, depth.occupancy, m, data.test, 2);
+  std::printf("tiny box: flat faces RMS %.3f mm without, %.3f mm with depth supervision; held-out PSNR %.2f dB with it\n",
+              1e3 * e_plain, 1e3 * e_depth, ev.psnr);
+  EXPECT_LT(e_depth, 0.6 * e_plain);
+  EXPECT_GT(ev.psnr, 24.0);
+  // A capture without depth maps is refused by name when the term is on.
+  const Dataset no_depth = load_dataset(capture::read_capture(testing::tiny_capture("box", 24, 64)), lo);
+  try {
+    fit(no_depth, o);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no training view has a depth map"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Fit, DeterministicForFixedThreadCount) {

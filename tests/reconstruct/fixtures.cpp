@@ -20,11 +20,11 @@ fs::path temp_dir(const std::string& name) {
   return p;
 }
 
-fs::path tiny_capture(const std::string& object, int views, int size) {
+fs::path tiny_capture(const std::string& object, int views, int size, bool depth) {
   static std::mutex mu;
   static std::map<std::string, fs::path> cache;
   std::lock_guard lock(mu);
-  const std::string key = object + "_" + std::to_string(views) + "_" + std::to_string(size);
+  const std::string key = object + "_" + std::to_string(views) + "_" + std::to_string(size) + (depth ? "_depth" : "");
   if (auto it = cache.find(key); it != cache.end()) return it->second;
   datasets::BuiltinOptions bo;
   bo.resolution = 48;
@@ -34,7 +34,8 @@ fs::path tiny_capture(const std::string& object, int views, int size) {
   o.plan.width = o.plan.height = size;
   o.render.table = false;
   o.render.samples_per_pixel = 4;
-  o.write_depth = o.write_normals = false;
+  o.write_depth = depth;
+  o.write_normals = false;
   o.quiet = true;
   const fs::path dir = temp_dir("capture_" + key) / "capture";
   capture::render_synthetic_capture(obj, o, dir);

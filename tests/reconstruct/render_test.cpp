@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "datasets/core/error.h"
 #include "datasets/core/random.h"
 #include "reconstruct/fit.h"
 #include "reconstruct/grid.h"
@@ -258,6 +259,58 @@ TEST(Objective, TrainerGradientWithTvMatchesFiniteDifferences) {
   }
   t.set_parameters(x);
   EXPECT_GT(checked, 50);
+}
+
+TEST(Objective, DepthTermGradientMatchesFiniteDifferences) {
+  // The depth term (volume_render.h L_depth) through the trainer: targets from the views' sensor
+  // depth maps (some pixels invalid), rays with and without a target, the background term t_far.
+  Dataset d = tiny_dataset();
+  Rng rng(3);
+  for (View& v : d.train) {
+    v.sensor_depth.resize(size_t(v.width) * v.height);
+    for (float& z : v.sensor_depth) z = rng.uniform() < 0.2 ? 0.0f : float(rng.uniform(2.0, 3.6));
+  }
+  d.train_depth_views = int(d.train.size());
+  Grid g = random_grid(21, 4);
+  const Occupancy occ = full(g);
+  FitOptions o = tiny_options();
+  o.loss.depth = 0.5;
+  o.loss.distortion = 0.1;  // both terms share the backward pass's per-sample loop
+  Trainer t(d, o, g, occ);
+  t.sample_rays(40, 5);
+  std::vector<double> grad;
+  const double f_depth = t.objective(&grad);
+  // The term is in the objective (not a no-op): without it the objective is smaller.
+  FitOptions o0 = o;
+  o0.loss.depth = 0;
+  Trainer t0(d, o0, g, occ);
+  t0.sample_rays(40, 5);
+  EXPECT_LT(t0.objective(nullptr), f_depth - 1e-4);
+  std::vector<double> x = t.parameters();
+  int checked = 0;
+  for (size_t k = 0; k < x.size(); k += 4) {  // the density channel (the only one depth touches)
+    std::vector<double> xp = x, xm = x;
+    xp[k] = double(float(x[k] + 1e-3));
+    xm[k] = double(float(x[k] - 1e-3));
+    t.set_parameters(xp);
+    const double fp = t.objective(nullptr);
+    t.set_parameters(xm);
+    const double fm = t.objective(nullptr);
+    const double fd = (fp - fm) / (xp[k] - xm[k]);
+    EXPECT_NEAR(grad[k], fd, 1e-5 + 2e-4 * std::abs(fd)) << "parameter " << k;
+    ++checked;
+  }
+  t.set_parameters(x);
+  EXPECT_GT(checked, 50);
+  // The LM residuals have no depth term: the combination is refused by name.
+  o.solver = Solver::kLmCgnr;
+  o.loss.distortion = 0;
+  try {
+    o.check();
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("depth: not available with the lm solver"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Objective, LevenbergMarquardtResidualsGiveTheSameGradient) {
