@@ -141,22 +141,27 @@ void Checker::check_frame(const Capture& c, int i) {
         add(Severity::kWarning, *f.mask_path, i, f.mask_path->string() + ": " + where + ": mask is empty (no object pixels)");
     }
   }
-  if (f.depth_path) {
-    const fs::path& p = *f.depth_path;
+  // The depth camera's map (depth_file_path) and, in synthetic captures with depth noise, the exact
+  // one (pong_true_depth_file_path): the same checks.
+  auto check_depth = [&](const std::optional<fs::path>& path, const char* what) {
+    if (!path) return;
+    const fs::path& p = *path;
     if (p.extension() == ".npy") {
       std::error_code ec;
-      if (!fs::is_regular_file(p, ec)) add(Severity::kError, p, i, p.string() + ": " + where + ": depth map not found");
+      if (!fs::is_regular_file(p, ec)) add(Severity::kError, p, i, p.string() + ": " + where + ": " + what + " not found");
       else add(Severity::kWarning, p, i, p.string() + ": " + where + ": .npy depth maps are not inspected (size unchecked)");
     } else {
       const FileInfo& d = inspect(p, false);
-      if (!missing_or_undecodable(p, d, "depth map")) {
+      if (!missing_or_undecodable(p, d, what)) {
         if (d.depth != CV_16U || d.channels != 1)
-          add(Severity::kError, p, i, p.string() + ": " + where + ": depth map must be a 16-bit single-channel image (got " +
+          add(Severity::kError, p, i, p.string() + ": " + where + ": " + what + " must be a 16-bit single-channel image (got " +
                                           depth_name(d.depth) + ", " + std::to_string(d.channels) + " channel(s))");
-        if (have_ref) wrong_size(p, d, "depth map", ref_w, ref_h, ref_name);
+        if (have_ref) wrong_size(p, d, what, ref_w, ref_h, ref_name);
       }
     }
-  }
+  };
+  check_depth(f.depth_path, "depth map");
+  check_depth(f.true_depth_path, "true depth map");
   if (f.normal_path) {
     const FileInfo& n = inspect(*f.normal_path, false);
     if (!missing_or_undecodable(*f.normal_path, n, "normal map")) {
