@@ -140,6 +140,19 @@ TEST(BadInput, BadLaplacianWeight) {
   expect_refused(copy_capture("laplacian"), "laplacian_density: weight must be finite and non-negative", "--laplacian-density -1");
 }
 
+TEST(BadInput, BadDepthWeightAndDepthMaps) {
+  // Through the binary: one line, exit code 2, no output.
+  expect_refused(copy_capture("depth_neg"), "depth: weight must be finite and non-negative", "--depth-weight -1");
+  expect_refused(copy_capture("depth_lm"), "depth: not available with the lm solver", "--depth-weight 1 --solver lm");
+  // The tiny capture has no depth maps: the term has nothing to train on.
+  expect_refused(copy_capture("depth_none"), "no training view has a depth map", "--depth-weight 1");
+  // A training view's depth map of the wrong size is named (frame 3 is a training view).
+  const fs::path cap = testing::temp_dir("depth_size") / "capture";
+  fs::copy(testing::tiny_capture("sphere", 24, 64, true), cap, fs::copy_options::recursive);
+  capture::write_image_atomic(cap / "depth" / "frame_0003.png", capture::ImageU16(32, 32, 1));
+  expect_refused(cap, "frame_0003.png: frames[3]: depth map is 32x32 but the image is 64x64", "--depth-weight 1");
+}
+
 TEST(BadInput, ResolutionThatDoesNotFitInMemory) {
   const fs::path cap = copy_capture("memory");
   const fs::path out = cap.parent_path() / "fit_out";
