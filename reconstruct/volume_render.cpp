@@ -154,7 +154,8 @@ double ray_loss(const Grid& grid, const Occupancy& occ, const ParameterMap& para
   });
   C += T * o.background;
   double l_dist = distortion ? wt.distortion * distortion_loss(grid, o, &samples) : 0.0;
-  // L_depth, added to l_dist's slot in the sum (the depth term is off: unchanged arithmetic).
+  // L_depth joins l_dist in the sum below (kept in this order: the README's figures were measured with
+  // it; with the term off l_dist is untouched, so the default fit is bit-identical to before).
   const double L_box = grid.voxel * (grid.dims.maxCoeff() - 1);
   const double D = Dsum + T * t_far;
   if (depth) {
