@@ -37,6 +37,25 @@ TEST(Check, CleanCaptureHasNoProblems) {
   EXPECT_EQ(r.summary(), d.string() + ": 12 frames, 0 errors, 0 warnings");
 }
 
+TEST(Check, InspectsTheTrueDepthMapsToo) {
+  // Synthetic captures with depth noise keep the exact maps as pong_true_depth_file_path: checked
+  // like depth_file_path (capture/synthetic.h).
+  const fs::path d = make_clean_capture("chk_true_depth", 12);
+  Json j = Json::parse(read_file(d / "transforms.json"));
+  write_test_depth(d / "true_depth_2.png", 32, 26);
+  j["frames"][2]["pong_true_depth_file_path"] = "true_depth_2.png";  // wrong size
+  j["frames"][3]["pong_true_depth_file_path"] = "true_depth_3.png";  // missing
+  write_test_depth(d / "true_depth_4.png", 32, 24);
+  j["frames"][4]["pong_true_depth_file_path"] = "true_depth_4.png";  // fine
+  write_json_atomic(d / "transforms.json", j);
+  const CheckReport r = check_capture(d);
+  const std::string lines = all_lines(r);
+  EXPECT_EQ(r.errors(), 2) << lines;
+  EXPECT_THAT(lines, HasSubstr((d / "true_depth_2.png").string() +
+                               ": frames[2]: true depth map is 32x26 but the intrinsics say 32x24"));
+  EXPECT_THAT(lines, HasSubstr((d / "true_depth_3.png").string() + ": frames[3]: true depth map not found"));
+}
+
 TEST(Check, ReportsEveryProblemWithFileAndFrame) {
   const fs::path d = make_clean_capture("chk_all", 12);
   const int w = 32, h = 24;
