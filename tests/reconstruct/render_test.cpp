@@ -32,6 +32,27 @@ Occupancy full(const Grid& g) {
   return o;
 }
 
+// Checks every stride-th entry of the trainer's gradient against central differences of its objective (steps
+// of 1e-3, rounded to float as the grid stores them); restores the parameters. Returns the entries checked.
+int expect_gradient_matches_central_differences(Trainer& t, const std::vector<double>& grad, size_t stride) {
+  const std::vector<double> x = t.parameters();
+  int checked = 0;
+  for (size_t k = 0; k < x.size(); k += stride) {
+    std::vector<double> xp = x, xm = x;
+    xp[k] = double(float(x[k] + 1e-3));
+    xm[k] = double(float(x[k] - 1e-3));
+    t.set_parameters(xp);
+    const double fp = t.objective(nullptr);
+    t.set_parameters(xm);
+    const double fm = t.objective(nullptr);
+    const double fd = (fp - fm) / (xp[k] - xm[k]);
+    EXPECT_NEAR(grad[k], fd, 1e-5 + 2e-4 * std::abs(fd)) << "parameter " << k;
+    ++checked;
+  }
+  t.set_parameters(x);
+  return checked;
+}
+
 TEST(VolumeRender, ConstantDensityMatchesBeerLambert) {
   Grid g = Grid::covering(Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-1), Eigen::Vector3d::Constant(1)), 8, 1.0, 0);
   for (int64_t p = 0; p < g.num_points(); ++p) {
@@ -243,22 +264,7 @@ TEST(Objective, TrainerGradientWithTvMatchesFiniteDifferences) {
   t.sample_rays(40, 1);
   std::vector<double> grad;
   t.objective(&grad);
-  std::vector<double> x = t.parameters();
-  int checked = 0;
-  for (size_t k = 0; k < x.size(); k += 3) {
-    std::vector<double> xp = x, xm = x;
-    xp[k] = double(float(x[k] + 1e-3));
-    xm[k] = double(float(x[k] - 1e-3));
-    t.set_parameters(xp);
-    const double fp = t.objective(nullptr);
-    t.set_parameters(xm);
-    const double fm = t.objective(nullptr);
-    const double fd = (fp - fm) / (xp[k] - xm[k]);
-    EXPECT_NEAR(grad[k], fd, 1e-5 + 2e-4 * std::abs(fd)) << "parameter " << k;
-    ++checked;
-  }
-  t.set_parameters(x);
-  EXPECT_GT(checked, 50);
+  EXPECT_GT(expect_gradient_matches_central_differences(t, grad, 3), 50);
 }
 
 TEST(Objective, DepthTermGradientMatchesFiniteDifferences) {
@@ -286,22 +292,7 @@ TEST(Objective, DepthTermGradientMatchesFiniteDifferences) {
   Trainer t0(d, o0, g, occ);
   t0.sample_rays(40, 5);
   EXPECT_LT(t0.objective(nullptr), f_depth - 1e-4);
-  std::vector<double> x = t.parameters();
-  int checked = 0;
-  for (size_t k = 0; k < x.size(); k += 4) {  // the density channel (the only one depth touches)
-    std::vector<double> xp = x, xm = x;
-    xp[k] = double(float(x[k] + 1e-3));
-    xm[k] = double(float(x[k] - 1e-3));
-    t.set_parameters(xp);
-    const double fp = t.objective(nullptr);
-    t.set_parameters(xm);
-    const double fm = t.objective(nullptr);
-    const double fd = (fp - fm) / (xp[k] - xm[k]);
-    EXPECT_NEAR(grad[k], fd, 1e-5 + 2e-4 * std::abs(fd)) << "parameter " << k;
-    ++checked;
-  }
-  t.set_parameters(x);
-  EXPECT_GT(checked, 50);
+  EXPECT_GT(expect_gradient_matches_central_differences(t, grad, 4), 50);  // the density channel: all depth touches
   // The LM residuals have no depth term: the combination is refused by name.
   o.solver = Solver::kLmCgnr;
   o.loss.distortion = 0;
