@@ -25,9 +25,13 @@ Json holding_json(const HoldingForces& h) {
   return {{"solved", h.solved},
           {"holds", h.holds},
           {"friction_reserve_N", h.margin_N},
+          {"static_friction_reserve_N", h.static_margin_N},
+          {"accel_box_m_s2", {h.accel_box_m_s2.x(), h.accel_box_m_s2.y(), h.accel_box_m_s2.z()}},
           {"forces_world_N", vecs_json(h.forces_world)},
           {"normal_forces_N", h.normal_N},
           {"total_normal_force_N", h.total_normal_N},
+          {"planned_normal_force_N", h.planned_normal_N},
+          {"joint_torque_Nm", h.joint_torque_Nm},
           {"mass_kg", h.mass_kg},
           {"com_world_m", {h.com_world.x(), h.com_world.y(), h.com_world.z()}}};
 }

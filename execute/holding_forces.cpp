@@ -2,8 +2,10 @@
 
 #include <glpk.h>
 
+#include <Eigen/QR>
 #include <Eigen/Geometry>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "datasets/core/error.h"
@@ -34,14 +36,108 @@ void check_inputs(const std::vector<Eigen::Vector3d>& points, const std::vector<
   if (!(spec.total_normal_N > 0) || !std::isfinite(spec.total_normal_N))
     throw InputError("holding forces: the total normal force must be finite and > 0");
   if (spec.facets < 3) throw InputError("holding forces: the friction pyramid needs >= 3 facets");
+  if (!spec.accel_box_m_s2.allFinite() || spec.accel_box_m_s2.minCoeff() < 0)
+    throw InputError("holding forces: the acceleration box must be finite and >= 0");
+}
+
+Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+
+// B_i = [I, -[r_i]x]: the displacement of contact i under the object twist (dx, dtheta) about c.
+Eigen::Matrix<double, 3, 6> twist_to_point(const Eigen::Vector3d& r) {
+  Eigen::Matrix<double, 3, 6> b;
+  b << Eigen::Matrix3d::Identity(), -skew(r);
+  return b;
+}
+
+// The load cases the reserve is taken over: a = 0 when the box is zero, else its 8 vertices (sign patterns).
+std::vector<Eigen::Vector3d> load_cases(const Eigen::Vector3d& box) {
+  if (box.isZero()) return {Eigen::Vector3d::Zero()};
+  std::vector<Eigen::Vector3d> v;
+  for (int k = 0; k < 8; ++k)
+    v.emplace_back((k & 1 ? 1 : -1) * box.x(), (k & 2 ? 1 : -1) * box.y(), (k & 4 ? 1 : -1) * box.z());
+  return v;
+}
+
+// The solver's point against every row and column bound (absolute tolerance tol), recomputing the row
+// activities from the matrix rather than trusting the solver's.
+bool lp_point_is_feasible(glp_prob* lp, double tol) {
+  const int nrows = glp_get_num_rows(lp), ncols = glp_get_num_cols(lp);
+  std::vector<double> x(ncols + 1);
+  auto within = [tol](int type, double lb, double ub, double v) {
+    switch (type) {
+      case GLP_LO: return v >= lb - tol;
+      case GLP_UP: return v <= ub + tol;
+      case GLP_DB:
+      case GLP_FX: return v >= lb - tol && v <= ub + tol;
+      default: return true;  // GLP_FR
+    }
+  };
+  for (int c = 1; c <= ncols; ++c) {
+    x[c] = glp_get_col_prim(lp, c);
+    if (!std::isfinite(x[c]) || !within(glp_get_col_type(lp, c), glp_get_col_lb(lp, c), glp_get_col_ub(lp, c), x[c])) return false;
+  }
+  std::vector<int> ind(ncols + 1);
+  std::vector<double> val(ncols + 1);
+  for (int r = 1; r <= nrows; ++r) {
+    const int len = glp_get_mat_row(lp, r, ind.data(), val.data());
+    double act = 0;
+    for (int k = 1; k <= len; ++k) act += val[k] * x[ind[k]];
+    if (!within(glp_get_row_type(lp, r), glp_get_row_lb(lp, r), glp_get_row_ub(lp, r), act)) return false;
+  }
+  return true;
 }
 
 }  // namespace
 
+std::vector<Eigen::Vector3d> compliant_load_response(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& com,
+                                                     const std::vector<Eigen::Matrix3d>& stiffness, double mass_kg,
+                                                     const Eigen::Vector3d& accel) {
+  if (stiffness.size() != points.size())
+    throw InputError("holding forces: " + std::to_string(stiffness.size()) + " contact stiffnesses for " +
+                     std::to_string(points.size()) + " contacts");
+  Eigen::Matrix<double, 6, 6> K = Eigen::Matrix<double, 6, 6>::Zero();
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (!stiffness[i].allFinite() || !(stiffness[i].trace() > 0))
+      throw InputError("holding forces: contact " + std::to_string(i) + " has a non-finite or non-positive stiffness");
+    const auto b = twist_to_point(points[i] - com);
+    K += b.transpose() * stiffness[i] * b;
+  }
+  Eigen::Matrix<double, 6, 1> load = Eigen::Matrix<double, 6, 1>::Zero();
+  load.head<3>() = mass_kg * accel;
+  // Collinear contacts leave the rotation about their line free (K singular): the minimum-norm solution
+  // gives that rotation no load, which is what such contacts can do.
+  const Eigen::Matrix<double, 6, 1> twist = K.completeOrthogonalDecomposition().solve(load);
+  std::vector<Eigen::Vector3d> df;
+  for (size_t i = 0; i < points.size(); ++i) df.push_back(stiffness[i] * twist_to_point(points[i] - com) * twist);
+  return df;
+}
+
 HoldingForces holding_forces(const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals_in,
-                             const Eigen::Vector3d& com, const HoldingForcesSpec& spec) {
+                             const Eigen::Vector3d& com, const HoldingForcesSpec& spec,
+                             const std::vector<Eigen::Matrix3d>& stiffness, const std::vector<Eigen::Matrix3Xd>& jacobians) {
   check_inputs(points, normals_in, com, spec);
   const int nc = static_cast<int>(points.size()), m = spec.facets;
+  const int nj = static_cast<int>(spec.torque_limit_Nm.size());
+  if (nj > 0) {
+    if (static_cast<int>(jacobians.size()) != nc)
+      throw InputError("holding forces: " + std::to_string(jacobians.size()) + " joint Jacobians for " + std::to_string(nc) + " contacts");
+    for (int i = 0; i < nc; ++i)
+      if (jacobians[i].cols() != nj || !jacobians[i].allFinite())
+        throw InputError("holding forces: contact " + std::to_string(i) + "'s joint Jacobian is not finite or not 3 x " + std::to_string(nj));
+    for (double t : spec.torque_limit_Nm)
+      if (!(t > 0) || !std::isfinite(t)) throw InputError("holding forces: joint torque limits must be finite and > 0");
+  }
+  // Per load case and contact the force change the LP's f_i must absorb (zero for the static LP).
+  const std::vector<Eigen::Vector3d> cases = load_cases(spec.accel_box_m_s2);
+  std::vector<std::vector<Eigen::Vector3d>> df;
+  for (const Eigen::Vector3d& a : cases)
+    df.push_back(a.isZero() ? std::vector<Eigen::Vector3d>(nc, Eigen::Vector3d::Zero())
+                            : compliant_load_response(points, com, stiffness, spec.mass_kg, a));
+  const int ncase = static_cast<int>(cases.size());
   std::vector<Eigen::Vector3d> n(nc), t1(nc), t2(nc), r(nc);
   double length = 0;
   for (int i = 0; i < nc; ++i) {
@@ -67,13 +163,17 @@ HoldingForces holding_forces(const std::vector<Eigen::Vector3d>& points, const s
   }
   glp_set_col_bnds(lp, s_col, GLP_FR, 0.0, 0.0);
   glp_set_obj_coef(lp, s_col, 1.0);
-  // Rows: 3 force, 3 moment, 1 normal sum, nc * m pyramid facets.
-  const int nrows = 7 + nc * m;
+  // Rows: 3 force, 3 moment, 1 normal sum, ncase * nc * m pyramid facets, ncase * nj joint torques.
+  const int facet_rows = ncase * nc * m;
+  const int nrows = 7 + facet_rows + ncase * nj;
   glp_add_rows(lp, nrows);
   const double weight = spec.mass_kg * spec.gravity_m_s2;
   for (int k = 0; k < 3; ++k) glp_set_row_bnds(lp, 1 + k, GLP_FX, k == 2 ? weight : 0.0, k == 2 ? weight : 0.0);
   for (int k = 0; k < 3; ++k) glp_set_row_bnds(lp, 4 + k, GLP_FX, 0.0, 0.0);
-  glp_set_row_bnds(lp, 7, GLP_FX, spec.total_normal_N, spec.total_normal_N);
+  if (nj > 0)
+    glp_set_row_bnds(lp, 7, GLP_UP, 0.0, spec.total_normal_N);
+  else
+    glp_set_row_bnds(lp, 7, GLP_FX, spec.total_normal_N, spec.total_normal_N);
   std::vector<int> ia{0}, ja{0};
   std::vector<double> ar{0.0};
   auto put = [&](int row, int col, double v) {
@@ -92,32 +192,69 @@ HoldingForces holding_forces(const std::vector<Eigen::Vector3d>& points, const s
       }
     }
     put(7, 3 * i + 1, 1.0);
-    for (int j = 0; j < m; ++j) {
-      const int row = 8 + i * m + j;
-      const double th = 2 * M_PI * j / m;
-      glp_set_row_bnds(lp, row, GLP_UP, 0.0, 0.0);  // cos b + sin c - mu a + s <= 0
-      put(row, 3 * i + 2, std::cos(th));
-      put(row, 3 * i + 3, std::sin(th));
-      put(row, 3 * i + 1, -mu_in);
-      put(row, s_col, 1.0);
-    }
+    for (int v = 0; v < ncase; ++v)
+      for (int j = 0; j < m; ++j) {
+        const int row = 8 + (v * nc + i) * m + j;
+        const double th = 2 * M_PI * j / m;
+        // cos (b + t1.df) + sin (c + t2.df) - mu (a + n.df) + s <= 0, the constant df part moved right.
+        const Eigen::Vector3d& d = df[v][i];
+        const double shift = std::cos(th) * t1[i].dot(d) + std::sin(th) * t2[i].dot(d) - mu_in * n[i].dot(d);
+        glp_set_row_bnds(lp, row, GLP_UP, 0.0, -shift);
+        put(row, 3 * i + 2, std::cos(th));
+        put(row, 3 * i + 3, std::sin(th));
+        put(row, 3 * i + 1, -mu_in);
+        put(row, s_col, 1.0);
+      }
   }
+  // Joint torques tau_j = sum_i J_i[:, j] . (f_i + df_i(a_v)) within +-limit_j, the df part moved to the bounds.
+  for (int v = 0; v < ncase; ++v)
+    for (int j = 0; j < nj; ++j) {
+      const int row = 8 + facet_rows + v * nj + j;
+      double shift = 0;
+      for (int i = 0; i < nc; ++i) {
+        const Eigen::Vector3d col = jacobians[i].col(j);
+        shift += col.dot(df[v][i]);
+        put(row, 3 * i + 1, col.dot(n[i]));
+        put(row, 3 * i + 2, col.dot(t1[i]));
+        put(row, 3 * i + 3, col.dot(t2[i]));
+      }
+      const double lim = spec.torque_limit_Nm[j];
+      glp_set_row_bnds(lp, row, GLP_DB, -lim - shift, lim - shift);
+    }
   glp_load_matrix(lp, static_cast<int>(ia.size()) - 1, ia.data(), ja.data(), ar.data());
   glp_smcp p;
   glp_init_smcp(&p);
   p.msg_lev = GLP_MSG_OFF;
-  p.presolve = GLP_ON;  // reports an infeasible problem instead of failing on it
+  // No presolver: GLPK 5.0's (Debian 12) returned "optimal" points violating the moment rows by newton-metres
+  // on a shake-robust camera grasp (checked with glpsol --exact on the written LP). Every answer is verified
+  // against the rows below anyway.
+  p.presolve = GLP_OFF;
   HoldingForces out;
   out.com_world = com;
   out.mass_kg = spec.mass_kg;
   out.total_normal_N = spec.total_normal_N;
-  if (glp_simplex(lp, &p) == 0 && glp_get_status(lp) == GLP_OPT) {
+  out.accel_box_m_s2 = spec.accel_box_m_s2;
+  if (glp_simplex(lp, &p) == 0 && glp_get_status(lp) == GLP_OPT && lp_point_is_feasible(lp, 1e-6 * (1 + spec.total_normal_N))) {
     out.solved = true;
     out.margin_N = glp_get_col_prim(lp, s_col);
     for (int i = 0; i < nc; ++i) {
       const double a = glp_get_col_prim(lp, 3 * i + 1), b = glp_get_col_prim(lp, 3 * i + 2), c = glp_get_col_prim(lp, 3 * i + 3);
       out.normal_N.push_back(a);
       out.forces_world.push_back(a * n[i] + b * t1[i] + c * t2[i]);
+    }
+    // The reserve of f itself: its smallest facet slack.
+    out.static_margin_N = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < nc; ++i)
+      for (int j = 0; j < m; ++j) {
+        const double th = 2 * M_PI * j / m;
+        const Eigen::Vector3d& f = out.forces_world[i];
+        out.static_margin_N = std::min(out.static_margin_N, mu_in * n[i].dot(f) - std::cos(th) * t1[i].dot(f) - std::sin(th) * t2[i].dot(f));
+      }
+    for (double a : out.normal_N) out.planned_normal_N += a;
+    if (nj > 0) {
+      out.joint_torque_Nm.assign(nj, 0.0);
+      for (int i = 0; i < nc; ++i)
+        for (int j = 0; j < nj; ++j) out.joint_torque_Nm[j] += jacobians[i].col(j).dot(out.forces_world[i]);
     }
     out.holds = out.margin_N > 0;
   }

@@ -225,13 +225,27 @@ SqueezeSpec PickupOptions::squeeze_spec() const {
   s.max_fraction = squeeze_max_fraction;
   s.kp = model.kp_hand;
   s.mu = model.friction;
+  if (holding_robust) s.accel_box_m_s2 = holding_accel_box_m_s2();
+  s.torque_fraction = holding_torque_fraction;
+  s.grip_factor = holding_grip_factor;
   return s;
+}
+
+Eigen::Vector3d PickupOptions::holding_accel_box_m_s2() const {
+  Eigen::Vector3d box(0, 0, lift_peak_acceleration_m_s2());
+  if (perturb)
+    for (int k = 0; k < 3; ++k) box[k] += perturb_amplitude_m * std::pow(2 * kPi * perturb_frequency_hz[k], 2);
+  return box;
 }
 
 void PickupOptions::check() const {
   require_nonneg(squeeze_depth_m, "squeeze_depth_m");
   if (!(squeeze_min_fraction >= 0 && squeeze_min_fraction <= 1))
     throw InputError("pickup option squeeze_min_fraction: must be in [0, 1]");
+  if (!(holding_torque_fraction >= 0 && holding_torque_fraction <= 1))
+    throw InputError("pickup option holding_torque_fraction: must be in [0, 1]");
+  if (!(holding_grip_factor > 0) || !std::isfinite(holding_grip_factor))
+    throw InputError("pickup option holding_grip_factor: must be finite and > 0");
   if (!(squeeze_max_fraction >= 1) || !std::isfinite(squeeze_max_fraction))
     throw InputError("pickup option squeeze_max_fraction: must be finite and >= 1");
   require_nonneg(squeeze_duration_s, "squeeze_duration_s");
@@ -255,6 +269,9 @@ Json PickupOptions::to_json() const {
           {"squeeze_mode", squeeze_mode_name(squeeze_mode)},
           {"squeeze_min_fraction", squeeze_min_fraction},
           {"squeeze_max_fraction", squeeze_max_fraction},
+          {"holding_robust", holding_robust},
+          {"holding_torque_fraction", holding_torque_fraction},
+          {"holding_grip_factor", holding_grip_factor},
           {"squeeze_duration_s", squeeze_duration_s},
           {"lift_height_m", lift_height_m},
           {"lift_duration_s", lift_duration_s},
@@ -306,6 +323,9 @@ PickupOptions PickupOptions::from_json(const Json& j, PickupOptions o) {
   }
   num("squeeze_min_fraction", o.squeeze_min_fraction);
   num("squeeze_max_fraction", o.squeeze_max_fraction);
+  flag("holding_robust", o.holding_robust);
+  num("holding_torque_fraction", o.holding_torque_fraction);
+  num("holding_grip_factor", o.holding_grip_factor);
   num("squeeze_duration_s", o.squeeze_duration_s);
   num("lift_height_m", o.lift_height_m);
   num("lift_duration_s", o.lift_duration_s);

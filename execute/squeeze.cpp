@@ -105,6 +105,10 @@ void SqueezeSpec::check() const {
     if (!(mu > 0) || !std::isfinite(mu)) throw InputError("squeeze (holding): mu must be finite and > 0");
     if (!(mass_kg > 0) || !std::isfinite(mass_kg)) throw InputError("squeeze (holding): the object's mass must be finite and > 0");
     if (!com_world.allFinite()) throw InputError("squeeze (holding): the object's centre of mass is not set");
+    if (!accel_box_m_s2.allFinite() || accel_box_m_s2.minCoeff() < 0)
+      throw InputError("squeeze (holding): the design acceleration box must be finite and >= 0");
+    if (!(torque_fraction >= 0 && torque_fraction <= 1)) throw InputError("squeeze (holding): torque_fraction must be in [0, 1]");
+    if (!(grip_factor > 0) || !std::isfinite(grip_factor)) throw InputError("squeeze (holding): grip_factor must be finite and > 0");
   }
 }
 
@@ -177,6 +181,10 @@ SqueezeTargets squeeze_targets(const grasp::RobotModel& model, const Eigen::Vect
   // The P control's stiffness along each inward normal (relative: / K_p), from the hand-joint columns.
   const std::vector<bool> hand = model.hand_joints();
   std::vector<Eigen::Vector3d> normals_world, points_world;
+  std::vector<Eigen::Matrix3Xd> hand_jacobians;  // per fingertip, the hand joints' columns (for torque limits)
+  std::vector<int> hand_dofs;
+  for (int j = 0; j < model.dof(); ++j)
+    if (hand[j]) hand_dofs.push_back(j);
   Eigen::Matrix3Xd Jp;
   for (int f = 0; f < nf; ++f) {
     const Eigen::Vector3d n = T_world_object.linear() * contacts[f].normal_inward.normalized();
@@ -192,6 +200,9 @@ SqueezeTargets squeeze_targets(const grasp::RobotModel& model, const Eigen::Vect
         c += std::pow(n.dot(Jp.col(j)), 2);
       }
     s.compliance_rel.push_back(C);
+    Eigen::Matrix3Xd Jh(3, hand_dofs.size());
+    for (size_t k = 0; k < hand_dofs.size(); ++k) Jh.col(k) = Jp.col(hand_dofs[k]);
+    hand_jacobians.push_back(Jh);
     s.stiffness_rel.push_back(c > 1e-12 ? 1.0 / c : 1e12);
   }
   // Per finger, the displacement of the set-point from the fingertip centre (object and world frames).
@@ -201,8 +212,20 @@ SqueezeTargets squeeze_targets(const grasp::RobotModel& model, const Eigen::Vect
     hs.mass_kg = spec.mass_kg;
     hs.gravity_m_s2 = kGravity_m_s2;
     hs.mu = spec.mu;
-    for (int f = 0; f < nf; ++f) hs.total_normal_N += spec.kp * s.stiffness_rel[f] * spec.depth_m;  // eq. 14's grip
-    if (hs.total_normal_N > 0) s.holding = holding_forces(points_world, normals_world, spec.com_world, hs);
+    hs.accel_box_m_s2 = spec.accel_box_m_s2;
+    std::vector<Eigen::Matrix3d> stiffness;  // K_i / K_p = (J_i J_i^T)^-1, regularised at a finger singularity
+    for (int f = 0; f < nf; ++f) {
+      hs.total_normal_N += spec.grip_factor * spec.kp * s.stiffness_rel[f] * spec.depth_m;  // eq. 14's grip
+      const Eigen::Matrix3d& c = s.compliance_rel[f];
+      stiffness.push_back((c + 1e-9 * std::max(c.trace(), 1e-12) * Eigen::Matrix3d::Identity()).inverse());
+    }
+    if (spec.torque_fraction > 0)
+      for (int j : hand_dofs) {
+        const double e = model.effort()[j];
+        hs.torque_limit_Nm.push_back(std::isfinite(e) && e > 0 ? spec.torque_fraction * e : 1e6);
+      }
+    if (hs.total_normal_N > 0)
+      s.holding = holding_forces(points_world, normals_world, spec.com_world, hs, stiffness, hand_jacobians);
   }
   if (spec.mode == SqueezeMode::Holding && s.holding.solved) {
     for (int f = 0; f < nf; ++f) {

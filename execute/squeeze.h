@@ -72,6 +72,14 @@ struct SqueezeSpec {
   double mu = 0.7;
   double mass_kg = 0;
   Eigen::Vector3d com_world = Eigen::Vector3d::Constant(std::nan(""));
+  // holding: the hand accelerations the grip is planned to withstand too (half-widths of a box, world axes,
+  // m/s^2; holding_forces.h's shake-robust LP, with the fingertips' stiffnesses K_p (J_i J_i^T)^-1). Zero: static.
+  Eigen::Vector3d accel_box_m_s2 = Eigen::Vector3d::Zero();
+  // holding: the planned forces may use at most this fraction of each hand joint's URDF effort (the rest is
+  // the P control's room for transients); 0: no torque limit (the session-10 LP, grip fixed at A).
+  double torque_fraction = 0.8;
+  // holding: the grip A is this factor x eq. 14's total normal force sum_i K_p k_i d0 (with torque limits, a cap).
+  double grip_factor = 1.0;
   void check() const;               // InputError naming the field
 };
 

@@ -2,6 +2,8 @@
 // uniform mode's eq. 14 unchanged, the options' round trip through sim.json settings, bad inputs.
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include <Eigen/Cholesky>
 #include <cmath>
 #include <filesystem>
@@ -235,6 +237,170 @@ TEST(ExecuteHoldingSqueeze, BadInputsAreRefused) {
   s.mode = SqueezeMode::Holding;  // no mass / centre of mass
   EXPECT_THROW(s.check(), pong::InputError);
   EXPECT_EQ(parse_squeeze_mode("holding"), SqueezeMode::Holding);
+}
+
+TEST(ExecuteHoldingSqueeze, CompliantLoadResponseIsARigidDisplacementInEquilibrium) {
+  // Four contacts of unequal, anisotropic stiffness around an off-centre centre of mass: the force changes
+  // must carry m a with no moment about c, and come from one rigid twist of the object (df_i = K_i B_i delta).
+  const std::vector<Eigen::Vector3d> p = {{0.03, 0.04, 0.01}, {0.03, 0, 0.02}, {0.03, -0.04, 0.01}, {-0.03, 0, 0.0}};
+  const Eigen::Vector3d c(0.005, 0.01, -0.02), a(7.4, -4.7, 2.7);
+  std::vector<Eigen::Matrix3d> k;
+  for (int i = 0; i < 4; ++i) {
+    Eigen::Matrix3d m = Eigen::Matrix3d::Identity() * (300 + 50 * i);
+    m(0, 1) = m(1, 0) = 40.0 * (i - 1);
+    m(2, 2) += 100;
+    k.push_back(m);
+  }
+  const double mass = 0.45;
+  const std::vector<Eigen::Vector3d> df = compliant_load_response(p, c, k, mass, a);
+  ASSERT_EQ(df.size(), 4u);
+  Eigen::Vector3d force = Eigen::Vector3d::Zero(), moment = Eigen::Vector3d::Zero();
+  for (int i = 0; i < 4; ++i) {
+    force += df[i];
+    moment += (p[i] - c).cross(df[i]);
+  }
+  EXPECT_NEAR((force - mass * a).norm(), 0, 1e-9);
+  EXPECT_NEAR(moment.norm(), 0, 1e-9);
+  // One twist (u, w): contact i moved by u_i = K_i^-1 df_i = u + w x (p_i - c). Recover (u, w) from two
+  // contacts' displacements and check the other two.
+  std::vector<Eigen::Vector3d> u;
+  for (int i = 0; i < 4; ++i) u.push_back(k[i].ldlt().solve(df[i]));
+  Eigen::Matrix<double, 12, 6> A;
+  Eigen::Matrix<double, 12, 1> b;
+  for (int i = 0; i < 4; ++i) {
+    const Eigen::Vector3d r = p[i] - c;
+    Eigen::Matrix3d rx;
+    rx << 0, -r.z(), r.y(), r.z(), 0, -r.x(), -r.y(), r.x(), 0;
+    A.block<3, 3>(3 * i, 0).setIdentity();
+    A.block<3, 3>(3 * i, 3) = -rx;
+    b.segment<3>(3 * i) = u[i];
+  }
+  const Eigen::Matrix<double, 6, 1> twist = A.colPivHouseholderQr().solve(b);
+  EXPECT_LT((A * twist - b).norm(), 1e-9 * b.norm());
+}
+
+TEST(ExecuteHoldingSqueeze, ShakeRobustGripKeepsEveryLoadCaseInsideTheCones) {
+  // The side pinch of a 0.5 kg box, shaken by up to (7.4, 4.7, 2.7) m/s^2: at each of the box's 8 vertices
+  // the planned forces plus the compliant response must stay inside the pyramids with the reported reserve,
+  // which is smaller than the static one; by hand, the worst vertex takes m a_x / 2 off one contact's normal
+  // force and adds m (g + a_z) / 2, m a_y / 2 to its tangential load.
+  const std::vector<Eigen::Vector3d> p = {{0.03, 0, 0}, {-0.03, 0, 0}}, n = {{-1, 0, 0}, {1, 0, 0}};
+  const std::vector<Eigen::Matrix3d> k(2, Eigen::Matrix3d::Identity() * 400);
+  HoldingForcesSpec spec;
+  spec.mass_kg = 0.5;
+  spec.total_normal_N = 30;
+  const HoldingForces still = holding_forces(p, n, Eigen::Vector3d::Zero(), spec);
+  spec.accel_box_m_s2 = Eigen::Vector3d(7.4, 4.7, 2.7);
+  const HoldingForces h = holding_forces(p, n, Eigen::Vector3d::Zero(), spec, k);
+  ASSERT_TRUE(h.solved && still.solved);
+  EXPECT_TRUE(h.holds);
+  EXPECT_LT(h.margin_N, still.margin_N - 1);
+  EXPECT_GE(h.static_margin_N, h.margin_N);
+  const double mu_in = spec.mu * std::cos(M_PI / spec.facets), m = spec.mass_kg;
+  const double tangential = std::hypot(m * (spec.gravity_m_s2 + 2.7) / 2, m * 4.7 / 2);
+  const double worst_normal = 15 - m * 7.4 / 2;
+  EXPECT_LE(h.margin_N, mu_in * worst_normal - std::cos(M_PI / spec.facets) * tangential + 1e-6);
+  EXPECT_GE(h.margin_N, mu_in * worst_normal - tangential - 1e-6);
+  double min_slack = 1e9;
+  for (int v = 0; v < 8; ++v) {
+    const Eigen::Vector3d a((v & 1 ? 1 : -1) * 7.4, (v & 2 ? 1 : -1) * 4.7, (v & 4 ? 1 : -1) * 2.7);
+    const std::vector<Eigen::Vector3d> df = compliant_load_response(p, Eigen::Vector3d::Zero(), k, m, a);
+    for (int i = 0; i < 2; ++i) {
+      const Eigen::Vector3d f = h.forces_world[i] + df[i];
+      const double fn = f.dot(n[i]);
+      // The cone's slack mu fn - |f_t| bounds the pyramid's from above.
+      min_slack = std::min(min_slack, spec.mu * fn - (f - fn * n[i]).norm());
+      // The pyramid's facets see at least cos(pi / m) of the tangential force.
+      EXPECT_GE(mu_in * fn - std::cos(M_PI / spec.facets) * (f - fn * n[i]).norm(), h.margin_N - 1e-6)
+          << "vertex " << v << " contact " << i;
+    }
+  }
+  EXPECT_GT(min_slack, 0);
+}
+
+TEST(ExecuteHoldingSqueeze, RobustGripWithTorqueLimitsMeetsEveryConstraintOnRandomGrasps) {
+  // Random four-contact grasps around a box (seeded): whenever the LP solves, the planned forces carry the
+  // weight with no moment, respect the torque limits, and every load case (the 8 box vertices and a = 0)
+  // keeps each contact inside its pyramid with the reported reserve.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int solved = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    std::vector<Eigen::Vector3d> p, n;
+    std::vector<Eigen::Matrix3d> k;
+    std::vector<Eigen::Matrix3Xd> jac(4, Eigen::Matrix3Xd::Zero(3, 16));
+    for (int i = 0; i < 4; ++i) {
+      const Eigen::Vector3d dir = Eigen::Vector3d(u(rng), u(rng), 0.5 * u(rng)).normalized();
+      p.push_back(0.04 * dir);
+      n.push_back((-dir + 0.3 * Eigen::Vector3d(u(rng), u(rng), u(rng))).normalized());
+      Eigen::Matrix3d a = Eigen::Matrix3d::Random() * 0.05;
+      jac[i].block<3, 3>(0, 4 * i) = a + 0.04 * Eigen::Matrix3d::Identity();
+      const Eigen::Matrix3Xd ji = jac[i];
+      k.push_back((ji * ji.transpose()).inverse());
+    }
+    HoldingForcesSpec spec;
+    spec.mass_kg = 0.3;
+    spec.total_normal_N = 40;
+    spec.accel_box_m_s2 = Eigen::Vector3d(7.4, 4.7, 3.7);
+    spec.torque_limit_Nm.assign(16, 0.56);
+    const HoldingForces h = holding_forces(p, n, Eigen::Vector3d::Zero(), spec, k, jac);
+    if (!h.solved) continue;
+    ++solved;
+    const Statics st = statics(h, p, n, Eigen::Vector3d::Zero(), spec.mu);
+    EXPECT_NEAR((st.force - Eigen::Vector3d(0, 0, spec.mass_kg * spec.gravity_m_s2)).norm(), 0, 1e-6) << trial;
+    EXPECT_NEAR(st.moment.norm(), 0, 1e-7) << trial;
+    EXPECT_LE(h.planned_normal_N, spec.total_normal_N + 1e-6);
+    for (double t : h.joint_torque_Nm) EXPECT_LE(std::abs(t), 0.56 + 1e-6) << trial;
+    const double mu_in = spec.mu * std::cos(M_PI / spec.facets), cf = std::cos(M_PI / spec.facets);
+    for (int v = 0; v < 9; ++v) {
+      const Eigen::Vector3d a = v == 8 ? Eigen::Vector3d::Zero()
+                                       : Eigen::Vector3d((v & 1 ? 1 : -1) * 7.4, (v & 2 ? 1 : -1) * 4.7, (v & 4 ? 1 : -1) * 3.7);
+      const std::vector<Eigen::Vector3d> df = compliant_load_response(p, Eigen::Vector3d::Zero(), k, spec.mass_kg, a);
+      for (int i = 0; i < 4; ++i) {
+        const Eigen::Vector3d f = h.forces_world[i] + df[i];
+        const double fn = f.dot(n[i]);
+        EXPECT_GE(mu_in * fn - cf * (f - fn * n[i]).norm(), h.margin_N - 1e-6) << trial << " vertex " << v << " contact " << i;
+      }
+    }
+    EXPECT_GE(h.static_margin_N, h.margin_N - 1e-9);
+  }
+  EXPECT_GT(solved, 30);
+}
+
+TEST(ExecuteHoldingSqueeze, JointTorqueLimitsCapTheGrip) {
+  // Each contact driven by one joint whose column pushes along the inward normal with a 5 cm lever:
+  // tau_i = 0.05 a_i <= 0.25 N m caps each normal force at 5 N, so the 30 N grip becomes 10 N.
+  const std::vector<Eigen::Vector3d> p = {{0.03, 0, 0}, {-0.03, 0, 0}}, n = {{-1, 0, 0}, {1, 0, 0}};
+  std::vector<Eigen::Matrix3Xd> jac(2, Eigen::Matrix3Xd::Zero(3, 2));
+  jac[0].col(0) = 0.05 * n[0];
+  jac[1].col(1) = 0.05 * n[1];
+  HoldingForcesSpec spec;
+  spec.mass_kg = 0.2;
+  spec.total_normal_N = 30;
+  spec.torque_limit_Nm = {0.25, 0.25};
+  const HoldingForces h = holding_forces(p, n, Eigen::Vector3d::Zero(), spec, {}, jac);
+  ASSERT_TRUE(h.solved);
+  EXPECT_TRUE(h.holds);
+  EXPECT_NEAR(h.planned_normal_N, 10, 1e-6);
+  ASSERT_EQ(h.joint_torque_Nm.size(), 2u);
+  for (double t : h.joint_torque_Nm) EXPECT_LE(std::abs(t), 0.25 + 1e-9);
+  const double w = spec.mass_kg * spec.gravity_m_s2, mu_in = spec.mu * std::cos(M_PI / spec.facets);
+  EXPECT_GE(h.margin_N, mu_in * 5 - w / 2 - 1e-7);
+  EXPECT_LE(h.margin_N, mu_in * 5 - std::cos(M_PI / spec.facets) * w / 2 + 1e-7);
+  // Bad inputs: limits without Jacobians, a wrong column count, a negative box, a box without stiffnesses.
+  EXPECT_THROW(holding_forces(p, n, Eigen::Vector3d::Zero(), spec), pong::InputError);
+  HoldingForcesSpec bad = spec;
+  bad.torque_limit_Nm = {0.25};
+  EXPECT_THROW(holding_forces(p, n, Eigen::Vector3d::Zero(), bad, {}, jac), pong::InputError);
+  bad = spec;
+  bad.torque_limit_Nm = {0.25, 0};
+  EXPECT_THROW(holding_forces(p, n, Eigen::Vector3d::Zero(), bad, {}, jac), pong::InputError);
+  bad = spec;
+  bad.torque_limit_Nm.clear();
+  bad.accel_box_m_s2 = Eigen::Vector3d(-1, 0, 0);
+  EXPECT_THROW(holding_forces(p, n, Eigen::Vector3d::Zero(), bad), pong::InputError);
+  bad.accel_box_m_s2 = Eigen::Vector3d(1, 0, 0);
+  EXPECT_THROW(holding_forces(p, n, Eigen::Vector3d::Zero(), bad), pong::InputError);
 }
 
 TEST(ExecuteHoldingSqueeze, SphereGraspSetPointsProduceThePlannedForces) {
