@@ -67,10 +67,12 @@ struct PickupOptions {
   SqueezeMode squeeze_mode = SqueezeMode::Holding;
   double squeeze_min_fraction = 0.25, squeeze_max_fraction = 2.0;  // balanced: depth bounds / squeeze_depth_m
   // holding: plan the grip to withstand this pickup's own peak hand accelerations too (holding_accel_box_m_s2;
-  // the shake-robust LP of holding_forces.h), not only the weight at rest.
-  bool holding_robust = true;
-  double holding_torque_fraction = 0.8;  // holding: share of each hand joint's effort the plan may use (0: no limit)
-  double holding_grip_factor = 1.0;      // holding: the grip (cap) / eq. 14's total normal force
+  // the shake-robust LP of holding_forces.h), not only the weight at rest. Off by default: measured on the sim5
+  // grasps (README Evaluation, "Session 11") it changed no success rate beyond +-2 of ~200 simulations.
+  bool holding_robust = false;
+  // holding: share of each hand joint's effort the plan may use (0: no limit; off by default, same measurement).
+  double holding_torque_fraction = 0.0;
+  double holding_grip_factor = 1.0;      // holding: the grip (a cap with torque limits) / eq. 14's total normal force
   SqueezeSpec squeeze_spec() const;
   // The box of hand accelerations (half-widths, world axes, m/s^2) the holding grip is planned for: the lift's
   // peak on z, plus when perturbed each axis's shake peak A (2 pi f_k)^2 (7.4, 4.7, 2.7 m/s^2 by default).

@@ -76,8 +76,8 @@ struct SqueezeSpec {
   // m/s^2; holding_forces.h's shake-robust LP, with the fingertips' stiffnesses K_p (J_i J_i^T)^-1). Zero: static.
   Eigen::Vector3d accel_box_m_s2 = Eigen::Vector3d::Zero();
   // holding: the planned forces may use at most this fraction of each hand joint's URDF effort (the rest is
-  // the P control's room for transients); 0: no torque limit (the session-10 LP, grip fixed at A).
-  double torque_fraction = 0.8;
+  // the P control's room for transients, e.g. 0.8); 0: no torque limit (the default: the grip fixed at A).
+  double torque_fraction = 0.0;
   // holding: the grip A is this factor x eq. 14's total normal force sum_i K_p k_i d0 (with torque limits, a cap).
   double grip_factor = 1.0;
   void check() const;               // InputError naming the field
