@@ -21,6 +21,12 @@ option(PONG_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 if(PONG_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # Eigen stops trusting glibc's 16-byte malloc alignment under ASan (Memory.h tests __SANITIZE_ADDRESS__) and
+  # offsets its blocks by hand, while Debian's libompl (built without ASan) frees the same Eigen blocks with
+  # plain free(): the executable's Eigen instantiations interpose on the library's, and ASan reported a
+  # bad-free in ompl::base::RealVectorRandomLinearProjectionEvaluator's destructor (session 11). ASan's malloc
+  # is 16-byte aligned on x86-64, so keep the libraries' setting.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 # Common warnings for project targets (not for third-party headers, which are SYSTEM includes).
