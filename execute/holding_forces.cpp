@@ -91,28 +91,37 @@ bool lp_point_is_feasible(glp_prob* lp, double tol) {
   return true;
 }
 
+// Per contact the 3x3 matrix M_i with df_i(a) = M_i a: K (and its factorisation) once for all load cases.
+std::vector<Eigen::Matrix3d> compliant_load_matrices(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& com,
+                                                     const std::vector<Eigen::Matrix3d>& stiffness, double mass_kg) {
+  if (stiffness.size() != points.size())
+    throw InputError("holding forces: " + std::to_string(stiffness.size()) + " contact stiffnesses for " +
+                     std::to_string(points.size()) + " contacts");
+  std::vector<Eigen::Matrix<double, 3, 6>> b;
+  Eigen::Matrix<double, 6, 6> K = Eigen::Matrix<double, 6, 6>::Zero();
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (!stiffness[i].allFinite() || !(stiffness[i].trace() > 0))
+      throw InputError("holding forces: contact " + std::to_string(i) + " has a non-finite or non-positive stiffness");
+    b.push_back(twist_to_point(points[i] - com));
+    K += b[i].transpose() * stiffness[i] * b[i];
+  }
+  // Collinear contacts leave the rotation about their line free (K singular): the minimum-norm solution
+  // gives that rotation no load, which is what such contacts can do.
+  Eigen::Matrix<double, 6, 3> load = Eigen::Matrix<double, 6, 3>::Zero();
+  load.topRows<3>() = mass_kg * Eigen::Matrix3d::Identity();
+  const Eigen::Matrix<double, 6, 3> twist_per_accel = K.completeOrthogonalDecomposition().solve(load);
+  std::vector<Eigen::Matrix3d> m;
+  for (size_t i = 0; i < points.size(); ++i) m.push_back(stiffness[i] * b[i] * twist_per_accel);
+  return m;
+}
+
 }  // namespace
 
 std::vector<Eigen::Vector3d> compliant_load_response(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& com,
                                                      const std::vector<Eigen::Matrix3d>& stiffness, double mass_kg,
                                                      const Eigen::Vector3d& accel) {
-  if (stiffness.size() != points.size())
-    throw InputError("holding forces: " + std::to_string(stiffness.size()) + " contact stiffnesses for " +
-                     std::to_string(points.size()) + " contacts");
-  Eigen::Matrix<double, 6, 6> K = Eigen::Matrix<double, 6, 6>::Zero();
-  for (size_t i = 0; i < points.size(); ++i) {
-    if (!stiffness[i].allFinite() || !(stiffness[i].trace() > 0))
-      throw InputError("holding forces: contact " + std::to_string(i) + " has a non-finite or non-positive stiffness");
-    const auto b = twist_to_point(points[i] - com);
-    K += b.transpose() * stiffness[i] * b;
-  }
-  Eigen::Matrix<double, 6, 1> load = Eigen::Matrix<double, 6, 1>::Zero();
-  load.head<3>() = mass_kg * accel;
-  // Collinear contacts leave the rotation about their line free (K singular): the minimum-norm solution
-  // gives that rotation no load, which is what such contacts can do.
-  const Eigen::Matrix<double, 6, 1> twist = K.completeOrthogonalDecomposition().solve(load);
   std::vector<Eigen::Vector3d> df;
-  for (size_t i = 0; i < points.size(); ++i) df.push_back(stiffness[i] * twist_to_point(points[i] - com) * twist);
+  for (const Eigen::Matrix3d& m : compliant_load_matrices(points, com, stiffness, mass_kg)) df.push_back(m * accel);
   return df;
 }
 
@@ -133,10 +142,12 @@ HoldingForces holding_forces(const std::vector<Eigen::Vector3d>& points, const s
   }
   // Per load case and contact the force change the LP's f_i must absorb (zero for the static LP).
   const std::vector<Eigen::Vector3d> cases = load_cases(spec.accel_box_m_s2);
-  std::vector<std::vector<Eigen::Vector3d>> df;
-  for (const Eigen::Vector3d& a : cases)
-    df.push_back(a.isZero() ? std::vector<Eigen::Vector3d>(nc, Eigen::Vector3d::Zero())
-                            : compliant_load_response(points, com, stiffness, spec.mass_kg, a));
+  std::vector<std::vector<Eigen::Vector3d>> df(cases.size(), std::vector<Eigen::Vector3d>(nc, Eigen::Vector3d::Zero()));
+  if (!spec.accel_box_m_s2.isZero()) {
+    const std::vector<Eigen::Matrix3d> response = compliant_load_matrices(points, com, stiffness, spec.mass_kg);
+    for (size_t v = 0; v < cases.size(); ++v)
+      for (int i = 0; i < nc; ++i) df[v][i] = response[i] * cases[v];
+  }
   const int ncase = static_cast<int>(cases.size());
   std::vector<Eigen::Vector3d> n(nc), t1(nc), t2(nc), r(nc);
   double length = 0;

@@ -217,7 +217,8 @@ SqueezeTargets squeeze_targets(const grasp::RobotModel& model, const Eigen::Vect
     for (int f = 0; f < nf; ++f) {
       hs.total_normal_N += spec.grip_factor * spec.kp * s.stiffness_rel[f] * spec.depth_m;  // eq. 14's grip
       const Eigen::Matrix3d& c = s.compliance_rel[f];
-      stiffness.push_back((c + 1e-9 * std::max(c.trace(), 1e-12) * Eigen::Matrix3d::Identity()).inverse());
+      if (!spec.accel_box_m_s2.isZero())  // only the shake-robust LP reads them
+        stiffness.push_back((c + 1e-9 * std::max(c.trace(), 1e-12) * Eigen::Matrix3d::Identity()).inverse());
     }
     if (spec.torque_fraction > 0)
       for (int j : hand_dofs) {
