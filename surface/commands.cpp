@@ -174,6 +174,7 @@ void add_decompose(CLI::App& group) {
   struct Args {
     std::string mesh, out, method = "ours";
     int pieces = 16, hull_vertices = 64, voxels = ConcavityOptions{}.voxels;
+    int64_t proxy_faces = ConcavityOptions{}.proxy_faces;
     double concavity = 0.2;
   };
   auto a = std::make_shared<Args>();
@@ -187,10 +188,15 @@ void add_decompose(CLI::App& group) {
       ->check(CLI::IsMember({"ours", "hacd"}))->capture_default_str();
   c->add_option("--pieces", a->pieces, "at most N convex pieces")->capture_default_str();
   c->add_option("--voxels", a->voxels, "ours: voxels along the longest side")->capture_default_str();
+  c->add_option("--proxy-faces", a->proxy_faces,
+                "ours: a mesh with more triangles has its hulls judged on an edge-collapsed copy of about this many "
+                "(faster; the pieces still cover the mesh itself); 0 = judge on the mesh")
+      ->capture_default_str();
   c->add_option("--hull-vertices", a->hull_vertices, "hacd: at most this many vertices per piece")->capture_default_str();
   c->add_option("--concavity", a->concavity, "hacd: concavity threshold (fraction of the diagonal)")->capture_default_str();
   c->callback([a] {
     if (a->pieces < 1) throw InputError("--pieces: must be at least 1 (got " + std::to_string(a->pieces) + ")");
+    if (a->proxy_faces < 0) throw InputError("--proxy-faces: must be >= 0 (got " + std::to_string(a->proxy_faces) + ")");
     fs::path mp = a->mesh;
     if (fs::is_directory(mp)) mp /= "mesh.ply";
     require_file(mp, "mesh");
@@ -210,12 +216,13 @@ void add_decompose(CLI::App& group) {
       ConcavityOptions o;
       o.max_pieces = a->pieces;
       o.voxels = a->voxels;
+      o.proxy_faces = a->proxy_faces;
       ConcavityStats st;
       pieces = decompose_concavity(mesh, o, &secs, &st);
       options = {{"max_pieces", o.max_pieces},         {"voxels", o.voxels},
                  {"concavity", o.concavity},           {"merge_concavity", o.merge_concavity},
                  {"volume_weight", o.volume_weight},   {"candidates_per_axis", o.candidates_per_axis},
-                 {"stats", st.to_json()}};
+                 {"proxy_faces", o.proxy_faces},       {"stats", st.to_json()}};
     }
     DecompositionMetrics m = decomposition_metrics(mesh, pieces);
     m.seconds = secs;

@@ -5,9 +5,13 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/boost/graph/helpers.h>
+#include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/Count_stop_predicate.h>
+#include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/GarlandHeckbert_plane_policies.h>
+#include <CGAL/Surface_mesh_simplification/edge_collapse.h>
 #include <CGAL/convex_hull_3.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -16,6 +20,7 @@
 #include <cmath>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <tuple>
 
 #include "datasets/core/error.h"
@@ -521,6 +526,7 @@ struct Polygons {
   }
   Polygon at(size_t i) const { return Polygon(pts.begin() + (i ? end[i - 1] : 0), pts.begin() + end[i]); }
   void clear() { pts.clear(), end.clear(); }
+  bool empty() const { return end.empty(); }
 };
 
 struct Plane {
@@ -563,32 +569,6 @@ Vector3d newell_normal(const Polygon& poly) {
   return n;
 }
 
-// Splits a triangle at the midpoint of its longest edge until no edge is longer than max_edge (the
-// pieces tile it exactly). Why: a polygon goes whole to one part (the one holding the voxel of its
-// centroid), so a coarse mesh's long triangles (the 2000-triangle tape dispenser has 34 mm slivers
-// along its cradle, 11 voxels long) would carry a part's hull far beyond its voxels.
-void subdivide(const Polygon& tri, double max_edge, Polygons& out) {
-  std::vector<Polygon> stack = {tri};
-  while (!stack.empty()) {
-    Polygon t = std::move(stack.back());
-    stack.pop_back();
-    int e = 0;
-    double longest = 0;
-    for (int i = 0; i < 3; ++i) {
-      const double l = (t[size_t((i + 1) % 3)] - t[size_t(i)]).squaredNorm();
-      if (l > longest) longest = l, e = i;
-    }
-    if (longest <= max_edge * max_edge) {
-      out.add(t);
-      continue;
-    }
-    const Vector3d &a = t[size_t(e)], &b = t[size_t((e + 1) % 3)], &c = t[size_t((e + 2) % 3)];
-    const Vector3d m = 0.5 * (a + b);
-    stack.push_back({m, b, c});
-    stack.push_back({a, m, c});
-  }
-}
-
 // ---- Parts ------------------------------------------------------------------------------------------
 
 // A connected set of solid voxels, its hull and its concavity.
@@ -597,6 +577,8 @@ struct Part {
   std::vector<Vector3d> points;  // hull input: surface samples + cap voxel centres (the polygons' points + caps once adopted)
   std::vector<Vector3d> caps;    // the cap voxel centres (inside voxels next to a cut)
   Polygons polys;                // its pieces of the mesh triangles (kept parts only)
+  Polygons full;                 // with a proxy (ConcavityOptions::proxy_faces): its pieces of the input
+                                 // mesh's own triangles (polys are then the proxy's); empty otherwise
   std::vector<int> samples;      // its surface samples
   Hull hull;
   // A kept part whose hull has more than merge_exact_points vertices (fine meshes) is judged (depth,
@@ -725,7 +707,8 @@ class Decomposer {
       std::vector<int> sides;
       for (auto& c : r.pos) comps.push_back(&c), sides.push_back(+1);
       for (auto& c : r.neg) comps.push_back(&c), sides.push_back(-1);
-      distribute(p.polys, &pl, comps, sides, s);
+      distribute(p.polys, &pl, comps, sides, s, &Part::polys);
+      if (!p.full.empty()) distribute(p.full, &pl, comps, sides, s, &Part::full);
       for (Part* c : comps) adopt(*c);
     }
     double worst = 0, sum = 0;
@@ -745,8 +728,9 @@ class Decomposer {
   // next (adopt), then shows it, and the part is cut again. (Owners on either side of the plane, by
   // the voxel alone: the tape dispenser's worst piece 2.65% of D instead of 1.95%.) In parallel over
   // chunks of polygons, concatenated in order: the result does not depend on the thread count.
+  // `into` names the components' polygon set that receives them (Part::polys or, under a proxy, Part::full).
   void distribute(const Polygons& polys, const Plane* plane, const std::vector<Part*>& comps, const std::vector<int>& sides,
-                  Scratch& s) const {
+                  Scratch& s, Polygons Part::*into) const {
     if (comps.empty()) return;
     if (s.comp.empty()) s.comp.assign(g_.sd.size(), -1);
     for (size_t k = 0; k < comps.size(); ++k)
@@ -781,14 +765,58 @@ class Decomposer {
       }
       return best >= 0 ? best : 0;
     };
+    // A polygon longer than h goes whole to a component only when all its vertices' voxels belong
+    // to that one; else it is halved across its longest edge until it is so or no longer than h,
+    // then placed by `owner`. Why: a polygon goes whole to one part, so a coarse mesh's long
+    // triangles (the 2000-triangle tape dispenser has 34 mm slivers along its cradle, 11 voxels
+    // long) would carry a part's hull far beyond its voxels. The triangles used to be split to <= h
+    // up front, but a fine mesh's flat faces are long slivers (the 100k-triangle camera: 600k pieces
+    // from its 100k triangles, whose hulls were most of its time), and a piece inside a triangle
+    // adds no hull vertex.
+    auto place = [&](const Polygon& poly, int side, std::vector<Polygons>& dest, std::vector<Polygon>& stack) {
+      if (comps.size() == 1) {
+        dest[size_t(owner(poly, side))].add(poly);
+        return;
+      }
+      stack.assign(1, poly);
+      Polygon lo, hi;
+      while (!stack.empty()) {
+        Polygon q = std::move(stack.back());
+        stack.pop_back();
+        size_t e = 0;
+        double longest = 0;
+        for (size_t i = 0; i < q.size(); ++i) {
+          const double l = (q[(i + 1) % q.size()] - q[i]).squaredNorm();
+          if (l > longest) longest = l, e = i;
+        }
+        if (longest > g_.h * g_.h) {
+          const int c0 = comp[size_t(g_.voxel_at(q[0]))];
+          bool one = c0 >= 0 && (side == 0 || sides[size_t(c0)] == side);
+          for (size_t i = 1; one && i < q.size(); ++i) one = comp[size_t(g_.voxel_at(q[i]))] == c0;
+          if (one) {
+            dest[size_t(c0)].add(q);
+            continue;
+          }
+          const Vector3d a = q[e], b = q[(e + 1) % q.size()];
+          const Plane half{(b - a).normalized(), (b - a).normalized().dot(0.5 * (a + b))};
+          clip(q, half, hi, lo);
+          if (!hi.empty() && !lo.empty()) {
+            stack.push_back(std::move(hi)), stack.push_back(std::move(lo));
+            continue;
+          }
+        }
+        dest[size_t(owner(q, side))].add(q);
+      }
+    };
     const size_t n = polys.size(), chunks = std::min<size_t>(64, std::max<size_t>(1, n / 256));
     std::vector<std::vector<Polygons>> out(chunks, std::vector<Polygons>(comps.size()));
     tbb::parallel_for(size_t(0), chunks, [&](size_t ch) {
       Polygon poly, pos, neg;
+      std::vector<Polygon> stack;
       for (size_t i = ch * n / chunks; i < (ch + 1) * n / chunks; ++i) {
         poly = polys.at(i);
         if (!plane) {
-          out[ch][size_t(owner(poly, 0))].add(poly);
+          place(poly, 0, out[ch], stack);
           continue;
         }
         // A polygon lying in the plane (the L shape's inner faces lie in its natural cuts) goes whole
@@ -800,17 +828,18 @@ class Decomposer {
         if (far <= coplanar_) {
           const Vector3d normal = newell_normal(poly);
           const int side = normal.dot(plane->n) > 0 ? -1 : +1;
-          out[ch][size_t(owner(poly, side))].add(poly);
+          place(poly, side, out[ch], stack);
           continue;
         }
         clip(poly, *plane, pos, neg);
-        if (!pos.empty()) out[ch][size_t(owner(pos, +1))].add(pos);
-        if (!neg.empty()) out[ch][size_t(owner(neg, -1))].add(neg);
+        if (!pos.empty()) place(pos, +1, out[ch], stack);
+        if (!neg.empty()) place(neg, -1, out[ch], stack);
       }
     });
     for (size_t k = 0; k < comps.size(); ++k) {
-      comps[k]->polys.clear();
-      for (size_t ch = 0; ch < chunks; ++ch) comps[k]->polys.append(out[ch][k]);
+      Polygons& mine = comps[k]->*into;
+      mine.clear();
+      for (size_t ch = 0; ch < chunks; ++ch) mine.append(out[ch][k]);
       for (int v : comps[k]->voxels) s.comp[size_t(v)] = -1;
     }
   }
@@ -969,6 +998,51 @@ double exact_outside(const Hull& hull, const Voxels& g, const datasets::GroundTr
   return best;
 }
 
+// The copy the cutting and merging are judged on (step 5 of the header): about `faces` triangles by
+// CGAL's edge collapse with Garland-Heckbert plane quadrics (Garland and Heckbert, SIGGRAPH 1997).
+// Why not datasets::decimate_mesh (VTK's quadric decimation): it is not topology-preserving, and on
+// the 100k-triangle teddy bear it left non-manifold edges at 20k and 40k triangles; an edge collapse
+// keeps a closed 2-manifold closed and manifold (CGAL tests the link condition). Checked anyway
+// (orientation, volume); on failure the mesh itself is judged (returned empty).
+TriangleMesh proxy_of(const TriangleMesh& mesh, int64_t faces) {
+  using Mesh = CGAL::Surface_mesh<Point>;
+  namespace SMS = CGAL::Surface_mesh_simplification;
+  Mesh sm;
+  std::vector<Mesh::Vertex_index> vs;
+  vs.reserve(size_t(mesh.num_vertices()));
+  for (Eigen::Index i = 0; i < mesh.num_vertices(); ++i)
+    vs.push_back(sm.add_vertex(Point(mesh.vertices(i, 0), mesh.vertices(i, 1), mesh.vertices(i, 2))));
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f)
+    if (sm.add_face(vs[size_t(mesh.faces(f, 0))], vs[size_t(mesh.faces(f, 1))], vs[size_t(mesh.faces(f, 2))]) == Mesh::null_face())
+      return {};
+  SMS::GarlandHeckbert_plane_policies<Mesh, K> policies(sm);
+  SMS::Count_stop_predicate<Mesh> stop(size_t(faces) * 3 / 2);  // edges of a closed triangle mesh: 3 F / 2
+  SMS::edge_collapse(sm, stop, CGAL::parameters::get_cost(policies.get_cost()).get_placement(policies.get_placement()));
+  sm.collect_garbage();
+  TriangleMesh d;
+  d.vertices.resize(Eigen::Index(sm.number_of_vertices()), 3);
+  for (auto v : sm.vertices()) {
+    const Point& p = sm.point(v);
+    d.vertices.row(Eigen::Index(v.idx())) << p.x(), p.y(), p.z();
+  }
+  d.faces.resize(Eigen::Index(sm.number_of_faces()), 3);
+  Eigen::Index row = 0;
+  for (auto f : sm.faces()) {
+    int k = 0;
+    for (auto v : CGAL::vertices_around_face(sm.halfedge(f), sm)) d.faces(row, k++) = int(v.idx());
+    ++row;
+  }
+  if (d.num_faces() == 0 || d.num_faces() >= mesh.num_faces() || !datasets::check_mesh(d).ok()) return {};
+  return d;
+}
+
+Polygons triangles_of(const TriangleMesh& mesh) {
+  Polygons out;
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f)
+    out.add({mesh.vertices.row(mesh.faces(f, 0)), mesh.vertices.row(mesh.faces(f, 1)), mesh.vertices.row(mesh.faces(f, 2))});
+  return out;
+}
+
 }  // namespace
 
 Json ConcavityStats::to_json() const {
@@ -976,7 +1050,8 @@ Json ConcavityStats::to_json() const {
           {"parts_after_cutting", parts_after_cutting}, {"merges", merges}, {"merge_hull_points_max", merge_hull_points_max},
           {"exact_merge_evaluations", exact_merge_evaluations},            {"seconds_voxels", seconds_voxels},
           {"seconds_cutting", seconds_cutting},   {"seconds_merging", seconds_merging}, {"seconds_pieces", seconds_pieces},
-          {"piece_leaves", piece_leaves},         {"piece_concavity_m", piece_concavity_m}};
+          {"piece_leaves", piece_leaves},         {"piece_concavity_m", piece_concavity_m},
+          {"proxy_faces", proxy_faces},           {"seconds_proxy", seconds_proxy}};
 }
 
 std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const ConcavityOptions& o, double* seconds,
@@ -990,13 +1065,33 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
     throw InputError("convex decomposition: merge exact points must be >= 0 (got " + std::to_string(o.merge_exact_points) + ")");
   if (!(o.outside_limit >= 0))
     throw InputError("convex decomposition: outside limit must be >= 0 (got " + std::to_string(o.outside_limit) + ")");
+  if (o.proxy_faces < 0)
+    throw InputError("convex decomposition: proxy faces must be >= 0 (got " + std::to_string(o.proxy_faces) + ")");
   if (mesh.num_faces() == 0 || mesh.num_vertices() == 0) throw InputError("convex decomposition: input mesh: empty mesh");
   datasets::require_watertight(mesh, "convex decomposition: input mesh");
   const auto t0 = Clock::now();
   ConcavityStats st;
   const double diag = (mesh.bbox_max() - mesh.bbox_min()).norm();
-  const datasets::GroundTruthSurface gt(mesh);
-  const Voxels g = voxelise(mesh, gt, o.voxels);
+  // The voxels come from the mesh itself; the hulls are judged on the mesh or, for a fine one, on its
+  // edge-collapsed copy (step 5), made on one thread while the voxels take the other. `mesh` itself
+  // always makes the pieces.
+  const datasets::GroundTruthSurface gt_mesh(mesh);
+  Voxels g;
+  TriangleMesh proxy;
+  tbb::parallel_invoke(
+      [&] {
+        const auto tp = Clock::now();
+        if (o.proxy_faces > 0 && mesh.num_faces() > o.proxy_faces) proxy = proxy_of(mesh, o.proxy_faces);
+        st.seconds_proxy = since(tp);
+      },
+      [&] { g = voxelise(mesh, gt_mesh, o.voxels); });
+  const bool use_proxy = proxy.num_faces() > 0;
+  const TriangleMesh& judged_mesh = use_proxy ? proxy : mesh;
+  st.proxy_faces = use_proxy ? proxy.num_faces() : 0;
+  // The exact outside term reads the judged mesh's AABB tree (the copy's: 10x smaller at 100k).
+  std::optional<datasets::GroundTruthSurface> gt_proxy;
+  if (use_proxy) gt_proxy.emplace(proxy);
+  const datasets::GroundTruthSurface& gt = use_proxy ? *gt_proxy : gt_mesh;
   st.voxels_solid = int(g.solid.size());
   st.surface_samples = int(g.samples.size());
   st.seconds_voxels = since(t0);
@@ -1015,13 +1110,13 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
   };
   std::vector<Part> parts = dec.components(g.solid, dec.scratch());
   {
-    Polygons triangles;  // the input mesh, no triangle longer than a voxel (see subdivide)
-    for (Eigen::Index f = 0; f < mesh.num_faces(); ++f)
-      subdivide({mesh.vertices.row(mesh.faces(f, 0)), mesh.vertices.row(mesh.faces(f, 1)), mesh.vertices.row(mesh.faces(f, 2))},
-                g.h, triangles);
+    // The judged mesh's triangles (halved where needed as they are placed: Decomposer::distribute);
+    // with a proxy the input mesh's too, which make the pieces.
     std::vector<Part*> comps;
     for (auto& p : parts) comps.push_back(&p);
-    dec.distribute(triangles, nullptr, comps, std::vector<int>(parts.size(), 0), dec.scratch());
+    const std::vector<int> no_side(parts.size(), 0);
+    dec.distribute(triangles_of(judged_mesh), nullptr, comps, no_side, dec.scratch(), &Part::polys);
+    if (use_proxy) dec.distribute(triangles_of(mesh), nullptr, comps, no_side, dec.scratch(), &Part::full);
     tbb::parallel_for(size_t(0), parts.size(), [&](size_t i) { dec.adopt(parts[i]); });
   }
   exact(parts);
@@ -1055,8 +1150,18 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
   st.parts_after_cutting = int(parts.size());
   // The leaves' points: their polygons' points and cap voxel centres (inside the mesh, they keep the
   // pieces solid); the union of the leaves' hulls contains every mesh triangle.
-  // A leaf's points are parts[i].points (Decomposer::adopt); its polygons are no longer needed.
-  for (auto& p : parts) p.polys = Polygons{};
+  // A leaf's points are parts[i].points (Decomposer::adopt); its polygons are no longer needed. With a
+  // proxy they are the input mesh's polygons' points instead (and the caps): the pieces cover the mesh.
+  for (auto& p : parts) {
+    if (use_proxy) {
+      std::vector<Vector3d> pts = p.full.pts;
+      std::sort(pts.begin(), pts.end(), lex_less);
+      pts.erase(std::unique(pts.begin(), pts.end()), pts.end());
+      pts.insert(pts.end(), p.caps.begin(), p.caps.end());
+      p.points = std::move(pts);
+    }
+    p.polys = Polygons{}, p.full = Polygons{};
+  }
   st.seconds_cutting = since(t1);
 
   // Merging: groups of leaves; cost of a pair = concavity of the merged part, its outside term exact.
@@ -1201,21 +1306,26 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
     auto& gp = group_points[size_t(group_of[i])];
     gp.insert(gp.end(), parts[i].points.begin(), parts[i].points.end());
   }
-  std::vector<ConvexPiece> pieces;
-  for (size_t i = 0; i < group_points.size(); ++i) {
-    if (group_points[i].empty()) continue;
-    st.piece_leaves.push_back(int(std::count(group_of.begin(), group_of.end(), int(i))));
-    st.piece_concavity_m.push_back(group[i].concavity);
+  std::vector<size_t> nonempty;
+  for (size_t i = 0; i < group_points.size(); ++i)
+    if (!group_points[i].empty()) nonempty.push_back(i);
+  std::vector<ConvexPiece> pieces(nonempty.size());
+  tbb::parallel_for(size_t(0), nonempty.size(), [&](size_t k) {  // each piece from its own points: any thread count
+    const auto& gp = group_points[nonempty[k]];
     try {
-      pieces.push_back(piece_of(group_points[i]));
+      pieces[k] = piece_of(gp);
     } catch (const NumericalError&) {
       // Flat: thicken by a micrometre-scale offset along every axis so the piece still covers them.
-      auto pts = group_points[i];
+      auto pts = gp;
       const double e = 1e-6 * diag;
-      for (const auto& x : group_points[i])
+      for (const auto& x : gp)
         for (int a = 0; a < 3; ++a) pts.push_back(x + e * Vector3d::Unit(a));
-      pieces.push_back(piece_of(pts));
+      pieces[k] = piece_of(pts);
     }
+  });
+  for (size_t i : nonempty) {
+    st.piece_leaves.push_back(int(std::count(group_of.begin(), group_of.end(), int(i))));
+    st.piece_concavity_m.push_back(group[i].concavity);
   }
   st.seconds_pieces += since(t4);
   if (pieces.empty()) throw NumericalError("convex decomposition: no piece has volume");

@@ -30,9 +30,10 @@
 //     tree) at the same hull points (the voxel estimate is off by up to ~sqrt(3) h, about 2% of D at
 //     48 voxels, as large as the target), so which part is cut next and when to stop follow the target's
 //     own measure. Cutting stops when every part has c <= concavity * D or there are `max_cut_parts` parts.
-//  3. Parts on the full mesh: every part carries its pieces of the input triangles (split into pieces no
-//     longer than h first). A cut clips them (Sutherland-Hodgman) and gives each clipped polygon to a
-//     component of its side holding the voxel of its centroid (a polygon lying in the plane: whole, to
+//  3. Parts on the full mesh: every part carries its pieces of the input triangles. A cut clips them
+//     (Sutherland-Hodgman) and gives each clipped polygon to a component of its side: whole when all its
+//     vertices' voxels belong to that component, else halved until they do or it is no longer than h,
+//     then to the one holding the voxel of its centroid (a polygon lying in the plane: whole, to
 //     the side behind it), so a kept part's hull is the hull of its polygons' vertices (plus its cap
 //     voxel centres): the hull its piece will have, and the one its depth and outside are judged on
 //     (on fine meshes, as a merge, on the hull of its extreme points in merge_directions directions
@@ -51,6 +52,17 @@
 //     exact outside exceeds outside_limit * D come after all others (the target is on the outside). The exact
 //     outside queries only the points whose proven upper bound (1-Lipschitz distance) can still win.
 //     A piece is the hull of its group's leaf points.
+//  5. Proxy (proxy_faces > 0, meshes with more triangles): what costs on fine meshes is the hulls of
+//     the kept parts' polygons (thousands of points each, CGAL quickhull) and the exact outside's
+//     queries of a large AABB tree. The hulls are then judged on an edge-collapsed copy of about
+//     proxy_faces triangles (closed and manifold by construction; checked, else the mesh itself is
+//     used): its triangles are the parts' polygons of steps 3-4 and its AABB tree answers the exact
+//     outside. The voxels (step 1) stay the mesh's own: judged on a copy's voxels, the camera at 100k
+//     triangles got stuck with single-leaf pieces 3-4.7% of D outside on two of four copies tried.
+//     The mesh's own triangles are carried through the same cuts beside the copy's (the same owner
+//     rule), and each piece is the hull of its leaves' mesh polygons and cap points: the union still
+//     covers every triangle of the mesh. A piece can lie outside by about the copy's distance from the
+//     mesh more than it was judged on.
 #pragma once
 
 #include <cstdint>
@@ -75,6 +87,10 @@ struct ConcavityOptions {
   int merge_exact_points = 1024;   // judged on the hull of their extreme points in merge_directions
                                    // directions (bounded, whatever the mesh resolution), a smaller one on
                                    // all of them; merge_directions 0: always on all (slow on fine meshes)
+  int64_t proxy_faces = 10000;     // > 0 and the mesh has more triangles: the hulls of cuts and merges
+                                   // are judged on an edge-collapsed copy of about this many, while the
+                                   // mesh's own triangles make the pieces (coverage of the mesh itself
+                                   // stays by construction); 0: judged on the mesh. Step 5 above.
 };
 
 struct ConcavityStats {
@@ -82,6 +98,8 @@ struct ConcavityStats {
   int merge_hull_points_max = 0;    // the most points a judged merge hull was built from
   int exact_merge_evaluations = 0;  // merge candidates whose exact outside term was computed
   double seconds_voxels = 0, seconds_cutting = 0, seconds_merging = 0, seconds_pieces = 0;
+  int64_t proxy_faces = 0;          // triangles of the edge-collapsed copy judged on (0: the mesh itself)
+  double seconds_proxy = 0;         // making it (on one thread, beside the voxels: inside seconds_voxels)
   std::vector<int> piece_leaves;          // per piece (output order): how many leaves (cut parts) it merges
   std::vector<double> piece_concavity_m;  // per piece: the concavity it was judged on (m): a leaf's from
                                           // the cutting (on its own polygons' hull), a group's from its last merge

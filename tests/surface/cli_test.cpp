@@ -138,6 +138,11 @@ TEST(SurfaceCli, BadInputsFailWithOneLineAndNoOutput) {
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("--pieces"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(dir / "h"));
+  r = run_pong("surface decompose sphere --out " + (dir / "h").string() + " --proxy-faces -5");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("--proxy-faces"), std::string::npos) << r.out;
+  EXPECT_EQ(lines(r.out), 1) << r.out;
+  EXPECT_FALSE(fs::exists(dir / "h"));
   // compare: a missing mesh, an unknown reference, no samples.
   r = run_pong("surface compare " + (dir / "nomesh.ply").string() + " --reference sphere");
   EXPECT_EQ(r.code, 3) << r.out;  // IoError: the file is not there

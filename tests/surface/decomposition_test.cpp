@@ -255,24 +255,60 @@ TEST(ConcavityDecomposition, UncoveredOfAnotherMesh) {
   EXPECT_NEAR(decomposition_metrics(big, pieces).uncovered_pct, 100 * corner / diag, 1e-9);
 }
 
-// Two runs in one process, and runs on 1 and 2 threads, give bit-identical pieces. (They used to
-// differ in the merges: CGAL's convex_hull_3 returns its vertices and faces in an order that depends
-// on heap addresses, and the hulls were used in that order.)
+// Step 5: a mesh finer than proxy_faces has its hulls judged on an edge-collapsed copy, while the
+// pieces are the hulls of the mesh's own polygons: they cover the mesh itself by construction (built
+// from the copy's points they would miss it by the decimation's error), and the targets hold about as
+// well as without the copy. Small sizes here; the default copy has 10,000 triangles (the README's
+// 100k-triangle rows).
+TEST(ConcavityDecomposition, ProxyJudgesAFineMeshAndThePiecesCoverTheMesh) {
+  const TriangleMesh m = builtin("teddy_bear", 3000);
+  ConcavityOptions o;
+  o.proxy_faces = 1000;
+  ConcavityStats st;
+  const auto pieces = decompose_concavity(m, o, nullptr, &st);
+  EXPECT_GT(st.proxy_faces, 900);
+  EXPECT_LT(st.proxy_faces, 1100);
+  const DecompositionMetrics q = decomposition_metrics(m, pieces);
+  EXPECT_LE(q.pieces, 16);
+  EXPECT_LE(q.uncovered_pct, 1e-6);  // (a) on the mesh, not on the copy
+  EXPECT_LE(q.excess_volume, 0.10);  // (b)
+  EXPECT_LT(q.missing_volume, 0.02);
+  o.proxy_faces = 0;
+  ConcavityStats direct;
+  const DecompositionMetrics q0 = decomposition_metrics(m, decompose_concavity(m, o, nullptr, &direct));
+  EXPECT_EQ(direct.proxy_faces, 0);
+  EXPECT_LE(q.outside_pct, q0.outside_pct + 0.5);  // within 0.5% of D of judging on the mesh itself
+  EXPECT_LE(q.outside_pct, 5.0);
+  for (const auto& p : pieces) EXPECT_TRUE(datasets::check_mesh(p.mesh).ok());
+  // A mesh not finer than proxy_faces is judged on itself.
+  o.proxy_faces = 3000;
+  ConcavityStats none;
+  decompose_concavity(builtin("teddy_bear", 1000), o, nullptr, &none);
+  EXPECT_EQ(none.proxy_faces, 0);
+}
+
+// Two runs in one process, and runs on 1 and 2 threads, give bit-identical pieces, with and without a
+// proxy. (They used to differ in the merges: CGAL's convex_hull_3 returns its vertices and faces in an
+// order that depends on heap addresses, and the hulls were used in that order.)
 TEST(ConcavityDecomposition, IsDeterministic) {
   const TriangleMesh m = builtin("camera", 2000);
   struct Run {
     std::vector<ConvexPiece> pieces;
     ConcavityStats stats;
   };
+  for (const int64_t proxy : {0, 1000}) {
+  SCOPED_TRACE("proxy faces " + std::to_string(proxy));
   auto run = [&](int threads) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
     Run r;
     ConcavityOptions o;
     o.merge_exact_points = 200;  // both kinds of merge judging (see MergesAreJudgedOnBoundedHulls)
+    o.proxy_faces = proxy;
     r.pieces = decompose_concavity(m, o, nullptr, &r.stats);
     return r;
   };
   const Run a = run(2), b = run(2), one = run(1);
+  EXPECT_EQ(a.stats.proxy_faces > 0, proxy > 0);
   EXPECT_GE(a.stats.merges, 1);  // the merge step (where runs used to part) is exercised
   for (const Run* other : {&b, &one}) {
     EXPECT_EQ(a.stats.cuts, other->stats.cuts);
@@ -284,6 +320,7 @@ TEST(ConcavityDecomposition, IsDeterministic) {
       EXPECT_EQ(a.pieces[i].mesh.faces, other->pieces[i].mesh.faces) << "piece " << i;
       EXPECT_EQ(a.pieces[i].volume_m3, other->pieces[i].volume_m3) << "piece " << i;
     }
+  }
   }
 }
 
@@ -338,6 +375,9 @@ TEST(ConcavityDecomposition, BadInputsGiveClearErrors) {
   EXPECT_THROW(decompose_concavity(m, o), InputError);
   o = {};
   o.merge_exact_points = -1;
+  EXPECT_THROW(decompose_concavity(m, o), InputError);
+  o = {};
+  o.proxy_faces = -1;
   EXPECT_THROW(decompose_concavity(m, o), InputError);
   o = {};
   o.outside_limit = -0.01;

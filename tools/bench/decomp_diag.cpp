@@ -5,7 +5,7 @@
 // (pong_bench_surface BM_Decompose) gives the table rows.
 //
 //   pong_decomp_diag OBJECT FACES [--pieces 16] [--directions 256] [--exact-points 1024] [--cut-parts 0] [--concavity 0.005]
-//                    [--voxels 48] [--outside-limit 0.02] [--cache DIR]
+//                    [--voxels 48] [--outside-limit 0.02] [--proxy-faces 0] [--cache DIR]
 //
 // OBJECT may also be a mesh file (a name with a dot: .ply, .obj, .off), decomposed as read (FACES unused).
 // FACES: the builtin object decimated to about that many triangles (resolution 64 below 50,000, the
@@ -33,7 +33,7 @@ namespace {
 
 const char* kUsage =
     "usage: pong_decomp_diag OBJECT FACES [--pieces N] [--directions K] [--exact-points E] [--cut-parts P] [--concavity C]\n"
-    "                        [--voxels V] [--outside-limit L] [--cache DIR]\n"
+    "                        [--voxels V] [--outside-limit L] [--proxy-faces F] [--cache DIR]\n"
     "OBJECT: a builtin object, or a mesh file (.ply / .obj / .off; FACES is then unused)\n";
 
 TriangleMesh object_mesh(const std::string& name, int faces, const std::string& cache) {
@@ -89,6 +89,7 @@ int run(int argc, char** argv) {
     else if (key == "--concavity") o.concavity = std::stod(value);
     else if (key == "--voxels") o.voxels = std::stoi(value);
     else if (key == "--outside-limit") o.outside_limit = std::stod(value);
+    else if (key == "--proxy-faces") o.proxy_faces = std::stoll(value);
     else if (key == "--cache") cache = value;
     else throw InputError("pong_decomp_diag: unknown option " + key);
   }
