@@ -569,6 +569,16 @@ Vector3d newell_normal(const Polygon& poly) {
   return n;
 }
 
+// A part's hull input: its polygons' distinct points in a fixed order (hull_of's jitter depends on
+// the order), then its cap voxel centres.
+std::vector<Vector3d> hull_input(const Polygons& polys, const std::vector<Vector3d>& caps) {
+  std::vector<Vector3d> pts = polys.pts;
+  std::sort(pts.begin(), pts.end(), lex_less);
+  pts.erase(std::unique(pts.begin(), pts.end()), pts.end());
+  pts.insert(pts.end(), caps.begin(), caps.end());
+  return pts;
+}
+
 // ---- Parts ------------------------------------------------------------------------------------------
 
 // A connected set of solid voxels, its hull and its concavity.
@@ -853,11 +863,7 @@ class Decomposer {
   // (cap area) x h / 2 of spurious excess (1.2% of D on the L shape's diagonal cut: it was cut again
   // and again into 6 exact pieces).
   void adopt(Part& p) const {
-    std::vector<Vector3d> pts = p.polys.pts;
-    std::sort(pts.begin(), pts.end(), lex_less);
-    pts.erase(std::unique(pts.begin(), pts.end()), pts.end());
-    pts.insert(pts.end(), p.caps.begin(), p.caps.end());
-    p.points = std::move(pts);
+    p.points = hull_input(p.polys, p.caps);
     p.hull = hull_of(p.points);
     // Why bounded: at 100k triangles a part's polygon hull has thousands of vertices and its exact
     // outside (7 AABB queries per face, most of them needed) took 19 of the camera's 27 s of CPU.
@@ -1153,13 +1159,7 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
   // A leaf's points are parts[i].points (Decomposer::adopt); its polygons are no longer needed. With a
   // proxy they are the input mesh's polygons' points instead (and the caps): the pieces cover the mesh.
   for (auto& p : parts) {
-    if (use_proxy) {
-      std::vector<Vector3d> pts = p.full.pts;
-      std::sort(pts.begin(), pts.end(), lex_less);
-      pts.erase(std::unique(pts.begin(), pts.end()), pts.end());
-      pts.insert(pts.end(), p.caps.begin(), p.caps.end());
-      p.points = std::move(pts);
-    }
+    if (use_proxy) p.points = hull_input(p.full, p.caps);
     p.polys = Polygons{}, p.full = Polygons{};
   }
   st.seconds_cutting = since(t1);
