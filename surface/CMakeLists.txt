@@ -24,6 +24,7 @@ add_library(pong_surface
   mesh_smoothing.cpp        # feature-preserving mesh denoising (VTK windowed sinc, CGAL, bilateral normals)
   support_plane.cpp         # cutting the field below the table plane a synthetic capture records
   convex_decomposition.cpp  # HACD baseline + metrics
+  column_winding.cpp        # inside test for grid points, one vertical ray per column (volume metrics)
   concavity_decomposition.cpp  # our decomposition: voxel cuts by Hausdorff-type concavity, merging
   extract.cpp               # the `surface extract` pipeline and surface loading
   mesh_compare.cpp          # Chamfer / normal error / F-score of a mesh against ground truth

@@ -12,6 +12,7 @@
 #include <cmath>
 
 #include "datasets/core/error.h"
+#include "surface/column_winding.h"
 #include "datasets/mesh_check.h"
 #include "datasets/object.h"
 
@@ -35,10 +36,22 @@ double mesh_signed_volume(const TriangleMesh& m) {
 struct Planes {
   std::vector<Eigen::Vector3d> n;
   std::vector<double> d;
+  Eigen::AlignedBox3d box;  // of the mesh's vertices
   double signed_bound(const Eigen::Vector3d& x) const {  // max_f n.x - d: <= 0 inside, lower bound of the distance outside
     double m = -1e300;
     for (size_t f = 0; f < n.size(); ++f) m = std::max(m, n[f].dot(x) - d[f]);
     return m;
+  }
+  // signed_bound(x) <= 0, stopping at the first plane x is outside of (the volume metrics' test).
+  bool contains(const Eigen::Vector3d& x) const {
+    if (!box.contains(x)) {
+      // Outside the vertices' box can still be inside within rounding (signed_bound <= 0 at a face);
+      // fall back to the planes only there.
+      if (box.exteriorDistance(x) > 1e-9 * box.diagonal().norm()) return false;
+    }
+    for (size_t f = 0; f < n.size(); ++f)
+      if (n[f].dot(x) - d[f] > 0) return false;
+    return true;
   }
 };
 
@@ -48,6 +61,7 @@ struct Planes {
 Planes planes_of(const TriangleMesh& m) {
   Planes p;
   const double scale2 = (m.bbox_max() - m.bbox_min()).squaredNorm();
+  p.box = Eigen::AlignedBox3d(m.bbox_min(), m.bbox_max());
   for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
     const Eigen::Vector3d a = m.vertices.row(m.faces(f, 0)), b = m.vertices.row(m.faces(f, 1)), c = m.vertices.row(m.faces(f, 2));
     const Eigen::Vector3d nn = (b - a).cross(c - a);
@@ -239,20 +253,21 @@ DecompositionMetrics decomposition_metrics(const TriangleMesh& mesh, const std::
   struct Acc {
     int64_t both = 0, mesh_only = 0, union_only = 0;
   };
+  const ColumnWinding in_mesh_test(mesh, box.min().head<2>(), h, n.x(), n.y());
   const Acc acc = tbb::parallel_reduce(
       tbb::blocked_range<int>(0, n.x()), Acc{},
       [&](const tbb::blocked_range<int>& r, Acc a) {
         for (int i = r.begin(); i != r.end(); ++i)
           for (int j = 0; j < n.y(); ++j)
             for (int k = 0; k < n.z(); ++k) {
-              const Eigen::Vector3d x = box.min() + h * Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5);
+              const Eigen::Vector3d x(in_mesh_test.column_x(i), in_mesh_test.column_y(j), box.min().z() + h * (k + 0.5));
               bool in_union = false;
               for (const auto& p : planes)
-                if (p.signed_bound(x) <= 0) {
+                if (p.contains(x)) {
                   in_union = true;
                   break;
                 }
-              const bool in_mesh = box.contains(x) && gt.signed_distance(x) < 0;
+              const bool in_mesh = in_mesh_test.inside(i, j, x.z());
               a.both += in_union && in_mesh;
               a.mesh_only += in_mesh && !in_union;
               a.union_only += in_union && !in_mesh;

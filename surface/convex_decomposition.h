@@ -9,7 +9,8 @@
 // Metrics (all against the input mesh; D = the mesh's bounding-box diagonal):
 //  - excess_volume: vol(union of pieces minus mesh) / vol(mesh), and missing_volume: vol(mesh minus
 //    union) / vol(mesh); by point sampling on a regular grid of `volume_samples` points along the
-//    longest side (inside the mesh: exact signed distance < 0; inside a piece: all its planes);
+//    longest side (inside the mesh: the winding number along one vertical ray per grid column,
+//    column_winding.h; inside a piece: all its planes);
 //  - uncovered_pct: the largest distance from a mesh surface sample (vertices + face centroids) to
 //    the union of pieces, in % of D (0 when every sample lies in some piece);
 //  - outside_pct: the largest exact signed distance to the mesh of a piece surface sample (hull

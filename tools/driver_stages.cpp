@@ -291,6 +291,10 @@ StageResult run_reconstruct(const StageContext& c) {
 
 // ---------------------------------------------------------------------------------------- surface
 
+// The decimated copy HACD decomposes by default (decompose_faces "auto"; the surface benchmark times
+// HACD at 2000 faces, and it takes minutes at 15k).
+constexpr int64_t kHacdDecomposeFaces = 3000;
+
 struct SurfaceSettings {
   surface::ExtractOptions extract;
   bool decompose = true;
@@ -332,9 +336,11 @@ Json surface_defaults_json() {
           {"pieces", d.max_pieces},
           {"hull_vertices", d.max_hull_vertices},
           {"concavity", d.hacd_concavity},
-          // The decomposition runs on a decimated copy of the mesh (HACD's cost grows quickly with the
-          // face count; the surface benchmark times it at 1000 faces); mesh.ply keeps full resolution.
-          {"decompose_faces", 3000},
+          // The mesh the decomposition sees: "auto" = mesh.ply itself for "ours" (it judges a fine mesh on
+          // its own edge-collapsed copy, ConcavityOptions::proxy_faces, and its pieces cover the mesh they
+          // are made from, so mesh.ply is covered exactly), a decimated copy of kHacdDecomposeFaces for
+          // "hacd" (its cost grows quickly with the face count); a number: a copy of that many (0: the mesh).
+          {"decompose_faces", "auto"},
           {"metrics_samples", surface::MetricsOptions{}.volume_samples},
           // A synthetic capture's object is known: the mesh's Chamfer / normal error / F-scores against it.
           {"ground_truth_samples", SurfaceSettings{}.ground_truth_samples}};
@@ -394,8 +400,14 @@ SurfaceSettings surface_settings(const StageContext& c) {
   r.pieces.max_hull_vertices = int(s.at("hull_vertices").integer());
   if (r.pieces.max_hull_vertices < 4) s.at("hull_vertices").fail("must be at least 4");
   r.pieces.hacd_concavity = s.at("concavity").number();
-  r.decompose_faces = s.at("decompose_faces").integer();
-  if (r.decompose_faces < 0) s.at("decompose_faces").fail("must be >= 0 (0: the full mesh)");
+  const JsonReader df = s.at("decompose_faces");
+  if (df.raw().is_string()) {
+    if (df.string() != "auto") df.fail("expected \"auto\" or a number of faces, got '" + df.string() + "'");
+    r.decompose_faces = r.method == "hacd" ? kHacdDecomposeFaces : 0;
+  } else {
+    r.decompose_faces = df.integer();
+    if (r.decompose_faces < 0) df.fail("must be >= 0 (0: the full mesh)");
+  }
   r.metrics.volume_samples = int(s.at("metrics_samples").integer());
   if (r.metrics.volume_samples < 8) s.at("metrics_samples").fail("must be at least 8");
   r.ground_truth_samples = int(s.at("ground_truth_samples").integer());
@@ -440,8 +452,9 @@ Json decompose_into(const TriangleMesh& mesh, const SurfaceSettings& s, const fs
     options["concavity"] = s.pieces.hacd_concavity;
   }
   // Metrics against the mesh decomposed (coverage there is exact for "ours": uncovered ~1e-14 %), and
-  // how far the full-resolution mesh.ply, the surface the pieces stand for, lies outside the union (the
-  // decimation's error, 0.06-0.16% of D in the default runs; the same figure when nothing was decimated).
+  // how far the full-resolution mesh.ply, the surface the pieces stand for, lies outside the union (a
+  // decimated copy's error, 0.06-0.16% of D in session 12's default runs; the same figure when nothing
+  // was decimated, the default for "ours").
   surface::DecompositionMetrics m = surface::decomposition_metrics(input, pieces, s.metrics);
   m.seconds = hacd_seconds;
   Json j = m.to_json();

@@ -14,6 +14,7 @@
 #include "datasets/mesh_check.h"
 #include "datasets/mesh_io.h"
 #include "datasets/object.h"
+#include "surface/column_winding.h"
 #include "surface/concavity_decomposition.h"
 #include "surface/convex_decomposition.h"
 #include "surface_fixtures.h"
@@ -322,6 +323,60 @@ TEST(ConcavityDecomposition, IsDeterministic) {
     }
   }
   }
+}
+
+// The volume metrics' inside test (one vertical ray per grid column) against the sign of the exact
+// signed distance at every grid point off the surface. The L's grid is binary-exact and puts columns
+// through its vertices, its cap triangles' diagonals and its vertical faces, where an unperturbed
+// crossing count double-counts shared edges; the teacup (a handle: four crossings per column) is at
+// generic positions. (Not the folded mesh of FoldedCoarseMarchingCubesMesh: there the pseudo-normal sign
+// of the distance is the one that is wrong.)
+int winding_mismatches(const TriangleMesh& m, const Eigen::Vector3d& origin, double h, const Eigen::Vector3i& n) {
+  const datasets::GroundTruthSurface gt(m);
+  const ColumnWinding w(m, origin.head<2>(), h, n.x(), n.y());
+  const double off = 1e-9 * (m.bbox_max() - m.bbox_min()).norm();
+  int bad = 0, inside = 0;
+  for (int i = 0; i < n.x(); ++i)
+    for (int j = 0; j < n.y(); ++j)
+      for (int k = 0; k < n.z(); ++k) {
+        const Eigen::Vector3d x(w.column_x(i), w.column_y(j), origin.z() + h * (k + 0.5));
+        const double sd = gt.signed_distance(x);
+        if (std::abs(sd) <= off) continue;  // on the surface: either answer
+        inside += sd < 0;
+        bad += w.inside(i, j, x.z()) != (sd < 0);
+      }
+  EXPECT_GT(inside, 0);
+  return bad;
+}
+
+TEST(ColumnWinding, AgreesWithTheExactSignedDistance) {
+  // An L of 0.5 m arms on a grid of h = 1/16 whose columns sit at exact multiples of h.
+  const double h = 0.0625;
+  const TriangleMesh l = prism({{0, 0}, {1, 0}, {1, 0.5}, {0.5, 0.5}, {0.5, 1}, {0, 1}}, 0.5, 3);
+  EXPECT_EQ(winding_mismatches(l, Eigen::Vector3d(-3 * h - h / 2, -2 * h - h / 2, -h), h, {24, 24, 12}), 0);
+  const ColumnWinding wl(l, Eigen::Vector2d(-h / 2, -h / 2), h, 20, 20);
+  EXPECT_EQ(wl.column_x(8), 0.5);
+  EXPECT_EQ(wl.crossings(8, 8), 0u);  // the reflex vertex (0.5, 0.5): perturbed into the notch
+  EXPECT_EQ(wl.crossings(8, 4), 2u);  // on the face x = 0.5 of the lower arm, perturbed into it
+  EXPECT_EQ(wl.crossings(0, 0), 2u);  // the corner (0, 0)
+  EXPECT_EQ(wl.crossings(12, 4), 2u);  // through the diagonal of the cap fan from (0.5, 0.5) to (1, 0)
+  EXPECT_EQ(wl.crossings(4, 12), 2u);
+  EXPECT_EQ(wl.crossings(12, 12), 0u);  // the notch
+
+  const TriangleMesh cup = builtin("teacup", 3000);
+  const Eigen::Vector3d lo = cup.bbox_min(), size = cup.bbox_max() - cup.bbox_min();
+  const double hc = size.maxCoeff() / 40;
+  const Eigen::Vector3i nc = ((size / hc).array().ceil().cast<int>() + 2).matrix();
+  EXPECT_EQ(winding_mismatches(cup, lo - Eigen::Vector3d::Constant(hc), hc, nc), 0);
+}
+
+TEST(ColumnWinding, BadGridIsRefused) {
+  const TriangleMesh l = l_shape();
+  EXPECT_THROW(ColumnWinding(l, Eigen::Vector2d::Zero(), 0.0, 4, 4), InputError);
+  EXPECT_THROW(ColumnWinding(l, Eigen::Vector2d::Zero(), 0.01, 0, 4), InputError);
+  const ColumnWinding w(l, Eigen::Vector2d::Zero(), 0.01, 4, 4);
+  EXPECT_FALSE(w.inside(-1, 0, 0.01));  // outside the grid: outside
+  EXPECT_FALSE(w.inside(0, 4, 0.01));
 }
 
 // tests/data/coarse_marching_cubes_16.ply: the surface stage's marching-cubes mesh of a coarse 16^3

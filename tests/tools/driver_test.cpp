@@ -84,7 +84,8 @@ TEST(Driver, RunsCaptureReconstructSurfaceAndResumes) {
     EXPECT_TRUE(fs::exists(run / f)) << f;
 
   const auto grid_time = fs::last_write_time(run / "reconstruct" / "grid.npy");
-  r = run_pong("run -q --from surface --set surface.pieces=2 --out " + run.string());
+  // The resume decomposes mesh.ply itself (decompose_faces "auto", the default, with "ours"): it is covered exactly.
+  r = run_pong("run -q --from surface --set surface.pieces=2 --set surface.decompose_faces=auto --out " + run.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto j = JsonReader::from_file(run / "run.json");
   EXPECT_EQ(j.at("stages").at("capture").at("status").string(), "kept");
@@ -92,6 +93,11 @@ TEST(Driver, RunsCaptureReconstructSurfaceAndResumes) {
   EXPECT_GT(j.at("stages").at("reconstruct").at("figures").at("heldout_psnr_db").number(), 15.0);
   EXPECT_EQ(j.at("stages").at("surface").at("status").string(), "done");
   EXPECT_LE(j.at("stages").at("surface").at("figures").at("pieces").integer(), 2);
+  if (j.at("stages").at("surface").at("figures").at("decomposition_method").string() == "ours") {
+    const auto surf = j.at("stages").at("surface").at("figures");
+    EXPECT_EQ(surf.at("decomposition_input_triangles").integer(), surf.at("triangles").integer());
+    EXPECT_LE(surf.at("full_mesh_uncovered_pct_of_diagonal").number(), 1e-6);
+  }
   EXPECT_EQ(fs::last_write_time(run / "reconstruct" / "grid.npy"), grid_time);  // not refitted
   fs::remove_all(d);
 }
@@ -141,6 +147,8 @@ TEST(Driver, RefusesBadInputInOneLine) {
       {"--set reconstruct.resolutoin=32" + out, "reconstruct: unknown field 'resolutoin'", 2},
       {"--set reconstruct.resolution=abc" + out, "reconstruct.resolution", 2},
       {"--set surface.level=high" + out, "surface.level: expected \"auto\" or a number", 2},
+      {"--set surface.decompose_faces=many" + out, "surface.decompose_faces: expected \"auto\" or a number of faces, got 'many'", 2},
+      {"--set surface.decompose_faces=-3" + out, "surface.decompose_faces: must be >= 0", 2},
       {"--set surface.field=bogus" + out, "surface.field: density field: 'bogus' is neither 'raw' nor 'activated'", 2},
       {"--set reconstruct.rays=[]" + out, "reconstruct.rays: must not be empty", 2},
       {"--set threads=0" + out, "threads: must be in 1..256", 2},

@@ -3,7 +3,7 @@
 #   pong_bench_surface --benchmark_format=json --benchmark_out=surface.json
 if(TARGET pong_surface)
   add_executable(pong_bench_surface ${CMAKE_CURRENT_LIST_DIR}/surface_bench.cpp)
-  target_link_libraries(pong_bench_surface PRIVATE pong_surface benchmark::benchmark pong_warnings)
+  target_link_libraries(pong_bench_surface PRIVATE pong_surface benchmark::benchmark TBB::tbb pong_warnings)
 endif()
 
 # pong_bench_surface_accuracy: the error against ground truth split by cause (level bias, bumps,

@@ -2,8 +2,11 @@
 // a density grid of a smooth non-convex blob (a sphere with a bump and a dent), the builtin
 // objects for the decomposition.
 #include <benchmark/benchmark.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
 
 #include <cmath>
+#include <functional>
 #include <map>
 #include <memory>
 #include <random>
@@ -11,6 +14,7 @@
 #include "datasets/mesher.h"
 #include "datasets/object.h"
 #include "reconstruct/grid.h"
+#include "surface/column_winding.h"
 #include "surface/concavity_decomposition.h"
 #include "surface/convex_decomposition.h"
 #include "surface/density_surface.h"
@@ -193,6 +197,53 @@ DECOMPOSE_CASE(teacup);
 DECOMPOSE_CASE(rubiks_cube);
 DECOMPOSE_CASE(tape_dispenser);
 DECOMPOSE_CASE(teddy_bear);
+
+// The volume metrics' inside test on a 96-point grid over the teacup at 50k triangles (about the
+// default run's mesh.ply): one exact signed-distance query per grid point (arg 0, GroundTruthSurface:
+// what decomposition_metrics did before ColumnWinding) against one vertical ray per column (arg 1).
+// Counter `inside`: the grid points found inside (both must give the same count).
+void BM_GridInsideTest(benchmark::State& state) {
+  const TriangleMesh& mesh = decimated("teacup", 50000);
+  const Eigen::Vector3d lo = mesh.bbox_min(), size = mesh.bbox_max() - lo;
+  const double h = size.maxCoeff() / 96;
+  const Eigen::Vector3i n = (size / h).array().ceil().cast<int>().matrix();
+  int64_t inside = 0;
+  for (auto _ : state) {
+    inside = 0;
+    if (state.range(0) == 0) {
+      const datasets::GroundTruthSurface gt(mesh);
+      inside = tbb::parallel_reduce(
+          tbb::blocked_range<int>(0, n.x()), int64_t(0),
+          [&](const tbb::blocked_range<int>& r, int64_t c) {
+            for (int i = r.begin(); i != r.end(); ++i)
+              for (int j = 0; j < n.y(); ++j)
+                for (int k = 0; k < n.z(); ++k) c += gt.signed_distance(lo + h * Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5)) < 0;
+            return c;
+          },
+          std::plus<>());
+    } else {
+      const ColumnWinding w(mesh, lo.head<2>(), h, n.x(), n.y());
+      for (int i = 0; i < n.x(); ++i)
+        for (int j = 0; j < n.y(); ++j)
+          for (int k = 0; k < n.z(); ++k) inside += w.inside(i, j, lo.z() + h * (k + 0.5));
+    }
+    benchmark::DoNotOptimize(inside);
+  }
+  state.counters["inside"] = double(inside);
+  state.counters["triangles"] = double(mesh.num_faces());
+}
+BENCHMARK(BM_GridInsideTest)->ArgName("columns")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// decomposition_metrics (volumes, coverage, outside) of our 16 pieces of that 50k-triangle teacup.
+void BM_DecompositionMetrics(benchmark::State& state) {
+  const TriangleMesh& mesh = decimated("teacup", 50000);
+  static const std::vector<ConvexPiece> pieces = decompose_concavity(mesh);
+  DecompositionMetrics m;
+  for (auto _ : state) m = decomposition_metrics(mesh, pieces);
+  state.counters["excess_volume_pct"] = 100 * m.excess_volume;
+  state.counters["outside_pct_diag"] = m.outside_pct;
+}
+BENCHMARK(BM_DecompositionMetrics)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 
