@@ -3,13 +3,24 @@
 // the closest feature (Baerentzen & Aanaes, IEEE TVCG 2005): the face normal in a face's interior,
 // the sum of the two face normals on an edge, the incident-angle-weighted sum of face normals at a
 // vertex. For a closed, consistently oriented mesh, sign((p - c) . n) is then the inside/outside sign.
+//
+// Except next to a fold: decimation can leave a sliver triangle flipped over onto its neighbour (its
+// normal points into the solid, the dihedral angle with the neighbour is near 360 deg). The edge's summed
+// normal is then short and points anywhere, and points millimetres outside were reported inside (the
+// teacup decimated to 50k triangles: 3 of 38,675 grid points). Faces around the vertices of such edges
+// (normals at more than 120 deg) take the sign from CGAL's Side_of_triangle_mesh instead (ray shooting
+// with exact predicates and a fixed seed: deterministic), built only for meshes that have folds.
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Side_of_triangle_mesh.h>
 #include <CGAL/Simple_cartesian.h>
+#include <CGAL/Surface_mesh.h>
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <memory>
 #include <unordered_map>
 #include <vector>
 
@@ -24,6 +35,12 @@ using Triangles = std::vector<K::Triangle_3>;
 using Primitive = CGAL::AABB_triangle_primitive<K, Triangles::const_iterator>;
 using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
 using Eigen::Vector3d;
+using Epick = CGAL::Exact_predicates_inexact_constructions_kernel;
+using FoldMesh = CGAL::Surface_mesh<Epick::Point_3>;
+using SideOf = CGAL::Side_of_triangle_mesh<FoldMesh, Epick>;
+
+// Faces whose normals meet at more than this angle's cosine across an edge are a fold (see the top).
+constexpr double kFoldCosine = -0.5;
 
 // Closest point of triangle (a, b, c) to p and the feature it lies on (C. Ericson, "Real-Time
 // Collision Detection", 2005, section 5.1.5). feature: 0-2 vertex a/b/c, 3-5 edge ab/bc/ca, 6 face.
@@ -58,16 +75,57 @@ Vector3d closest_on_triangle(const Vector3d& p, const Vector3d& a, const Vector3
   return *feature = 6, a + ab * v + ac * w;
 }
 
+using Vertices = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+using Faces = Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>;
+
+struct FoldTest {
+  std::vector<uint8_t> near_fold;  // per face: a vertex of it is on a folded edge
+  FoldMesh mesh;                   // the mesh again, for `side`
+  std::unique_ptr<SideOf> side;
+};
+
+// The faces around folded edges and the exact inside test for them; null when the mesh has no fold.
+std::unique_ptr<FoldTest> find_folds(const Vertices& V, const Faces& F, const std::vector<Vector3d>& face_normal) {
+  const Eigen::Index nf = F.rows();
+  auto t = std::make_unique<FoldTest>();
+  std::unordered_map<uint64_t, int> first_face;
+  first_face.reserve(3 * nf / 2 + 1);
+  std::vector<uint8_t> fold_vertex(V.rows(), 0);
+  bool any = false;
+  for (Eigen::Index f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = F(f, k), b = F(f, (k + 1) % 3);
+      const uint64_t key = static_cast<uint64_t>(std::min(a, b)) << 32 | static_cast<uint32_t>(std::max(a, b));
+      const auto [it, fresh] = first_face.try_emplace(key, int(f));
+      if (fresh || face_normal[f].dot(face_normal[it->second]) >= kFoldCosine) continue;
+      fold_vertex[a] = fold_vertex[b] = 1;
+      any = true;
+    }
+  if (!any) return nullptr;
+  t->near_fold.assign(nf, 0);
+  for (Eigen::Index f = 0; f < nf; ++f) t->near_fold[f] = fold_vertex[F(f, 0)] | fold_vertex[F(f, 1)] | fold_vertex[F(f, 2)];
+  std::vector<FoldMesh::Vertex_index> vi;
+  vi.reserve(V.rows());
+  for (Eigen::Index i = 0; i < V.rows(); ++i) vi.push_back(t->mesh.add_vertex(Epick::Point_3(V(i, 0), V(i, 1), V(i, 2))));
+  for (Eigen::Index f = 0; f < nf; ++f)
+    if (t->mesh.add_face(vi[F(f, 0)], vi[F(f, 1)], vi[F(f, 2)]) == FoldMesh::null_face())
+      return nullptr;  // not a manifold surface: keep the pseudo-normal signs
+  t->side = std::make_unique<SideOf>(t->mesh);
+  (*t->side)(Epick::Point_3(V(0, 0), V(0, 1), V(0, 2)));  // builds its AABB tree now, not in a const query
+  return t;
+}
+
 }  // namespace
 
 struct GroundTruthSurface::Impl {
-  Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> V;
-  Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor> F;
+  Vertices V;
+  Faces F;
   Triangles triangles;
   Tree tree;
   std::vector<Vector3d> face_normal;    // unit (zero for degenerate faces)
   std::vector<Vector3d> vertex_normal;  // angle-weighted, unit
   std::vector<Vector3d> edge_normal;    // 3 per face: edges (0,1), (1,2), (2,0); unit
+  std::unique_ptr<FoldTest> folds;      // null: no fold, the pseudo-normal signs are exact
 };
 
 GroundTruthSurface::GroundTruthSurface(const TriangleMesh& mesh) : impl_(std::make_unique<Impl>()) {
@@ -104,6 +162,7 @@ GroundTruthSurface::GroundTruthSurface(const TriangleMesh& mesh) : impl_(std::ma
     }
   }
   for (auto& n : m.vertex_normal) n.normalize();
+  m.folds = find_folds(m.V, m.F, m.face_normal);
   for (Eigen::Index f = 0; f < nf; ++f)
     for (int k = 0; k < 3; ++k) m.edge_normal[3 * f + k] = edge_sum.at(key(m.F(f, k), m.F(f, (k + 1) % 3))).normalized();
   m.tree.insert(m.triangles.cbegin(), m.triangles.cend());
@@ -131,6 +190,14 @@ GroundTruthSurface::Query GroundTruthSurface::query(const Vector3d& p) const {
   const Vector3d d = p - q.closest_point;
   const double dist = d.norm();
   q.signed_distance = d.dot(q.normal) < 0 ? -dist : dist;
+  if (m.folds && m.folds->near_fold[f] && dist > 0) {
+    const CGAL::Bounded_side b = (*m.folds->side)(Epick::Point_3(p.x(), p.y(), p.z()));
+    if (b != CGAL::ON_BOUNDARY && (b == CGAL::ON_BOUNDED_SIDE) != (q.signed_distance < 0)) {
+      // The fold's pseudo-normal had the wrong side: the outward direction is along p - c.
+      q.signed_distance = -q.signed_distance;
+      q.normal = (q.signed_distance > 0 ? 1.0 : -1.0) * d / dist;
+    }
+  }
   return q;
 }
 

@@ -329,7 +329,7 @@ TEST(ConcavityDecomposition, IsDeterministic) {
 // signed distance at every grid point off the surface. The L's grid is binary-exact and puts columns
 // through its vertices, its cap triangles' diagonals and its vertical faces, where an unperturbed
 // crossing count double-counts shared edges; the teacup (a handle: four crossings per column) is at
-// generic positions. (Not the folded mesh of FoldedCoarseMarchingCubesMesh: there the pseudo-normal sign
+// generic positions, at 3000 triangles and at 50k (with folds). (Not the folded mesh of FoldedCoarseMarchingCubesMesh: there the pseudo-normal sign
 // of the distance is the one that is wrong.)
 int winding_mismatches(const TriangleMesh& m, const Eigen::Vector3d& origin, double h, const Eigen::Vector3i& n) {
   const datasets::GroundTruthSurface gt(m);
@@ -368,6 +368,16 @@ TEST(ColumnWinding, AgreesWithTheExactSignedDistance) {
   const double hc = size.maxCoeff() / 40;
   const Eigen::Vector3i nc = ((size / hc).array().ceil().cast<int>() + 2).matrix();
   EXPECT_EQ(winding_mismatches(cup, lo - Eigen::Vector3d::Constant(hc), hc, nc), 0);
+
+  // The teacup decimated to 50k triangles has folded slivers (a face flipped over onto its neighbour),
+  // where the pseudo-normal sign alone put 2 points of this grid millimetres inside the cup that are
+  // outside it; GroundTruthSurface takes the sign from Side_of_triangle_mesh next to folds.
+  datasets::BuiltinOptions bo;
+  bo.target_faces = 50000;
+  const TriangleMesh cup50k = datasets::make_builtin_object("teacup", bo).mesh;
+  const Eigen::Vector3d lo50 = cup50k.bbox_min(), size50 = cup50k.bbox_max() - lo50;
+  const double h50 = size50.maxCoeff() / 64;
+  EXPECT_EQ(winding_mismatches(cup50k, lo50, h50, (size50 / h50).array().ceil().cast<int>().matrix()), 0);
 }
 
 TEST(ColumnWinding, BadGridIsRefused) {
