@@ -87,7 +87,7 @@ void add_render_command(CLI::App& group) {
     int spp = 4, resolution = 0;
     bool no_shadows = false, no_table = false, no_depth = false, no_normals = false, quiet = false;
     double image_noise = 0, pose_rot = 0, pose_trans = 0, fill = SyntheticOptions{}.fill;
-    bool depth_noise = false;
+    bool depth_noise = false, exact_depth = false;
     DepthNoise dn;
     uint64_t seed = 0;
   };
@@ -108,9 +108,15 @@ void add_render_command(CLI::App& group) {
   c->add_option("--image-noise", a->image_noise, "Gaussian image noise sigma (8-bit counts)")->capture_default_str();
   c->add_option("--pose-noise-rot", a->pose_rot, "Pose noise: rotation sigma per axis (degrees)")->capture_default_str();
   c->add_option("--pose-noise-trans", a->pose_trans, "Pose noise: translation sigma per axis (m)")->capture_default_str();
+  // The sensor model is the default: a wrist camera's depth is a stereo camera's, and the fit's depth
+  // supervision (`pong reconstruct fit --depth-weight auto`) must not train on the renderer's exact depth.
+  auto* exact = c->add_flag("--exact-depth", a->exact_depth,
+                            "depth_file_path is the renderer's exact depth (no sensor model; a capture made before "
+                            "session 13 had these)");
   c->add_flag("--depth-noise", a->depth_noise,
-              "Simulate a stereo depth camera: depth_file_path -> sensor_depth/ (noisy, invalid at edges), "
-              "the exact maps kept as pong_true_depth_file_path");
+              "Simulate a stereo depth camera (the default): depth_file_path -> sensor_depth/ (noisy, invalid at "
+              "edges), the exact maps kept as pong_true_depth_file_path")
+      ->excludes(exact);
   c->add_option("--depth-noise-sigma", a->dn.sigma_ref_m, "Depth noise sigma at --depth-noise-ref (m; grows with depth^2)")
       ->capture_default_str();
   c->add_option("--depth-noise-ref", a->dn.ref_depth_m, "Depth at which the sigma applies (m)")->capture_default_str();
@@ -146,7 +152,8 @@ void add_render_command(CLI::App& group) {
     o.write_depth = !a->no_depth;
     o.write_normals = !a->no_normals;
     o.depth_noise = a->dn;
-    o.depth_noise.enabled = a->depth_noise;
+    if (a->depth_noise && a->no_depth) throw InputError("--depth-noise: needs depth maps (not with --no-depth)");
+    o.depth_noise.enabled = !a->exact_depth && !a->no_depth;
     o.seed = a->seed;
     o.quiet = a->quiet;
     const SyntheticSummary s = render_synthetic_capture(object, o, a->out);

@@ -113,7 +113,7 @@ void SyntheticOptions::check() const {
   if (!(pose_noise_rot_deg >= 0) || !(pose_noise_trans_m >= 0))
     throw InputError("synthetic: pose noise must be >= 0");
   depth_noise.check();
-  if (depth_noise.enabled && !write_depth) throw InputError("synthetic: depth_noise: needs depth maps (depth is off)");
+  if (depth_noise.enabled && !write_depth) throw InputError("synthetic: depth_noise: needs depth maps (depth is off; set depth_noise false too)");
 }
 
 SyntheticOptions synthetic_options_from_json(const JsonReader& r, const SyntheticOptions& defaults,

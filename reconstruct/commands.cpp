@@ -54,7 +54,7 @@ Json metrics_json(const EvalResult& e) {
 
 void add_fit(CLI::App& group) {
   struct Args {
-    std::string capture, out, solver = "lbfgs", rays, solves, iterations, background = "1,1,1";
+    std::string capture, out, solver = "lbfgs", rays, solves, iterations, background = "1,1,1", depth_weight = "auto";
     FitOptions fit;
     int holdout = 8;
     bool no_masks = false, no_workspace = false;
@@ -81,8 +81,10 @@ void add_fit(CLI::App& group) {
   auto* distortion = c->add_option("--distortion", f.loss.distortion,
                                    "Distortion loss weight (Mip-NeRF 360; thin opaque surfaces; lbfgs only: "
                                    "0 with --solver lm unless given)")->capture_default_str();
-  c->add_option("--depth-weight", f.loss.depth,
-                "Depth supervision weight (the training views' depth_file_path maps; lbfgs only)")->capture_default_str();
+  c->add_option("--depth-weight", a->depth_weight,
+                "Depth supervision weight (the training views' depth_file_path maps; lbfgs only); auto: " +
+                    std::to_string(int(kAutoDepthWeight)) + " when the capture has depth maps and the solver is lbfgs, else 0")
+      ->capture_default_str();
   c->add_option("--tv-density", f.tv_density, "Density total-variation weight")->capture_default_str();
   c->add_option("--tv-color", f.tv_color, "Colour total-variation weight")->capture_default_str();
   c->add_option("--laplacian-density", f.laplacian_density,
@@ -108,16 +110,23 @@ void add_fit(CLI::App& group) {
     o.iterations = parse_ints(a->iterations, "--iterations");
     o.memory_limit_bytes = a->memory_limit_gb * double(int64_t(1) << 30);
     o.bounds.use_workspace = !a->no_workspace;
+    const bool auto_depth = a->depth_weight == "auto";
+    if (!auto_depth) {
+      const std::vector<double> w = parse_number_list(a->depth_weight, "--depth-weight (a number or auto)");
+      if (w.size() != 1) throw InputError("--depth-weight: expected one number or auto, got '" + a->depth_weight + "'");
+      o.loss.depth = w[0];
+    }
     o.check();
     const auto bg = parse_number_list(a->background, "--background");
     if (bg.size() != 3) throw InputError("--background: expected r,g,b");
     LoadOptions lo;
     lo.holdout_every = a->holdout;
     lo.use_masks = !a->no_masks;
-    lo.train_depth = o.loss.depth > 0;
+    lo.train_depth = auto_depth ? o.solver == Solver::kLbfgs : o.loss.depth > 0;
     lo.background = Eigen::Vector3d(bg[0], bg[1], bg[2]);
     const capture::Capture cap = capture::read_capture(a->capture);
     const Dataset data = load_dataset(cap, lo);
+    if (auto_depth) o.loss.depth = auto_depth_weight(data, o.solver);
     const FitResult r = fit(data, o);
     GridFile gf;
     gf.grid = r.grid;

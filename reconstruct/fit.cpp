@@ -668,6 +668,10 @@ void release_free_memory() {
 
 }  // namespace
 
+double auto_depth_weight(const Dataset& data, Solver solver) {
+  return solver == Solver::kLbfgs && data.train_depth_views > 0 ? kAutoDepthWeight : 0.0;
+}
+
 FitResult fit(const Dataset& data, const FitOptions& options) {
   options.check();
   if (options.loss.depth > 0 && data.train_depth_views == 0)

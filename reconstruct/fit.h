@@ -65,7 +65,8 @@ struct FitOptions {
   // held-out MSE, and stray density further out).
   // Depth supervision (loss.depth, volume_render.h L_depth; L-BFGS only): on training rays whose
   // view has a depth map (View::sensor_depth, load with LoadOptions::train_depth) and whose pixel is
-  // valid and, with masks, on the object. Off by default; figures in the README (Surface, "Depth
+  // valid and, with masks, on the object. Off in the library; the commands' "auto" default turns it on
+  // for captures with depth maps (auto_depth_weight below); figures in the README (Surface, "Depth
   // supervision").
   RayLossWeights loss = {1.0, 0.1, 0.1, 0.0};
   double tv_density = 3e-4;
@@ -158,6 +159,14 @@ Eigen::Vector3d fit_background(const Dataset& data);
 // Fits the grid to the training views of `data`. Throws InputError / ResourceError (memory) before
 // any work, NumericalError if the solve diverges (non-finite loss).
 FitResult fit(const Dataset& data, const FitOptions& options);
+
+// The depth weight "auto" (the default of `pong reconstruct fit --depth-weight` and of `pong run`'s
+// reconstruct.depth_weight): kAutoDepthWeight when the solver is L-BFGS and some training view has a
+// depth map (load with LoadOptions::train_depth), else 0, so a capture without depth maps fits as
+// before. W 10 measured on the sim5 objects with a simulated stereo camera's noisy maps (README,
+// Surface, "Depth supervision"): Chamfer within 0.5% of the diagonal on all five (1 of 5 without).
+constexpr double kAutoDepthWeight = 10.0;
+double auto_depth_weight(const Dataset& data, Solver solver);
 
 // Occupancy for rendering a fitted grid (the fit's rule at its finest level).
 Occupancy render_occupancy(const Grid& grid, const MarchOptions& march);

@@ -131,6 +131,10 @@ Json capture_defaults() {
           {"elevations_deg", so.plan.elevations_deg},
           {"fov_deg", so.plan.vertical_fov_deg},
           {"image_noise", so.render.image_noise_sigma},
+          // The depth maps (depth_file_path) are a simulated stereo camera's (capture/synthetic.h
+          // DepthNoise; the exact maps stay as pong_true_depth_file_path for evaluation): the fit's
+          // depth supervision (reconstruct.depth_weight "auto") then sees what a wrist camera gives.
+          {"depth_noise", true},
           {"pose_noise_rot_deg", so.pose_noise_rot_deg},
           {"pose_noise_trans_m", so.pose_noise_trans_m}};
 }

@@ -114,6 +114,7 @@ StageResult run_capture(const StageContext& c) {
 
 struct ReconstructSettings {
   reconstruct::FitOptions fit;
+  bool auto_depth = false;  // depth_weight "auto": resolved against the loaded data (reconstruct::auto_depth_weight)
   reconstruct::LoadOptions load;
   int orbit_views = 0, orbit_w = 0, orbit_h = 0;
 };
@@ -135,7 +136,9 @@ Json reconstruct_defaults_json() {
           {"rgb_weight", f.loss.rgb},
           {"mask_weight", f.loss.mask},
           {"distortion", f.loss.distortion},
-          {"depth_weight", f.loss.depth},
+          // "auto": reconstruct::kAutoDepthWeight when the capture's training views have depth maps (a
+          // synthetic capture's are a simulated stereo camera's, capture.depth_noise), else 0.
+          {"depth_weight", "auto"},
           {"tv_density", f.tv_density},
           {"tv_color", f.tv_color},
           {"laplacian_density", f.laplacian_density},
@@ -161,7 +164,13 @@ ReconstructSettings reconstruct_settings(const StageContext& c) {
   f.loss.rgb = s.at("rgb_weight").number();
   f.loss.mask = s.at("mask_weight").number();
   f.loss.distortion = s.at("distortion").number();
-  f.loss.depth = s.at("depth_weight").number();
+  const JsonReader dw = s.at("depth_weight");
+  r.auto_depth = dw.raw().is_string();
+  if (r.auto_depth) {
+    if (dw.string() != "auto") dw.fail("expected \"auto\" or a number, got '" + dw.string() + "'");
+  } else {
+    f.loss.depth = dw.number();
+  }
   f.tv_density = s.at("tv_density").number();
   f.tv_color = s.at("tv_color").number();
   f.laplacian_density = s.at("laplacian_density").number();
@@ -177,7 +186,7 @@ ReconstructSettings reconstruct_settings(const StageContext& c) {
   r.load.holdout_every = int(s.at("holdout_every").integer());
   if (r.load.holdout_every < 1) s.at("holdout_every").fail("must be at least 1 (the driver evaluates held-out views)");
   r.load.use_masks = s.at("masks").boolean();
-  r.load.train_depth = f.loss.depth > 0;
+  r.load.train_depth = r.auto_depth ? f.solver == reconstruct::Solver::kLbfgs : f.loss.depth > 0;
   const Eigen::VectorXd bg = s.at("background").vector(3);
   r.load.background = bg;
   r.orbit_views = int(s.at("orbit_views").integer());
@@ -213,9 +222,10 @@ void render_orbit(const reconstruct::GridFile& gf, const reconstruct::Occupancy&
 
 StageResult run_reconstruct(const StageContext& c) {
   using namespace reconstruct;
-  const ReconstructSettings s = reconstruct_settings(c);
+  ReconstructSettings s = reconstruct_settings(c);
   const capture::Capture cap = capture::read_capture(c.capture_dir);
   const Dataset data = load_dataset(cap, s.load);
+  if (s.auto_depth) s.fit.loss.depth = auto_depth_weight(data, s.fit.solver);
   const FitResult r = fit(data, s.fit);
   GridFile gf;
   gf.grid = r.grid;
@@ -232,6 +242,7 @@ StageResult run_reconstruct(const StageContext& c) {
             {"bounds_source", r.bounds.source},
             {"bounds_min", {b.min().x(), b.min().y(), b.min().z()}},
             {"bounds_max", {b.max().x(), b.max().y(), b.max().z()}},
+            {"depth_weight", s.fit.loss.depth},
             {"fit_seconds", r.seconds}};
   const fs::path out = c.run_dir / "reconstruct";
   StagingDir staging(out);
@@ -274,6 +285,8 @@ StageResult run_reconstruct(const StageContext& c) {
                  {"active_points", r.active_points},
                  {"train_views", data.train.size()},
                  {"heldout_views", data.test.size()},
+                 {"depth_weight", s.fit.loss.depth},
+                 {"train_depth_views", data.train_depth_views},
                  {"fit_seconds", r.seconds},
                  {"heldout_psnr_db", e.psnr},
                  {"heldout_ssim", e.ssim},
