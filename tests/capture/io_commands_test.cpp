@@ -77,6 +77,31 @@ TEST(CaptureCommands, ErrorsAreOneLineWithNonZeroExit) {
   EXPECT_EQ(std::distance(fs::directory_iterator(parent), fs::directory_iterator()), 1);  // no staging left
 }
 
+// `capture render` simulates the stereo depth camera by default (depth_file_path -> sensor_depth/, the
+// exact maps kept as pong_true_depth_file_path); --exact-depth writes the renderer's depth there instead;
+// contradictory depth flags are refused in one line.
+TEST(CaptureCommands, RenderSimulatesTheDepthCameraByDefault) {
+  const fs::path d = fresh_dir("render_depth");
+  const std::string render = pong() + " capture render sphere --resolution 24 --views 4 --size 24x24 -q --out ";
+  std::string out;
+  ASSERT_EQ(run_command(render + (d / "noisy").string(), &out), 0) << out;
+  Json j = Json::parse(read_file(d / "noisy" / "transforms.json"));
+  EXPECT_THAT(j["frames"][0]["depth_file_path"].get<std::string>(), HasSubstr("sensor_depth/"));
+  EXPECT_TRUE(j["frames"][0].contains("pong_true_depth_file_path"));
+  ASSERT_EQ(run_command(render + (d / "exact").string() + " --exact-depth", &out), 0) << out;
+  j = Json::parse(read_file(d / "exact" / "transforms.json"));
+  EXPECT_THAT(j["frames"][0]["depth_file_path"].get<std::string>(), Not(HasSubstr("sensor_depth/")));
+  EXPECT_FALSE(j["frames"][0].contains("pong_true_depth_file_path"));
+  ASSERT_EQ(run_command(render + (d / "none").string() + " --no-depth", &out), 0) << out;  // no maps: no noise either
+  EXPECT_FALSE(Json::parse(read_file(d / "none" / "transforms.json"))["frames"][0].contains("depth_file_path"));
+  for (const std::string bad : {" --depth-noise --exact-depth", " --depth-noise --no-depth"}) {
+    EXPECT_NE(run_command(render + (d / "bad").string() + bad, &out), 0) << bad;
+    EXPECT_THAT(out, HasSubstr("--depth-noise")) << bad;
+    EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << bad << ": " << out;
+    EXPECT_FALSE(fs::exists(d / "bad")) << bad;
+  }
+}
+
 TEST(CaptureCommands, CheckMalformedJsonIsOneError) {
   const fs::path d = fresh_dir("cli_json");
   write_text(d / "transforms.json", "{\"frames\": [\n");

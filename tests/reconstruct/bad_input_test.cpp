@@ -9,6 +9,7 @@
 #include "capture/transforms.h"
 #include "datasets/core/error.h"
 #include "datasets/core/files.h"
+#include "datasets/core/json_io.h"
 #include "datasets/object.h"
 #include "reconstruct/fit.h"
 #include "tests/reconstruct/fixtures.h"
@@ -144,8 +145,15 @@ TEST(BadInput, BadDepthWeightAndDepthMaps) {
   // Through the binary: one line, exit code 2, no output.
   expect_refused(copy_capture("depth_neg"), "depth: weight must be finite and non-negative", "--depth-weight -1");
   expect_refused(copy_capture("depth_lm"), "depth: not available with the lm solver", "--depth-weight 1 --solver lm");
-  // The tiny capture has no depth maps: the term has nothing to train on.
+  expect_refused(copy_capture("depth_word"), "--depth-weight (a number or auto): 'much' is not a number", "--depth-weight much");
+  // The tiny capture has no depth maps: the term has nothing to train on when asked for...
   expect_refused(copy_capture("depth_none"), "no training view has a depth map", "--depth-weight 1");
+  // ... and the default (auto) fits it without the term.
+  const fs::path cap0 = copy_capture("depth_auto");
+  const auto fit0 = pong::testing::run_pong("reconstruct fit " + cap0.string() + " --out " + (cap0.parent_path() / "fit").string() +
+                                            " --resolution 16 --levels 1 --rays 512 --solves 1 --iterations 2 -q");
+  ASSERT_EQ(fit0.exit_code, 0) << fit0.output;
+  EXPECT_EQ(JsonReader::from_file(cap0.parent_path() / "fit" / "metrics.json").at("fit").at("loss").at("depth").number(), 0.0);
   // A training view's depth map of the wrong size is named (frame 3 is a training view).
   const fs::path cap = testing::temp_dir("depth_size") / "capture";
   fs::copy(testing::tiny_capture("sphere", 24, 64, true), cap, fs::copy_options::recursive);

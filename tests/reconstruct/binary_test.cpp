@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "datasets/core/json_io.h"
+#include "reconstruct/fit.h"
 #include "reconstruct/grid_io.h"
 #include "tests/reconstruct/fixtures.h"
 #include "tests/tools/run_binary.h"
@@ -28,6 +29,8 @@ TEST(Binary, FitEvalRender) {
   EXPECT_GT(psnr, 22.0);
   EXPECT_EQ(m.at("heldout_views").integer(), 2);  // frames 0 and 8
   EXPECT_GT(m.at("peak_rss_bytes").integer(), 0);
+  // The render's depth maps are the simulated stereo camera's: --depth-weight auto trains on them.
+  EXPECT_EQ(m.at("fit").at("loss").at("depth").number(), kAutoDepthWeight);
   // eval agrees with what fit measured on the same held-out frames.
   r = pong::testing::run_pong("reconstruct eval " + out.string() + " " + cap.string() + " --out " +
                               (root / "eval.json").string());
@@ -53,6 +56,7 @@ TEST(Binary, FitEvalRender) {
   const JsonReader lm = JsonReader::from_file(root / "lm" / "metrics.json");
   EXPECT_EQ(lm.at("fit").at("solver").string(), "lm");
   EXPECT_EQ(lm.at("fit").at("loss").at("distortion").number(), 0.0);
+  EXPECT_EQ(lm.at("fit").at("loss").at("depth").number(), 0.0);  // auto: the LM residuals have no depth term
   EXPECT_GT(JsonReader::from_file(out / "grid.json").at("fit").at("loss").at("distortion").number(), 0.0);
 }
 

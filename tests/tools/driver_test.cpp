@@ -59,6 +59,9 @@ TEST(Driver, RunsCaptureReconstructSurfaceAndResumes) {
     const auto rec = j.at("stages").at("reconstruct").at("figures");
     EXPECT_GT(rec.at("heldout_psnr_db").number(), 15.0);  // a sphere on a white background at 24^3
     EXPECT_TRUE(rec.has("depth_error_median_mm"));       // synthetic: ground-truth depth exists
+    // The capture's depth maps are the simulated stereo camera's, so depth_weight "auto" trains on them.
+    EXPECT_EQ(rec.at("depth_weight").number(), 10.0);
+    EXPECT_GT(rec.at("train_depth_views").integer(), 0);
     const auto surf = j.at("stages").at("surface").at("figures");
     EXPECT_GT(surf.at("triangles").integer(), 100);
     EXPECT_EQ(surf.at("level_method").string(), "silhouettes");
@@ -124,6 +127,7 @@ TEST(Driver, RunsFromAnExternalCaptureWithoutGroundTruth) {
   const auto rec = j.at("stages").at("reconstruct").at("figures");
   EXPECT_TRUE(rec.has("heldout_psnr_db"));
   EXPECT_FALSE(rec.has("depth_error_median_mm"));
+  EXPECT_EQ(rec.at("depth_weight").number(), 0.0);  // "auto" without depth maps
   EXPECT_FALSE(rec.has("heldout_psnr_object_db"));
   EXPECT_EQ(j.at("stages").at("surface").at("figures").at("level_method").string(), "gradient");
   EXPECT_FALSE(j.at("stages").at("surface").at("figures").has("chamfer_pct_diagonal"));  // no ground truth
@@ -147,6 +151,8 @@ TEST(Driver, RefusesBadInputInOneLine) {
       {"--set reconstruct.resolutoin=32" + out, "reconstruct: unknown field 'resolutoin'", 2},
       {"--set reconstruct.resolution=abc" + out, "reconstruct.resolution", 2},
       {"--set surface.level=high" + out, "surface.level: expected \"auto\" or a number", 2},
+      {"--set reconstruct.depth_weight=lots" + out, "reconstruct.depth_weight: expected \"auto\" or a number, got 'lots'", 2},
+      {"--set capture.depth=false" + out, "set depth_noise false too", 2},
       {"--set surface.decompose_faces=many" + out, "surface.decompose_faces: expected \"auto\" or a number of faces, got 'many'", 2},
       {"--set surface.decompose_faces=-3" + out, "surface.decompose_faces: must be >= 0", 2},
       {"--set surface.field=bogus" + out, "surface.field: density field: 'bogus' is neither 'raw' nor 'activated'", 2},
