@@ -111,8 +111,7 @@ void add_render_command(CLI::App& group) {
   // The sensor model is the default: a wrist camera's depth is a stereo camera's, and the fit's depth
   // supervision (`pong reconstruct fit --depth-weight auto`) must not train on the renderer's exact depth.
   auto* exact = c->add_flag("--exact-depth", a->exact_depth,
-                            "depth_file_path is the renderer's exact depth (no sensor model; a capture made before "
-                            "session 13 had these)");
+                            "depth_file_path is the renderer's exact depth (no sensor model; the default before session 13)");
   c->add_flag("--depth-noise", a->depth_noise,
               "Simulate a stereo depth camera (the default): depth_file_path -> sensor_depth/ (noisy, invalid at "
               "edges), the exact maps kept as pong_true_depth_file_path")
