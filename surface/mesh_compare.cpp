@@ -25,16 +25,19 @@ Vector3d face_normal(const TriangleMesh& m, Eigen::Index f) {
   return l > 0 ? Vector3d(n / l) : Vector3d::Zero();
 }
 
-// Unsigned distances from every point to the mesh behind `surface`; normals of the closest feature.
+// Unsigned distances from every point to the mesh behind `surface`; normals of the closest feature
+// and signed distances (> 0 outside) when asked for.
 std::vector<double> distances(const datasets::GroundTruthSurface& surface, const std::vector<Vector3d>& points,
-                              std::vector<Vector3d>* normals) {
+                              std::vector<Vector3d>* normals, std::vector<double>* signed_d = nullptr) {
   std::vector<double> d(points.size());
   if (normals) normals->resize(points.size());
+  if (signed_d) signed_d->resize(points.size());
   // Each index writes only its own slot: the result does not depend on the thread count.
   tbb::parallel_for(size_t(0), points.size(), [&](size_t i) {
     const auto q = surface.query(points[i]);
     d[i] = (points[i] - q.closest_point).norm();
     if (normals) (*normals)[i] = q.normal;
+    if (signed_d) (*signed_d)[i] = q.signed_distance;
   });
   return d;
 }
@@ -109,7 +112,8 @@ MeshComparison compare_meshes(const TriangleMesh& test, const TriangleMesh& refe
   const std::vector<Vector3d> rs = sample_mesh_surface(reference, o.samples, o.seed ^ 0x5bd1e995ULL);
   const datasets::GroundTruthSurface ref_surface(reference), test_surface(test);
   std::vector<Vector3d> ref_normals;
-  const std::vector<double> d_tr = distances(ref_surface, ts, &ref_normals);
+  std::vector<double> sd_tr;
+  const std::vector<double> d_tr = distances(ref_surface, ts, &ref_normals, &sd_tr);
   const std::vector<double> d_rt = distances(test_surface, rs, nullptr);
 
   MeshComparison c;
@@ -118,6 +122,7 @@ MeshComparison compare_meshes(const TriangleMesh& test, const TriangleMesh& refe
   c.completeness_m = mean(d_rt);
   c.chamfer_m = 0.5 * (c.accuracy_m + c.completeness_m);
   c.accuracy_median_m = median(d_tr);
+  c.signed_accuracy_median_m = median(sd_tr);
   c.completeness_median_m = median(d_rt);
   c.accuracy_p90_m = quantile(d_tr, 0.9);
   c.completeness_p90_m = quantile(d_rt, 0.9);
@@ -150,6 +155,7 @@ Json MeshComparison::to_json() const {
           {"accuracy_m", accuracy_m},
           {"completeness_m", completeness_m},
           {"accuracy_median_m", accuracy_median_m},
+          {"signed_accuracy_median_m", signed_accuracy_median_m},
           {"accuracy_p90_m", accuracy_p90_m},
           {"completeness_median_m", completeness_median_m},
           {"completeness_p90_m", completeness_p90_m},

@@ -15,6 +15,8 @@
 //                    "the level set lies within X (median) of the true surface" (the reconstruct
 //                    issue's 1 mm geometry target), robust to the few far-off patches that dominate
 //                    the means
+//   signed accuracy  the median of the signed distance (> 0 outside the reference) of the test samples:
+//                    the level set's bias, e.g. a reconstruction that sits outside the truth
 //   normal error     at each test sample, the angle between the test face's outward normal and the
 //                    reference's outward (pseudo-)normal at the closest point; median and mean, degrees
 //                    (an inside-out patch counts as up to 180 degrees)
@@ -45,6 +47,7 @@ struct FScore {
 struct MeshComparison {
   double accuracy_m = 0, completeness_m = 0, chamfer_m = 0, hausdorff_m = 0;
   double accuracy_median_m = 0, accuracy_p90_m = 0, completeness_median_m = 0, completeness_p90_m = 0;
+  double signed_accuracy_median_m = 0;  // > 0: the test mesh lies outside the reference (median)
   double reference_diagonal_m = 0, chamfer_pct_diagonal = 0;
   double normal_error_median_deg = 0, normal_error_mean_deg = 0;
   std::vector<FScore> f_scores;

@@ -41,6 +41,8 @@ TEST(MeshCompare, ConcentricSpheresAreTheirGapApart) {
   EXPECT_NEAR(c.chamfer_m, 0.002, 1e-4);
   EXPECT_NEAR(c.hausdorff_m, 0.002, 1.5e-4);
   EXPECT_NEAR(c.accuracy_median_m, 0.002, 1e-4);
+  EXPECT_NEAR(c.signed_accuracy_median_m, 0.002, 1e-4);  // the outer sphere lies outside the inner one
+  EXPECT_NEAR(compare_meshes(inner, outer, o).signed_accuracy_median_m, -0.002, 1e-4);  // and inside the other way
   EXPECT_NEAR(c.completeness_median_m, 0.002, 1e-4);
   EXPECT_NEAR(c.accuracy_p90_m, 0.002, 1e-4);
   EXPECT_NEAR(c.completeness_p90_m, 0.002, 1e-4);
