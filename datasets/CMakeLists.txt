@@ -8,7 +8,7 @@ target_link_libraries(pong_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_jso
 
 # pong_datasets: the object library (procedural objects, imports, ground-truth surfaces), mesh I/O.
 find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel FiltersCore)
-# VTK, CGAL, TBB and assimp stay inside the .cpp files (mesher, vtk_mesh, mesh_check/ground_truth, mesh_io).
+# VTK, CGAL, TBB and assimp stay inside the .cpp files (mesher, vtk_mesh, cgal_mesh, mesh_check/ground_truth, mesh_io).
 add_library(pong_datasets
   object.cpp
   builtin.cpp
@@ -17,6 +17,7 @@ add_library(pong_datasets
   mesher.cpp
   vtk_mesh.cpp
   mesh_check.cpp
+  cgal_mesh.cpp
   ground_truth.cpp
   mesh_io.cpp
   import.cpp

@@ -13,17 +13,17 @@
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Side_of_triangle_mesh.h>
 #include <CGAL/Simple_cartesian.h>
-#include <CGAL/Surface_mesh.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <unordered_map>
 #include <vector>
 
+#include "datasets/cgal_mesh.h"
 #include "datasets/core/error.h"
 #include "datasets/object.h"
 
@@ -35,9 +35,7 @@ using Triangles = std::vector<K::Triangle_3>;
 using Primitive = CGAL::AABB_triangle_primitive<K, Triangles::const_iterator>;
 using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
 using Eigen::Vector3d;
-using Epick = CGAL::Exact_predicates_inexact_constructions_kernel;
-using FoldMesh = CGAL::Surface_mesh<Epick::Point_3>;
-using SideOf = CGAL::Side_of_triangle_mesh<FoldMesh, Epick>;
+using SideOf = CGAL::Side_of_triangle_mesh<CgalMesh, CGAL::Exact_predicates_inexact_constructions_kernel>;
 
 // Faces whose normals meet at more than this angle's cosine across an edge are a fold (see the top).
 constexpr double kFoldCosine = -0.5;
@@ -75,51 +73,32 @@ Vector3d closest_on_triangle(const Vector3d& p, const Vector3d& a, const Vector3
   return *feature = 6, a + ab * v + ac * w;
 }
 
-using Vertices = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
-using Faces = Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>;
-
 struct FoldTest {
   std::vector<uint8_t> near_fold;  // per face: a vertex of it is on a folded edge
-  FoldMesh mesh;                   // the mesh again, for `side`
+  CgalMesh mesh;                   // the mesh again, for `side`
   std::unique_ptr<SideOf> side;
 };
 
-// The faces around folded edges and the exact inside test for them; null when the mesh has no fold.
-std::unique_ptr<FoldTest> find_folds(const Vertices& V, const Faces& F, const std::vector<Vector3d>& face_normal) {
-  const Eigen::Index nf = F.rows();
+// The faces around the vertices of folded edges (fold_vertex, found with the edge normals) and the exact
+// inside test for them; null when the mesh has no fold or is not a manifold surface (then the
+// pseudo-normal signs are kept).
+std::unique_ptr<FoldTest> find_folds(const TriangleMesh& mesh, const std::vector<uint8_t>& fold_vertex) {
+  if (std::find(fold_vertex.begin(), fold_vertex.end(), 1) == fold_vertex.end()) return nullptr;
   auto t = std::make_unique<FoldTest>();
-  std::unordered_map<uint64_t, int> first_face;
-  first_face.reserve(3 * nf / 2 + 1);
-  std::vector<uint8_t> fold_vertex(V.rows(), 0);
-  bool any = false;
-  for (Eigen::Index f = 0; f < nf; ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int a = F(f, k), b = F(f, (k + 1) % 3);
-      const uint64_t key = static_cast<uint64_t>(std::min(a, b)) << 32 | static_cast<uint32_t>(std::max(a, b));
-      const auto [it, fresh] = first_face.try_emplace(key, int(f));
-      if (fresh || face_normal[f].dot(face_normal[it->second]) >= kFoldCosine) continue;
-      fold_vertex[a] = fold_vertex[b] = 1;
-      any = true;
-    }
-  if (!any) return nullptr;
-  t->near_fold.assign(nf, 0);
-  for (Eigen::Index f = 0; f < nf; ++f) t->near_fold[f] = fold_vertex[F(f, 0)] | fold_vertex[F(f, 1)] | fold_vertex[F(f, 2)];
-  std::vector<FoldMesh::Vertex_index> vi;
-  vi.reserve(V.rows());
-  for (Eigen::Index i = 0; i < V.rows(); ++i) vi.push_back(t->mesh.add_vertex(Epick::Point_3(V(i, 0), V(i, 1), V(i, 2))));
-  for (Eigen::Index f = 0; f < nf; ++f)
-    if (t->mesh.add_face(vi[F(f, 0)], vi[F(f, 1)], vi[F(f, 2)]) == FoldMesh::null_face())
-      return nullptr;  // not a manifold surface: keep the pseudo-normal signs
+  const auto& F = mesh.faces;
+  t->near_fold.resize(size_t(F.rows()));
+  for (Eigen::Index f = 0; f < F.rows(); ++f) t->near_fold[size_t(f)] = fold_vertex[F(f, 0)] | fold_vertex[F(f, 1)] | fold_vertex[F(f, 2)];
+  if (to_surface_mesh(mesh, t->mesh) >= 0) return nullptr;
   t->side = std::make_unique<SideOf>(t->mesh);
-  (*t->side)(Epick::Point_3(V(0, 0), V(0, 1), V(0, 2)));  // builds its AABB tree now, not in a const query
+  (*t->side)(t->mesh.point(CgalMesh::Vertex_index(0)));  // builds its AABB tree now, not in a const query
   return t;
 }
 
 }  // namespace
 
 struct GroundTruthSurface::Impl {
-  Vertices V;
-  Faces F;
+  Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> V;
+  Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor> F;
   Triangles triangles;
   Tree tree;
   std::vector<Vector3d> face_normal;    // unit (zero for degenerate faces)
@@ -138,8 +117,13 @@ GroundTruthSurface::GroundTruthSurface(const TriangleMesh& mesh) : impl_(std::ma
   m.face_normal.resize(nf);
   m.vertex_normal.assign(nv, Vector3d::Zero());
   m.edge_normal.assign(3 * nf, Vector3d::Zero());
-  std::unordered_map<uint64_t, Vector3d> edge_sum;
+  struct EdgeSum {
+    Vector3d sum = Vector3d::Zero();  // of its faces' normals
+    int first = -1;                   // its first face
+  };
+  std::unordered_map<uint64_t, EdgeSum> edge_sum;
   edge_sum.reserve(3 * nf / 2 + 1);
+  std::vector<uint8_t> fold_vertex(nv, 0);
   auto key = [](int a, int b) {
     return static_cast<uint64_t>(std::min(a, b)) << 32 | static_cast<uint32_t>(std::max(a, b));
   };
@@ -157,14 +141,17 @@ GroundTruthSurface::GroundTruthSurface(const TriangleMesh& mesh) : impl_(std::ma
         const double angle = std::acos(std::clamp(e1.dot(e2) / (l1 * l2), -1.0, 1.0));
         m.vertex_normal[m.F(f, k)] += angle * m.face_normal[f];
       }
-      // (try_emplace: Eigen vectors are not zero-initialised by default)
-      edge_sum.try_emplace(key(m.F(f, k), m.F(f, (k + 1) % 3)), Vector3d::Zero()).first->second += m.face_normal[f];
+      const int a = m.F(f, k), b = m.F(f, (k + 1) % 3);
+      EdgeSum& e = edge_sum[key(a, b)];
+      if (e.first < 0) e.first = int(f);
+      else if (m.face_normal[f].dot(m.face_normal[e.first]) < kFoldCosine) fold_vertex[a] = fold_vertex[b] = 1;
+      e.sum += m.face_normal[f];
     }
   }
   for (auto& n : m.vertex_normal) n.normalize();
-  m.folds = find_folds(m.V, m.F, m.face_normal);
+  m.folds = find_folds(mesh, fold_vertex);
   for (Eigen::Index f = 0; f < nf; ++f)
-    for (int k = 0; k < 3; ++k) m.edge_normal[3 * f + k] = edge_sum.at(key(m.F(f, k), m.F(f, (k + 1) % 3))).normalized();
+    for (int k = 0; k < 3; ++k) m.edge_normal[3 * f + k] = edge_sum.at(key(m.F(f, k), m.F(f, (k + 1) % 3))).sum.normalized();
   m.tree.insert(m.triangles.cbegin(), m.triangles.cend());
   m.tree.build();
   m.tree.accelerate_distance_queries();
@@ -191,7 +178,7 @@ GroundTruthSurface::Query GroundTruthSurface::query(const Vector3d& p) const {
   const double dist = d.norm();
   q.signed_distance = d.dot(q.normal) < 0 ? -dist : dist;
   if (m.folds && m.folds->near_fold[f] && dist > 0) {
-    const CGAL::Bounded_side b = (*m.folds->side)(Epick::Point_3(p.x(), p.y(), p.z()));
+    const CGAL::Bounded_side b = (*m.folds->side)(CgalMesh::Point(p.x(), p.y(), p.z()));
     if (b != CGAL::ON_BOUNDARY && (b == CGAL::ON_BOUNDED_SIDE) != (q.signed_distance < 0)) {
       // The fold's pseudo-normal had the wrong side: the outward direction is along p - c.
       q.signed_distance = -q.signed_distance;

@@ -1,4 +1,4 @@
-// CGAL is confined to this file (and ground_truth.cpp): Surface_mesh + Polygon_mesh_processing.
+// CGAL is confined to this file (and ground_truth.cpp, cgal_mesh.cpp): Surface_mesh + Polygon_mesh_processing.
 #include "datasets/mesh_check.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -16,6 +16,7 @@
 #include <sstream>
 #include <vector>
 
+#include "datasets/cgal_mesh.h"
 #include "datasets/core/error.h"
 #include "datasets/object.h"
 
@@ -23,7 +24,7 @@ namespace pong::datasets {
 namespace {
 
 using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-using SurfaceMesh = CGAL::Surface_mesh<Kernel::Point_3>;
+using SurfaceMesh = CgalMesh;
 namespace PMP = CGAL::Polygon_mesh_processing;
 
 struct UnionFind {
@@ -67,17 +68,6 @@ double soup_area(const TriangleMesh& m) {
     a += 0.5 * (q - p).cross(r - p).norm();
   }
   return a;
-}
-
-bool build_surface_mesh(const TriangleMesh& m, SurfaceMesh& sm) {
-  sm.clear();
-  std::vector<SurfaceMesh::Vertex_index> vi(m.num_vertices());
-  for (Eigen::Index i = 0; i < m.num_vertices(); ++i)
-    vi[i] = sm.add_vertex(Kernel::Point_3(m.vertices(i, 0), m.vertices(i, 1), m.vertices(i, 2)));
-  for (Eigen::Index f = 0; f < m.num_faces(); ++f)
-    if (sm.add_face(vi[m.faces(f, 0)], vi[m.faces(f, 1)], vi[m.faces(f, 2)]) == SurfaceMesh::null_face())
-      return false;
-  return true;
 }
 
 std::string fmt(double v) {
@@ -200,7 +190,7 @@ MeshReport check_mesh(const TriangleMesh& m) {
     return r;
   }
   SurfaceMesh sm;
-  if (!build_surface_mesh(m, sm)) {
+  if (to_surface_mesh(m, sm) >= 0) {
     r.volume_m3 = signed_volume(m);
     return r;
   }
@@ -268,7 +258,7 @@ int64_t orient_outward(TriangleMesh& m) {
   }
   // 2. Outward: CGAL orients each component (and nested cavities) to bound a volume.
   SurfaceMesh sm;
-  if (build_surface_mesh(m, sm) && CGAL::is_closed(sm)) {
+  if (to_surface_mesh(m, sm) < 0 && CGAL::is_closed(sm)) {
     PMP::orient_to_bound_a_volume(sm);
     Eigen::Index f = 0;
     for (auto face : sm.faces()) {
@@ -294,7 +284,7 @@ namespace pong::datasets {
 
 double mesh_volume(const TriangleMesh& mesh) {
   SurfaceMesh sm;
-  if (!build_surface_mesh(mesh, sm) || !CGAL::is_closed(sm))
+  if (to_surface_mesh(mesh, sm) >= 0 || !CGAL::is_closed(sm))
     throw InputError("mesh_volume: the mesh is not closed (" + check_mesh(mesh).problem() + ")");
   return PMP::volume(sm);
 }

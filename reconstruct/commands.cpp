@@ -122,7 +122,7 @@ void add_fit(CLI::App& group) {
     LoadOptions lo;
     lo.holdout_every = a->holdout;
     lo.use_masks = !a->no_masks;
-    lo.train_depth = auto_depth ? o.solver == Solver::kLbfgs : o.loss.depth > 0;
+    lo.train_depth = wants_depth_maps(o, auto_depth);
     lo.background = Eigen::Vector3d(bg[0], bg[1], bg[2]);
     const capture::Capture cap = capture::read_capture(a->capture);
     const Dataset data = load_dataset(cap, lo);

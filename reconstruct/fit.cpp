@@ -672,6 +672,10 @@ double auto_depth_weight(const Dataset& data, Solver solver) {
   return solver == Solver::kLbfgs && data.train_depth_views > 0 ? kAutoDepthWeight : 0.0;
 }
 
+bool wants_depth_maps(const FitOptions& o, bool auto_depth) {
+  return auto_depth ? o.solver == Solver::kLbfgs : o.loss.depth > 0;
+}
+
 FitResult fit(const Dataset& data, const FitOptions& options) {
   options.check();
   if (options.loss.depth > 0 && data.train_depth_views == 0)

@@ -167,6 +167,9 @@ FitResult fit(const Dataset& data, const FitOptions& options);
 // Surface, "Depth supervision"): Chamfer within 0.5% of the diagonal on all five (1 of 5 without).
 constexpr double kAutoDepthWeight = 10.0;
 double auto_depth_weight(const Dataset& data, Solver solver);
+// Whether to load the training views' depth maps (LoadOptions::train_depth) for a fit with options o:
+// an explicit depth weight > 0, or "auto" (auto_depth) with a solver that has the depth term.
+bool wants_depth_maps(const FitOptions& o, bool auto_depth);
 
 // Occupancy for rendering a fitted grid (the fit's rule at its finest level).
 Occupancy render_occupancy(const Grid& grid, const MarchOptions& march);

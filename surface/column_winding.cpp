@@ -34,8 +34,6 @@ ColumnWinding::ColumnWinding(const TriangleMesh& mesh, const Eigen::Vector2d& or
     : origin_(origin), h_(h), nx_(nx), ny_(ny) {
   if (!(h > 0) || nx < 1 || ny < 1) throw InputError("column winding: the grid needs h > 0 and at least one column");
   columns_.resize(size_t(nx) * ny);
-  std::vector<std::vector<int>> sign(columns_.size());
-  std::vector<std::vector<double>> height(columns_.size());
   for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
     Eigen::Vector3d v[3];
     for (int c = 0; c < 3; ++c) v[c] = mesh.vertices.row(mesh.faces(f, c));
@@ -68,22 +66,15 @@ ColumnWinding::ColumnWinding(const TriangleMesh& mesh, const Eigen::Vector2d& or
         // Height of the face over the column: p - v0 = s1 (v1 - v0) + s2 (v2 - v0).
         const double px = p.x() - v[0].x(), py = p.y() - v[0].y();
         const double s1 = cross2(px, py, wx, wy) / det, s2 = cross2(ux, uy, px, py) / det;
-        const size_t col = size_t(i) * ny + j;
-        height[col].push_back(v[0].z() + s1 * (v[1].z() - v[0].z()) + s2 * (v[2].z() - v[0].z()));
-        sign[col].push_back(s);
+        // The crossing's own sign for now; the winding above it once the column is sorted.
+        columns_[size_t(i) * ny + j].push_back({v[0].z() + s1 * (v[1].z() - v[0].z()) + s2 * (v[2].z() - v[0].z()), s});
       }
   }
-  for (size_t col = 0; col < columns_.size(); ++col) {
-    std::vector<size_t> order(height[col].size());
-    for (size_t k = 0; k < order.size(); ++k) order[k] = k;
-    std::sort(order.begin(), order.end(), [&](size_t p, size_t q) {
-      return height[col][p] != height[col][q] ? height[col][p] < height[col][q] : sign[col][p] < sign[col][q];
+  for (auto& c : columns_) {
+    std::sort(c.begin(), c.end(), [](const Crossing& p, const Crossing& q) {
+      return p.z != q.z ? p.z < q.z : p.winding_above < q.winding_above;
     });
-    int w = 0;
-    for (size_t k : order) {
-      w += sign[col][k];
-      columns_[col].push_back({height[col][k], w});
-    }
+    for (size_t k = 1; k < c.size(); ++k) c[k].winding_above += c[k - 1].winding_above;
   }
 }
 

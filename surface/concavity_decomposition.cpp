@@ -23,6 +23,7 @@
 #include <optional>
 #include <tuple>
 
+#include "datasets/cgal_mesh.h"
 #include "datasets/core/error.h"
 #include "datasets/mesh_check.h"
 #include "datasets/object.h"
@@ -1011,33 +1012,14 @@ double exact_outside(const Hull& hull, const Voxels& g, const datasets::GroundTr
 // keeps a closed 2-manifold closed and manifold (CGAL tests the link condition). Checked anyway
 // (orientation, volume); on failure the mesh itself is judged (returned empty).
 TriangleMesh proxy_of(const TriangleMesh& mesh, int64_t faces) {
-  using Mesh = CGAL::Surface_mesh<Point>;
   namespace SMS = CGAL::Surface_mesh_simplification;
-  Mesh sm;
-  std::vector<Mesh::Vertex_index> vs;
-  vs.reserve(size_t(mesh.num_vertices()));
-  for (Eigen::Index i = 0; i < mesh.num_vertices(); ++i)
-    vs.push_back(sm.add_vertex(Point(mesh.vertices(i, 0), mesh.vertices(i, 1), mesh.vertices(i, 2))));
-  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f)
-    if (sm.add_face(vs[size_t(mesh.faces(f, 0))], vs[size_t(mesh.faces(f, 1))], vs[size_t(mesh.faces(f, 2))]) == Mesh::null_face())
-      return {};
-  SMS::GarlandHeckbert_plane_policies<Mesh, K> policies(sm);
-  SMS::Count_stop_predicate<Mesh> stop(size_t(faces) * 3 / 2);  // edges of a closed triangle mesh: 3 F / 2
+  datasets::CgalMesh sm;
+  if (datasets::to_surface_mesh(mesh, sm) >= 0) return {};
+  SMS::GarlandHeckbert_plane_policies<datasets::CgalMesh, K> policies(sm);
+  SMS::Count_stop_predicate<datasets::CgalMesh> stop(size_t(faces) * 3 / 2);  // edges of a closed triangle mesh: 3 F / 2
   SMS::edge_collapse(sm, stop, CGAL::parameters::get_cost(policies.get_cost()).get_placement(policies.get_placement()));
-  sm.collect_garbage();
-  TriangleMesh d;
-  d.vertices.resize(Eigen::Index(sm.number_of_vertices()), 3);
-  for (auto v : sm.vertices()) {
-    const Point& p = sm.point(v);
-    d.vertices.row(Eigen::Index(v.idx())) << p.x(), p.y(), p.z();
-  }
-  d.faces.resize(Eigen::Index(sm.number_of_faces()), 3);
-  Eigen::Index row = 0;
-  for (auto f : sm.faces()) {
-    int k = 0;
-    for (auto v : CGAL::vertices_around_face(sm.halfedge(f), sm)) d.faces(row, k++) = int(v.idx());
-    ++row;
-  }
+  sm.collect_garbage();  // (its compaction order is the vertex order the copy has always had)
+  TriangleMesh d = datasets::from_surface_mesh(sm);
   if (d.num_faces() == 0 || d.num_faces() >= mesh.num_faces() || !datasets::check_mesh(d).ok()) return {};
   return d;
 }

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "datasets/cgal_mesh.h"
 #include "datasets/core/error.h"
 #include "surface/column_winding.h"
 #include "datasets/mesh_check.h"
@@ -36,19 +37,15 @@ double mesh_signed_volume(const TriangleMesh& m) {
 struct Planes {
   std::vector<Eigen::Vector3d> n;
   std::vector<double> d;
-  Eigen::AlignedBox3d box;  // of the mesh's vertices
+  Eigen::AlignedBox3d box;  // of the mesh's vertices, padded by 1e-9 of its diagonal (rounding)
   double signed_bound(const Eigen::Vector3d& x) const {  // max_f n.x - d: <= 0 inside, lower bound of the distance outside
     double m = -1e300;
     for (size_t f = 0; f < n.size(); ++f) m = std::max(m, n[f].dot(x) - d[f]);
     return m;
   }
-  // signed_bound(x) <= 0, stopping at the first plane x is outside of (the volume metrics' test).
+  // signed_bound(x) <= 0 (the volume metrics' test): the box first, then up to the first plane x is outside of.
   bool contains(const Eigen::Vector3d& x) const {
-    if (!box.contains(x)) {
-      // Outside the vertices' box can still be inside within rounding (signed_bound <= 0 at a face);
-      // fall back to the planes only there.
-      if (box.exteriorDistance(x) > 1e-9 * box.diagonal().norm()) return false;
-    }
+    if (!box.contains(x)) return false;
     for (size_t f = 0; f < n.size(); ++f)
       if (n[f].dot(x) - d[f] > 0) return false;
     return true;
@@ -61,7 +58,8 @@ struct Planes {
 Planes planes_of(const TriangleMesh& m) {
   Planes p;
   const double scale2 = (m.bbox_max() - m.bbox_min()).squaredNorm();
-  p.box = Eigen::AlignedBox3d(m.bbox_min(), m.bbox_max());
+  const Eigen::Vector3d lo = m.bbox_min(), hi = m.bbox_max(), pad = Eigen::Vector3d::Constant(1e-9 * (hi - lo).norm());
+  p.box = Eigen::AlignedBox3d(lo - pad, hi + pad);
   for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
     const Eigen::Vector3d a = m.vertices.row(m.faces(f, 0)), b = m.vertices.row(m.faces(f, 1)), c = m.vertices.row(m.faces(f, 2));
     const Eigen::Vector3d nn = (b - a).cross(c - a);
@@ -121,28 +119,11 @@ ConvexPiece convex_hull(const std::vector<Eigen::Vector3d>& points) {
   pts.reserve(points.size());
   for (const auto& p : points) pts.emplace_back(p.x(), p.y(), p.z());
   if (pts.size() < 4) throw NumericalError("convex hull: fewer than 4 points");
-  CGAL::Surface_mesh<Point> sm;
+  datasets::CgalMesh sm;
   CGAL::convex_hull_3(pts.begin(), pts.end(), sm);
   if (sm.number_of_faces() < 4) throw NumericalError("convex hull: the points are coplanar");
   ConvexPiece piece;
-  std::vector<int> idx(sm.number_of_vertices() + sm.number_of_removed_vertices(), -1);
-  piece.mesh.vertices.resize(sm.number_of_vertices(), 3);
-  int nv = 0;
-  for (auto v : sm.vertices()) {
-    const Point& p = sm.point(v);
-    piece.mesh.vertices.row(nv) << p.x(), p.y(), p.z();
-    idx[v.idx()] = nv++;
-  }
-  piece.mesh.faces.resize(sm.number_of_faces(), 3);
-  int nf = 0;
-  for (auto f : sm.faces()) {
-    int k = 0;
-    for (auto v : CGAL::vertices_around_face(sm.halfedge(f), sm)) {
-      if (k < 3) piece.mesh.faces(nf, k) = idx[v.idx()];
-      ++k;
-    }
-    ++nf;
-  }
+  piece.mesh = datasets::from_surface_mesh(sm);
   piece.volume_m3 = mesh_signed_volume(piece.mesh);
   if (piece.volume_m3 < 0) {
     piece.mesh.faces.col(1).swap(piece.mesh.faces.col(2));

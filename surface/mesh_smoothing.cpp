@@ -18,6 +18,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "datasets/cgal_mesh.h"
 #include "datasets/core/error.h"
 #include "datasets/vtk_mesh.h"
 
@@ -53,18 +54,12 @@ void windowed_sinc(TriangleMesh& m, const MeshSmoothingOptions& o) {
 
 template <class F>
 void with_surface_mesh(TriangleMesh& m, F&& f) {
-  using K = CGAL::Exact_predicates_inexact_constructions_kernel;
-  using SM = CGAL::Surface_mesh<K::Point_3>;
-  SM sm;
-  std::vector<SM::Vertex_index> vs(m.num_vertices());
-  for (Eigen::Index i = 0; i < m.num_vertices(); ++i)
-    vs[i] = sm.add_vertex(K::Point_3(m.vertices(i, 0), m.vertices(i, 1), m.vertices(i, 2)));
-  for (Eigen::Index k = 0; k < m.num_faces(); ++k)
-    if (sm.add_face(vs[m.faces(k, 0)], vs[m.faces(k, 1)], vs[m.faces(k, 2)]) == SM::null_face())
-      throw InputError("mesh smoothing (CGAL): face " + std::to_string(k) + " is not manifold");
+  datasets::CgalMesh sm;
+  if (const Eigen::Index k = datasets::to_surface_mesh(m, sm); k >= 0)
+    throw InputError("mesh smoothing (CGAL): face " + std::to_string(k) + " is not manifold");
   f(sm);
   for (Eigen::Index i = 0; i < m.num_vertices(); ++i) {
-    const K::Point_3& p = sm.point(vs[i]);
+    const auto& p = sm.point(datasets::CgalMesh::Vertex_index(datasets::CgalMesh::size_type(i)));
     m.vertices.row(i) << p.x(), p.y(), p.z();
   }
 }

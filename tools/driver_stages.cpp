@@ -186,7 +186,7 @@ ReconstructSettings reconstruct_settings(const StageContext& c) {
   r.load.holdout_every = int(s.at("holdout_every").integer());
   if (r.load.holdout_every < 1) s.at("holdout_every").fail("must be at least 1 (the driver evaluates held-out views)");
   r.load.use_masks = s.at("masks").boolean();
-  r.load.train_depth = r.auto_depth ? f.solver == reconstruct::Solver::kLbfgs : f.loss.depth > 0;
+  r.load.train_depth = reconstruct::wants_depth_maps(f, r.auto_depth);
   const Eigen::VectorXd bg = s.at("background").vector(3);
   r.load.background = bg;
   r.orbit_views = int(s.at("orbit_views").integer());
