@@ -2,6 +2,11 @@
 # pong_add_test(<name> SOURCES ... LIBS ...) builds one GoogleTest binary and registers its tests.
 # Tests may read fixtures under tests/data and write only under their own temporary folders: every
 # binary's main (test_main.cpp) points TMPDIR at a scratch folder of its own and removes it on success.
+# Test code is compiled at -O1 in the optimised builds: the code under test (the stage libraries) keeps
+# the build's -O2, and -O1 roughly halves the compile time of a test file (synthesis_test.cpp: 16 -> 9 s),
+# which is most of what keeps a clean build plus the tests inside the 20 min budget. GCC takes the last -O.
+add_compile_options($<$<CONFIG:RelWithDebInfo,Release>:-O1>)
+
 add_library(pong_test_main STATIC test_main.cpp)
 target_link_libraries(pong_test_main PUBLIC GTest::gtest PRIVATE pong_warnings)
 
