@@ -64,6 +64,7 @@ void add_extract(CLI::App& group) {
     MeshSmoothingOptions smooth = ExtractOptions{}.mesh_smoothing;
     std::string smooth_method = mesh_smoothing_name(ExtractOptions{}.mesh_smoothing.method);
     std::string support = ExtractOptions{}.support_from_capture ? "capture" : "none";
+    double support_fill = ExtractOptions{}.support_fill_voxels;
   };
   auto a = std::make_shared<Args>();
   auto* c = group.add_subcommand(
@@ -125,6 +126,10 @@ void add_extract(CLI::App& group) {
   c->add_option("--support-plane", a->support, "grids: cut the solid below the table plane (support_plane.h): capture "
                                               "(the table a synthetic capture records, if any), none, or a height z (m)")
       ->capture_default_str();
+  c->add_option("--support-fill", a->support_fill,
+                "grids, with a support plane: fill the unseen gap under the solid down to the table in the columns "
+                "where the solid starts within this many voxels above it (support_plane.h); 0 = off")
+      ->capture_default_str();
   a->sigma.add(c);
   c->callback([a] {
     ExtractOptions o;
@@ -140,6 +145,9 @@ void add_extract(CLI::App& group) {
         throw InputError("--support-plane: expected capture, none or a height in m, got '" + a->support + "'");
       o.support_z_m = z;
     }
+    if (!(a->support_fill >= 0) || !std::isfinite(a->support_fill))
+      throw InputError("--support-fill: expected a number of voxels >= 0");
+    o.support_fill_voxels = a->support_fill;
     o.mesh_smoothing = a->smooth;
     o.mesh_smoothing.method = parse_mesh_smoothing(a->smooth_method);
     const double l = parse_level(a->level);

@@ -89,6 +89,11 @@ Built build(const std::string& input, const ExtractOptions& options) {
     if (dc.support)
       b.summary["support_plane"].update({{"z_m", dc.support->z_m}, {"changed_points", dc.support->changed_points},
                                          {"field_gradient", dc.support->gradient}});
+    if (dc.support_fill)
+      b.summary["support_plane"].update({{"fill_voxels", o.support_fill_voxels},
+                                         {"fill_height_m", dc.support_fill->contact_height_m},
+                                         {"filled_columns", dc.support_fill->filled_columns},
+                                         {"filled_points", dc.support_fill->filled_points}});
     b.summary["gradient_scale"] = ds->gradient_scale();
     b.summary["function"] = dc.field == DensityField::kRaw
                                 ? "s(x) = (softplus^-1(level / density_scale) - raw_smoothed(x)) / gradient_scale, tricubic natural B-spline"
@@ -141,6 +146,14 @@ DensityChoice choose_density_surface(ScalarGrid samples, double density_scale, c
     r.level = select_level(for_level, lo);
   }
   r.field_level = o.field == DensityField::kRaw ? raw_level(r.level.level, density_scale) : r.level.level;
+  if (!(o.support_fill_voxels >= 0) || !std::isfinite(o.support_fill_voxels))
+    throw InputError("support_fill_voxels: must be finite and >= 0");
+  if (o.support_z_m && o.support_fill_voxels > 0) {
+    // Filled in the unsmoothed samples and smoothed again, so the fill's sides are as smooth as the rest.
+    r.support_fill = fill_to_support_plane(samples, smoothed, r.field_level, *o.support_z_m,
+                                           o.support_fill_voxels * samples.spacing);
+    if (r.support_fill->filled_points > 0) smoothed = gaussian_smoothed(samples, smoothing);
+  }
   r.voids.radius_voxels = -1;
   if (o.void_radius_voxels >= 0) r.voids = fill_enclosed_voids(smoothed, r.field_level, o.void_radius_voxels);
   // The support plane closes the cavities' outside from below (enclosed_voids.h); then the cut.
@@ -182,7 +195,11 @@ std::unique_ptr<ImplicitSurface> load_surface(const std::string& spec, const Ext
       o.support_from_capture = false;
       o.support_z_m.reset();
       if (auto sp = r.find("support_plane"))
-        if (auto z = sp->find("z_m")) o.support_z_m = z->number();
+        if (auto z = sp->find("z_m")) {
+          o.support_z_m = z->number();
+          o.support_fill_voxels = 0;  // surfaces written before the fill had none
+          if (auto f = sp->find("fill_voxels")) o.support_fill_voxels = f->number();
+        }
     } else if (kind == "object") {
       source = src.at("spec").string();
       if (auto s = r.find("sdf_spacing_m")) o.object_spacing_m = s->number();

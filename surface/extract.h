@@ -79,6 +79,14 @@ struct ExtractOptions {
   // (real captures record none: no cut).
   std::optional<double> support_z_m;
   bool support_from_capture = true;
+  // grids, with a support plane: fill the unseen gap under the solid down to the plane in the columns
+  // where it starts within this many voxels above it (support_plane.h fill_to_support_plane); 0: off.
+  // 2: on the sim5 fits with depth (README Surface, "Session 14") the median normal error drops on the
+  // Rubik's cube 5.73 -> 4.97 deg and the tape dispenser 7.57 -> 6.00 deg (Chamfer 0.31 -> 0.29%, 0.50 ->
+  // 0.44%), the camera is unchanged, teacup and teddy move by <= 0.1 deg and 0.017%; on four held-out
+  // builtins and on fits without depth it helps or is neutral. 4 fills the real gap under the camera's
+  // lens barrel (0.39 -> 0.44%, 5.7 -> 6.7 deg).
+  double support_fill_voxels = 2;
   fs::path capture;                // capture for silhouettes; empty: <grid dir>/../capture if present
   bool use_capture = true;         // false: never use silhouettes
   double object_spacing_m = 0;     // objects: SDF grid spacing (0: diagonal / 160)
@@ -105,6 +113,7 @@ struct DensityChoice {
   VoidFilling voids;               // radius_voxels -1: not filled
   CavityFilling cavities;          // options.enabled false: not filled
   std::optional<SupportCut> support;  // when options.support_z_m was set
+  std::optional<SupportFill> support_fill;  // when options.support_fill_voxels > 0 and there is a plane
   std::string note;                // why the capture was not used, if it was not
 };
 DensityChoice choose_density_surface(ScalarGrid samples, double density_scale, const ExtractOptions& options,

@@ -31,4 +31,21 @@ struct SupportCut {
 // non-finite z or a level the field does not cross.
 SupportCut cut_below_support_plane(ScalarGrid& field, double level, double z_m);
 
+// The object rests on the table, so where its solid starts just above the plane the gap between is
+// the unseen underside, not air: no camera sees it, and the fit's density there is whatever its
+// priors left (measured on the sim5 fits: the Rubik's cube's cut face tilts 7.5 deg (median) away
+// from the table's normal in its middle, its vertices 0.16 mm below to 0.44 mm above the plane).
+// fill_to_support_plane fills, in each vertical grid column whose `decide` value (the smoothed field)
+// first reaches `level` no higher than `contact_height_m` above z = z_m, the `samples` below that
+// point down to 3 spacings under the plane with the inside value found there (the largest `decide`
+// value of that point and the two above it); columns that start higher (overhangs, a handle, a foot
+// ring's hollow) are left alone. The caller re-smooths `samples` and then cuts at the plane, which
+// makes the filled bottom the plane itself. Throws InputError for a non-finite z or a negative height.
+struct SupportFill {
+  double contact_height_m = 0;
+  int64_t filled_columns = 0, filled_points = 0;
+};
+SupportFill fill_to_support_plane(ScalarGrid& samples, const ScalarGrid& decide, double level, double z_m,
+                                  double contact_height_m);
+
 }  // namespace pong::surface

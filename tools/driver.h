@@ -26,8 +26,10 @@
 //    "reconstruct": {resolution, levels, solver, rays[], solves[], iterations[], time_budget_s,
 //                    holdout_every, masks, background[3], tv_density, tv_color, rgb_weight,
 //                    mask_weight, distortion, depth_weight, orbit_views, orbit_size[2], memory_limit_gb},
-//    "surface":     {level ("auto" | number), smoothing_m, faces, sigma_model, k_curv_m, sigma0,
-//                    decompose, pieces, hull_vertices, concavity, decompose_faces},
+//    "surface":     {level ("auto" | number), field, void_radius, cavity_fill, smoothing_m, mesh_smoothing,
+//                    support_plane, support_fill_voxels, faces, sigma_model, k_curv_m, sigma0, decompose,
+//                    method, voxels, pieces, hull_vertices, concavity, decompose_faces, metrics_samples,
+//                    ground_truth_samples},
 //    "grasp": {...}, "execute": {...}   passed to those stages' run functions as they are,
 //    "report": {enabled}}
 // Command-line overrides (`--set reconstruct.resolution=96`): a dotted path and a value, parsed as

@@ -341,6 +341,9 @@ Json surface_defaults_json() {
           {"mesh_smoothing", e.mesh_smoothing.to_json()},
           // Cut below the table plane (support_plane.h): "capture" (a synthetic capture's table), "none", or z in m.
           {"support_plane", e.support_from_capture ? "capture" : "none"},
+          // Fill the unseen gap under the solid down to that plane where it starts within this many voxels
+          // above it (support_plane.h fill_to_support_plane; `pong surface extract --support-fill`; 0: off).
+          {"support_fill_voxels", e.support_fill_voxels},
           {"faces", e.target_faces},
           {"sigma_model", surface::sigma_model_name(e.sigma.model)},
           {"k_curv_m", e.sigma.k_curv_m},
@@ -361,7 +364,7 @@ Json surface_defaults_json() {
 
 SurfaceSettings surface_settings(const StageContext& c) {
   const JsonReader s = c.section("surface");
-  refuse_unknown(s, {"level", "field", "void_radius", "cavity_fill", "method", "voxels", "smoothing_m", "mesh_smoothing", "support_plane", "faces", "sigma_model", "k_curv_m", "sigma0", "decompose", "pieces",
+  refuse_unknown(s, {"level", "field", "void_radius", "cavity_fill", "method", "voxels", "smoothing_m", "mesh_smoothing", "support_plane", "support_fill_voxels", "faces", "sigma_model", "k_curv_m", "sigma0", "decompose", "pieces",
                      "hull_vertices", "concavity", "decompose_faces", "metrics_samples", "ground_truth_samples"});
   SurfaceSettings r;
   const JsonReader level = s.at("level");
@@ -389,6 +392,8 @@ SurfaceSettings surface_settings(const StageContext& c) {
       r.extract.support_z_m = sp.number();
     }
   }
+  r.extract.support_fill_voxels = s.at("support_fill_voxels").number();
+  if (!(r.extract.support_fill_voxels >= 0)) s.at("support_fill_voxels").fail("must be >= 0");
   r.extract.target_faces = s.at("faces").integer();
   if (r.extract.target_faces < 0) s.at("faces").fail("must be >= 0");
   r.extract.sigma.model = surface::parse_sigma_model(s.at("sigma_model").string());

@@ -5,6 +5,7 @@ pong_add_test(surface_test
     mesh_test.cpp
     cli_test.cpp
     enclosed_voids_test.cpp
+    support_plane_test.cpp
   LIBS pong_surface pong_capture)
 if(TARGET pong)
   add_dependencies(surface_test pong)

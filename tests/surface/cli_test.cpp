@@ -123,6 +123,7 @@ TEST(SurfaceCli, BadInputsFailWithOneLineAndNoOutput) {
       {"--smooth bilateral_normal --smooth-sigma-r 0", "--smooth-sigma-r"},
       {"--smooth-iterations 0", "--smooth-iterations"},
       {"--support-plane table", "--support-plane"},
+      {"--support-fill=-1", "--support-fill"},
       {"--cavity-guide -1", "--cavity-guide"},
       {"--cavity-guide 2.5 --cavity-margin 40", "--cavity-margin"},
       {"--cavity-table-margin=-3", "--cavity-table-margin"}};

@@ -96,6 +96,11 @@ TEST(Driver, RunsCaptureReconstructSurfaceAndResumes) {
   EXPECT_GT(j.at("stages").at("reconstruct").at("figures").at("heldout_psnr_db").number(), 15.0);
   EXPECT_EQ(j.at("stages").at("surface").at("status").string(), "done");
   EXPECT_LE(j.at("stages").at("surface").at("figures").at("pieces").integer(), 2);
+  // A synthetic capture records its table: the surface is cut there and filled down to it (default 2 voxels).
+  const auto sp = JsonReader::from_file(run / "surface" / "surface.json").at("support_plane");
+  EXPECT_EQ(sp.at("z_m").number(), 0.0);
+  EXPECT_EQ(sp.at("fill_voxels").number(), 2.0);
+  EXPECT_GE(sp.at("filled_columns").integer(), 0);
   if (j.at("stages").at("surface").at("figures").at("decomposition_method").string() == "ours") {
     const auto surf = j.at("stages").at("surface").at("figures");
     EXPECT_EQ(surf.at("decomposition_input_triangles").integer(), surf.at("triangles").integer());
@@ -155,6 +160,7 @@ TEST(Driver, RefusesBadInputInOneLine) {
       {"--set capture.depth=false" + out, "set depth_noise false too", 2},
       {"--set surface.decompose_faces=many" + out, "surface.decompose_faces: expected \"auto\" or a number of faces, got 'many'", 2},
       {"--set surface.decompose_faces=-3" + out, "surface.decompose_faces: must be >= 0", 2},
+      {"--set surface.support_fill_voxels=-1" + out, "surface.support_fill_voxels: must be >= 0", 2},
       {"--set surface.field=bogus" + out, "surface.field: density field: 'bogus' is neither 'raw' nor 'activated'", 2},
       {"--set reconstruct.rays=[]" + out, "reconstruct.rays: must not be empty", 2},
       {"--set threads=0" + out, "threads: must be in 1..256", 2},
