@@ -12,6 +12,7 @@
 #include "surface/enclosed_voids.h"
 #include "datasets/object.h"
 #include "surface/marching_cubes.h"
+#include "tests/surface/occupancy_grid.h"
 
 using namespace pong;
 using namespace pong::surface;
@@ -19,18 +20,7 @@ using Eigen::Vector3d;
 
 namespace {
 
-// 1 inside the shape, 0 outside, on a grid of `n` points per axis over [-0.05, 0.05]^3.
-ScalarGrid occupancy(int n, const std::function<bool(const Vector3d&)>& inside) {
-  ScalarGrid g;
-  g.dims = Eigen::Vector3i::Constant(n);
-  g.spacing = 0.1 / (n - 1);
-  g.origin = Vector3d::Constant(-0.05);
-  g.values.resize(g.num_points());
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
-      for (int k = 0; k < n; ++k) g.values[g.index(i, j, k)] = inside(g.position(i, j, k)) ? 1.0 : 0.0;
-  return g;
-}
+using test_grids::occupancy;
 
 // A spherical shell 0.03 < |x| < 0.04 (wall 4 voxels at 2.5 mm), optionally with a cylindrical hole
 // of radius `hole` along +z through the wall.

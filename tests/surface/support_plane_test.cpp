@@ -5,10 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <functional>
 #include <limits>
 
 #include "datasets/core/error.h"
+#include "tests/surface/occupancy_grid.h"
 
 using namespace pong;
 using namespace pong::surface;
@@ -20,22 +20,10 @@ constexpr double kTableZ = -0.02;
 constexpr int kN = 41;
 constexpr double kH = 0.1 / (kN - 1);  // 2.5 mm
 
-// 1 inside, 0 outside on 41^3 points over [-0.05, 0.05]^3 (surface at level 0.5).
-ScalarGrid occupancy(const std::function<bool(const Vector3d&)>& inside) {
-  ScalarGrid g;
-  g.dims = Eigen::Vector3i::Constant(kN);
-  g.spacing = kH;
-  g.origin = Vector3d::Constant(-0.05);
-  g.values.resize(g.num_points());
-  for (int i = 0; i < kN; ++i)
-    for (int j = 0; j < kN; ++j)
-      for (int k = 0; k < kN; ++k) g.values[g.index(i, j, k)] = inside(g.position(i, j, k)) ? 1.0 : 0.0;
-  return g;
-}
-
-// A box over |x|, |y| <= 10 mm from `bottom` to z = 20 mm; the table (z = -20 mm) is grid layer 12.
+// A box over |x|, |y| <= 10 mm from `bottom` to z = 20 mm on 41^3 points over [-0.05, 0.05]^3 (1 inside,
+// 0 outside: surface at level 0.5); the table (z = -20 mm) is grid layer 12.
 ScalarGrid box_from(double bottom) {
-  return occupancy([=](const Vector3d& p) {
+  return test_grids::occupancy(kN, [=](const Vector3d& p) {
     return std::abs(p.x()) <= 0.0101 && std::abs(p.y()) <= 0.0101 && p.z() >= bottom - 1e-9 && p.z() <= 0.02;
   });
 }
