@@ -85,7 +85,7 @@ struct ExtractOptions {
   // Rubik's cube 5.73 -> 4.97 deg and the tape dispenser 7.57 -> 6.00 deg (Chamfer 0.31 -> 0.29%, 0.50 ->
   // 0.44%), the camera is unchanged, teacup and teddy move by <= 0.1 deg and 0.017%; on four held-out
   // builtins and on fits without depth it helps or is neutral. 4 fills the real gap under the camera's
-  // lens barrel (0.39 -> 0.44%, 5.7 -> 6.7 deg).
+  // body, which stands 2-5 mm up on small feet (0.39 -> 0.44%, 5.7 -> 6.7 deg).
   double support_fill_voxels = 2;
   fs::path capture;                // capture for silhouettes; empty: <grid dir>/../capture if present
   bool use_capture = true;         // false: never use silhouettes
