@@ -124,6 +124,9 @@ Built build(const std::string& input, const ExtractOptions& options) {
 
 DensityChoice choose_density_surface(ScalarGrid samples, double density_scale, const ExtractOptions& o,
                                      const capture::Capture* capture, bool capture_required) {
+  // Checked before any work (the smoothing and level choice below take most of the time).
+  if (!(o.support_fill_voxels >= 0) || !std::isfinite(o.support_fill_voxels))
+    throw InputError("support_fill_voxels: must be finite and >= 0");
   DensityChoice r;
   r.field = o.field;
   const double smoothing = resolve_smoothing(o.smoothing_m, samples);
@@ -146,8 +149,6 @@ DensityChoice choose_density_surface(ScalarGrid samples, double density_scale, c
     r.level = select_level(for_level, lo);
   }
   r.field_level = o.field == DensityField::kRaw ? raw_level(r.level.level, density_scale) : r.level.level;
-  if (!(o.support_fill_voxels >= 0) || !std::isfinite(o.support_fill_voxels))
-    throw InputError("support_fill_voxels: must be finite and >= 0");
   if (o.support_z_m && o.support_fill_voxels > 0) {
     // Filled in the unsmoothed samples and smoothed again, so the fill's sides are as smooth as the rest.
     r.support_fill = fill_to_support_plane(samples, smoothed, r.field_level, *o.support_z_m,

@@ -48,7 +48,7 @@ SupportFill fill_to_support_plane(ScalarGrid& samples, const ScalarGrid& decide,
   if (!std::isfinite(z_m)) throw InputError("support plane: z must be finite");
   if (!(contact_height_m >= 0) || !std::isfinite(contact_height_m))
     throw InputError("support plane fill: the contact height must be finite and >= 0");
-  if (samples.dims != decide.dims || samples.values.size() != decide.values.size())
+  if (samples.dims != decide.dims)
     throw InputError("support plane fill: the samples and the deciding field differ in size");
   SupportFill r;
   r.contact_height_m = contact_height_m;

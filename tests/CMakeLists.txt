@@ -3,8 +3,8 @@
 # Tests may read fixtures under tests/data and write only under their own temporary folders: every
 # binary's main (test_main.cpp) points TMPDIR at a scratch folder of its own and removes it on success.
 # Test code is compiled at -O1 in the optimised builds: the code under test (the stage libraries) keeps
-# the build's -O2, and -O1 roughly halves the compile time of a test file (synthesis_test.cpp: 16 -> 9 s),
-# which is most of what keeps a clean build plus the tests inside the 20 min budget. GCC takes the last -O.
+# the build's -O2. All test files at -j2: 373 s at -O2, 305 s at -O1 (README Tests), about 68 s off a
+# clean build, which has to fit with the tests in the 20 min budget. GCC takes the last -O.
 add_compile_options($<$<CONFIG:RelWithDebInfo,Release>:-O1>)
 
 add_library(pong_test_main STATIC test_main.cpp)
