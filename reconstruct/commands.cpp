@@ -54,7 +54,8 @@ Json metrics_json(const EvalResult& e) {
 
 void add_fit(CLI::App& group) {
   struct Args {
-    std::string capture, out, solver = "lbfgs", rays, solves, iterations, background = "1,1,1", depth_weight = "auto";
+    std::string capture, out, solver = "lbfgs", rays, solves, iterations, background = "1,1,1", depth_weight = "auto",
+                depth_spread = "auto";
     FitOptions fit;
     int holdout = 8;
     bool no_masks = false, no_workspace = false;
@@ -84,6 +85,11 @@ void add_fit(CLI::App& group) {
   c->add_option("--depth-weight", a->depth_weight,
                 "Depth supervision weight (the training views' depth_file_path maps; lbfgs only); auto: " +
                     std::to_string(int(kAutoDepthWeight)) + " when the capture has depth maps and the solver is lbfgs, else 0")
+      ->capture_default_str();
+  c->add_option("--depth-spread", a->depth_spread,
+                "Weight of the depth spread term (expected squared distance of the ray's termination from the "
+                "depth map's: pays for a haze in front of the surface; lbfgs only); auto: " +
+                    std::to_string(int(kAutoDepthSpread)) + " when the depth weight is > 0, else 0")
       ->capture_default_str();
   c->add_option("--tv-density", f.tv_density, "Density total-variation weight")->capture_default_str();
   c->add_option("--tv-color", f.tv_color, "Colour total-variation weight")->capture_default_str();
@@ -116,6 +122,12 @@ void add_fit(CLI::App& group) {
       if (w.size() != 1) throw InputError("--depth-weight: expected one number or auto, got '" + a->depth_weight + "'");
       o.loss.depth = w[0];
     }
+    const bool auto_spread = a->depth_spread == "auto";
+    if (!auto_spread) {
+      const std::vector<double> w = parse_number_list(a->depth_spread, "--depth-spread (a number or auto)");
+      if (w.size() != 1) throw InputError("--depth-spread: expected one number or auto, got '" + a->depth_spread + "'");
+      o.loss.depth_spread = w[0];
+    }
     o.check();
     const auto bg = parse_number_list(a->background, "--background");
     if (bg.size() != 3) throw InputError("--background: expected r,g,b");
@@ -127,6 +139,7 @@ void add_fit(CLI::App& group) {
     const capture::Capture cap = capture::read_capture(a->capture);
     const Dataset data = load_dataset(cap, lo);
     if (auto_depth) o.loss.depth = auto_depth_weight(data, o.solver);
+    if (auto_spread) o.loss.depth_spread = auto_depth_spread(o.loss.depth);
     const FitResult r = fit(data, o);
     GridFile gf;
     gf.grid = r.grid;
@@ -157,6 +170,7 @@ void add_fit(CLI::App& group) {
                         {"mask", o.loss.mask},
                         {"distortion", o.loss.distortion},
                         {"depth", o.loss.depth},
+                        {"depth_spread", o.loss.depth_spread},
                         {"tv_density", o.tv_density},
                         {"tv_color", o.tv_color},
                         {"laplacian_density", o.laplacian_density}}},

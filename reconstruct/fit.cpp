@@ -53,6 +53,7 @@ void FitOptions::check() const {
   lbfgs_only_weight("distortion", loss.distortion, "distortion");
   lbfgs_only_weight("laplacian_density", laplacian_density, "Laplacian");
   lbfgs_only_weight("depth", loss.depth, "depth");
+  lbfgs_only_weight("depth_spread", loss.depth_spread, "depth spread");
   if (!(init_alpha > 0 && init_alpha < 1)) fail("init_alpha: must be in (0, 1)");
   if (!(march.step_ratio > 0 && march.step_ratio <= 2)) fail("step_ratio: must be in (0, 2]");
   if (threads < 1) fail("threads: must be at least 1");
@@ -140,7 +141,7 @@ struct Trainer::Impl {
       // mask term says must render empty). The map holds depth along the optical axis: the ray
       // distance is z / cos(angle to the axis), the axis being -z of the OpenGL camera.
       targets[i].depth = 0;
-      if (o.loss.depth > 0 && !v.sensor_depth.empty()) {
+      if ((o.loss.depth > 0 || o.loss.depth_spread > 0) && !v.sensor_depth.empty()) {
         const float z = v.sensor_depth[r.pixel];
         const bool object = v.mask.empty() || v.mask[r.pixel] > 0;
         if (z > 0 && object) {
@@ -672,14 +673,19 @@ double auto_depth_weight(const Dataset& data, Solver solver) {
   return solver == Solver::kLbfgs && data.train_depth_views > 0 ? kAutoDepthWeight : 0.0;
 }
 
+double auto_depth_spread(double depth_weight) { return depth_weight > 0 ? kAutoDepthSpread : 0.0; }
+
 bool wants_depth_maps(const FitOptions& o, bool auto_depth) {
-  return auto_depth ? o.solver == Solver::kLbfgs : o.loss.depth > 0;
+  return (auto_depth ? o.solver == Solver::kLbfgs : o.loss.depth > 0) || o.loss.depth_spread > 0;
 }
 
 FitResult fit(const Dataset& data, const FitOptions& options) {
   options.check();
   if (options.loss.depth > 0 && data.train_depth_views == 0)
     throw InputError("depth: weight " + std::to_string(options.loss.depth) +
+                     " but no training view has a depth map (depth_file_path, loaded with train_depth)");
+  if (options.loss.depth_spread > 0 && data.train_depth_views == 0)
+    throw InputError("depth_spread: weight " + std::to_string(options.loss.depth_spread) +
                      " but no training view has a depth map (depth_file_path, loaded with train_depth)");
   keep_large_blocks_in_heap();
   FitOptions o = options;

@@ -67,7 +67,8 @@ struct FitOptions {
   // view has a depth map (View::sensor_depth, load with LoadOptions::train_depth) and whose pixel is
   // valid and, with masks, on the object. Off in the library; the commands' "auto" default turns it on
   // for captures with depth maps (auto_depth_weight below); figures in the README (Surface, "Depth
-  // supervision").
+  // supervision"). loss.depth_spread (volume_render.h L_spread) on the same rays: also off in the
+  // library, "auto" in the commands (auto_depth_spread below).
   RayLossWeights loss = {1.0, 0.1, 0.1, 0.0};
   double tv_density = 3e-4;
   double tv_color = 3e-3;
@@ -167,8 +168,20 @@ FitResult fit(const Dataset& data, const FitOptions& options);
 // Surface, "Depth supervision"): Chamfer within 0.5% of the diagonal on all five (1 of 5 without).
 constexpr double kAutoDepthWeight = 10.0;
 double auto_depth_weight(const Dataset& data, Solver solver);
+// The depth spread weight "auto" (`--depth-spread`, reconstruct.depth_spread): kAutoDepthSpread when
+// the depth term is on (depth_weight > 0 after its own "auto"), else 0. Measured at 96^3 on the sim5
+// objects and four held-out builtins (README Surface, "Session 15"): the expected-depth term alone
+// left a haze over the teacup's cavity floor, 2.5 mm too high. W 5 lowers the median normal error on
+// all nine (teacup 2.60 -> 2.34 deg, tape 6.01 -> 5.50, box 1.58 -> 1.31) and the Chamfer distance on
+// five (teacup 0.587 -> 0.537%; box +0.026 points, the largest rise), held-out PSNR within 0.1 dB
+// except the box (-0.6 dB). W 10 and 20 do more on the sim5 objects (teacup 0.500 and 0.461%) but
+// leave the sphere's unseen inside and bottom cap empty, and its mesh follows the inner shell
+// (Chamfer 0.32 -> 1.80%): the surface stage has no fill for a hollow open at an unseen bottom.
+constexpr double kAutoDepthSpread = 5.0;
+double auto_depth_spread(double depth_weight);
 // Whether to load the training views' depth maps (LoadOptions::train_depth) for a fit with options o:
-// an explicit depth weight > 0, or "auto" (auto_depth) with a solver that has the depth term.
+// an explicit depth weight > 0, or "auto" (auto_depth) with a solver that has the depth term, or an
+// explicit depth spread weight > 0.
 bool wants_depth_maps(const FitOptions& o, bool auto_depth);
 
 // Occupancy for rendering a fitted grid (the fit's rule at its finest level).

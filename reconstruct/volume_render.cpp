@@ -136,18 +136,27 @@ double ray_loss(const Grid& grid, const Occupancy& occ, const ParameterMap& para
   // with the occupancy (a ray that misses it has no samples and no depth term).
   double t_far = 0;
   bool depth = false;
-  if (wt.depth > 0 && target.depth > 0) {
+  const bool want_depth = wt.depth > 0 || wt.depth_spread > 0;
+  if (want_depth && target.depth > 0) {
     const Eigen::AlignedBox3d box(grid.origin, grid.origin + grid.voxel * (grid.dims - Eigen::Vector3i::Ones()).cast<double>());
     double t_in;
     depth = intersect_box(ray, box, &t_in, &t_far);
   }
-  double T = 1, Dsum = 0;
+  const double L_box = grid.voxel * (grid.dims.maxCoeff() - 1);
+  // The spread term's per-sample "colour" ((t - d) / L)^2 and its background (volume_render.h).
+  const bool spread = depth && wt.depth_spread > 0;
+  auto spread_of = [&](double t) {
+    const double r = (t - target.depth) / L_box;
+    return r * r;
+  };
+  double T = 1, Dsum = 0, Ssum = 0;
   Eigen::Vector3d C = Eigen::Vector3d::Zero();
   march<true>(grid, occ, ray, o, [&](const Sample& s) {
     const double alpha = s.alpha;
     const double w = T * alpha;
     for (int c = 0; c < 3; ++c) C[c] += w * s.rgb[c];
     if (depth) Dsum += w * s.t;
+    if (spread) Ssum += w * spread_of(s.t);
     T *= 1 - alpha;
     if (grad || distortion) samples.push_back(s);
     return T >= o.min_transmittance;
@@ -156,12 +165,13 @@ double ray_loss(const Grid& grid, const Occupancy& occ, const ParameterMap& para
   double l_dist = distortion ? wt.distortion * distortion_loss(grid, o, &samples) : 0.0;
   // L_depth joins l_dist in the sum below (kept in this order: the README's figures were measured with
   // it; with the term off l_dist is untouched, so the default fit is bit-identical to before).
-  const double L_box = grid.voxel * (grid.dims.maxCoeff() - 1);
   const double D = Dsum + T * t_far;
-  if (depth) {
+  if (depth && wt.depth > 0) {
     const double r = (D - target.depth) / L_box;
     l_dist += wt.depth * r * r;
   }
+  const double S = Ssum + T * (spread ? spread_of(t_far) : 0.0);  // E[((t - d) / L)^2]
+  if (spread) l_dist += wt.depth_spread * S;
   const double O = 1 - T;
   const Eigen::Vector3d e = C - Eigen::Vector3d(target.rgb[0], target.rgb[1], target.rgb[2]);
   const bool has_mask = target.mask >= 0;
@@ -183,8 +193,9 @@ double ray_loss(const Grid& grid, const Occupancy& occ, const ParameterMap& para
 
   const Eigen::Vector3d dLdC = 2 * wt.rgb * e;
   const double dLdO = has_mask ? 2 * wt.mask * em : 0.0;
-  const double dLdD = depth ? 2 * wt.depth * (D - target.depth) / (L_box * L_box) : 0.0;
+  const double dLdD = depth && wt.depth > 0 ? 2 * wt.depth * (D - target.depth) / (L_box * L_box) : 0.0;
   double Pd = 0;  // sum_{j<=k} w_j t_j
+  double Ps = 0;  // sum_{j<=k} w_j ((t_j - d) / L)^2
   const double dt = o.step_ratio * grid.voxel;
   const int64_t sy = grid.dims.z(), sx = int64_t(grid.dims.y()) * grid.dims.z();
   const int64_t off[8] = {0, 1, sy, sy + 1, sx, sx + 1, sx + sy, sx + sy + 1};
@@ -199,9 +210,14 @@ double ray_loss(const Grid& grid, const Occupancy& occ, const ParameterMap& para
       dist_prefix += w * s.dist_grad;
       dLdtau += wt.distortion * (Tnext * s.dist_grad - (dist_total - dist_prefix));
     }
-    if (depth) {
+    if (depth && wt.depth > 0) {
       Pd += w * s.t;
       dLdtau += dLdD * (Tnext * s.t - (D - Pd));
+    }
+    if (spread) {  // the same backward as a colour: c_k = ((t_k - d) / L)^2, background at t_far
+      const double c = spread_of(s.t);
+      Ps += w * c;
+      dLdtau += wt.depth_spread * (Tnext * c - (S - Ps));
     }
     double g[kChannels];
     for (int c = 0; c < 3; ++c) {

@@ -23,6 +23,15 @@
 //    where the surface is and that it is opaque there, which the one-colour faces' pixels cannot;
 //  - unlike the median depth it is differentiable everywhere, unlike DS-NeRF's KL it needs no
 //    per-ray sigma; L (the box's longest side, as for L_dist) makes the weight unit-free.
+// Its blind spot: only the mean D is pinned, so a haze in front of the surface and a leak through it
+// (the T_N t_far term) can cancel. The fits did that on the teacup's cavity floor, seen from above by
+// few views and as white as the background: a floor of optical depth ~2 under a 6 mm haze, 2.5 mm
+// too high at the chosen level (README Surface, "Session 15"). The spread term is the expected
+// squared distance of the termination from the target, with the same background term,
+//   L_spread = sum_k w_k ((t_k - d) / L)^2 + T_N ((t_far - d) / L)^2 = ((D - d) / L)^2 + Var[t] / L^2,
+// so it pays for the spread as well as the bias: its minimum over the ray is an opaque step at d
+// (as the line-of-sight losses of depth-supervised NeRFs: Rematas et al., Urban Radiance Fields,
+// CVPR 2022). Backward: the colour's, with ((t_k - d) / L)^2 as the colour.
 #pragma once
 
 #include <Eigen/Core>
@@ -67,6 +76,7 @@ struct RayLossWeights {
   double mask = 0.1;
   double distortion = 0.0;  // weight of L_dist (above); 0 disables it
   double depth = 0.0;       // weight of L_depth (above), on rays with a depth target; 0 disables it
+  double depth_spread = 0.0;  // weight of L_spread (above), on the same rays; 0 disables it
 };
 
 // One sample kept between the forward and backward passes.

@@ -115,6 +115,7 @@ StageResult run_capture(const StageContext& c) {
 struct ReconstructSettings {
   reconstruct::FitOptions fit;
   bool auto_depth = false;  // depth_weight "auto": resolved against the loaded data (reconstruct::auto_depth_weight)
+  bool auto_spread = false;  // depth_spread "auto": resolved from the depth weight (reconstruct::auto_depth_spread)
   reconstruct::LoadOptions load;
   int orbit_views = 0, orbit_w = 0, orbit_h = 0;
 };
@@ -139,6 +140,8 @@ Json reconstruct_defaults_json() {
           // "auto": reconstruct::kAutoDepthWeight when the capture's training views have depth maps (a
           // synthetic capture's are a simulated stereo camera's, capture.depth_noise), else 0.
           {"depth_weight", "auto"},
+          // "auto": reconstruct::kAutoDepthSpread when the depth weight is > 0, else 0.
+          {"depth_spread", "auto"},
           {"tv_density", f.tv_density},
           {"tv_color", f.tv_color},
           {"laplacian_density", f.laplacian_density},
@@ -150,8 +153,8 @@ Json reconstruct_defaults_json() {
 ReconstructSettings reconstruct_settings(const StageContext& c) {
   const JsonReader s = c.section("reconstruct");
   refuse_unknown(s, {"resolution", "levels", "solver", "rays", "solves", "iterations", "time_budget_s", "holdout_every",
-                     "masks", "background", "rgb_weight", "mask_weight", "distortion", "depth_weight", "tv_density",
-                     "tv_color", "laplacian_density", "memory_limit_gb", "orbit_views", "orbit_size"});
+                     "masks", "background", "rgb_weight", "mask_weight", "distortion", "depth_weight", "depth_spread",
+                     "tv_density", "tv_color", "laplacian_density", "memory_limit_gb", "orbit_views", "orbit_size"});
   ReconstructSettings r;
   reconstruct::FitOptions& f = r.fit;
   f.resolution = int(s.at("resolution").integer());
@@ -170,6 +173,13 @@ ReconstructSettings reconstruct_settings(const StageContext& c) {
     if (dw.string() != "auto") dw.fail("expected \"auto\" or a number, got '" + dw.string() + "'");
   } else {
     f.loss.depth = dw.number();
+  }
+  const JsonReader ds = s.at("depth_spread");
+  r.auto_spread = ds.raw().is_string();
+  if (r.auto_spread) {
+    if (ds.string() != "auto") ds.fail("expected \"auto\" or a number, got '" + ds.string() + "'");
+  } else {
+    f.loss.depth_spread = ds.number();
   }
   f.tv_density = s.at("tv_density").number();
   f.tv_color = s.at("tv_color").number();
@@ -226,6 +236,7 @@ StageResult run_reconstruct(const StageContext& c) {
   const capture::Capture cap = capture::read_capture(c.capture_dir);
   const Dataset data = load_dataset(cap, s.load);
   if (s.auto_depth) s.fit.loss.depth = auto_depth_weight(data, s.fit.solver);
+  if (s.auto_spread) s.fit.loss.depth_spread = auto_depth_spread(s.fit.loss.depth);
   const FitResult r = fit(data, s.fit);
   GridFile gf;
   gf.grid = r.grid;
@@ -243,6 +254,7 @@ StageResult run_reconstruct(const StageContext& c) {
             {"bounds_min", {b.min().x(), b.min().y(), b.min().z()}},
             {"bounds_max", {b.max().x(), b.max().y(), b.max().z()}},
             {"depth_weight", s.fit.loss.depth},
+            {"depth_spread", s.fit.loss.depth_spread},
             {"fit_seconds", r.seconds}};
   const fs::path out = c.run_dir / "reconstruct";
   StagingDir staging(out);
@@ -286,6 +298,7 @@ StageResult run_reconstruct(const StageContext& c) {
                  {"train_views", data.train.size()},
                  {"heldout_views", data.test.size()},
                  {"depth_weight", s.fit.loss.depth},
+                 {"depth_spread", s.fit.loss.depth_spread},
                  {"train_depth_views", data.train_depth_views},
                  {"fit_seconds", r.seconds},
                  {"heldout_psnr_db", e.psnr},

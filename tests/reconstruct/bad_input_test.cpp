@@ -146,6 +146,12 @@ TEST(BadInput, BadDepthWeightAndDepthMaps) {
   expect_refused(copy_capture("depth_neg"), "depth: weight must be finite and non-negative", "--depth-weight -1");
   expect_refused(copy_capture("depth_lm"), "depth: not available with the lm solver", "--depth-weight 1 --solver lm");
   expect_refused(copy_capture("depth_word"), "--depth-weight (a number or auto): 'much' is not a number", "--depth-weight much");
+  expect_refused(copy_capture("spread_neg"), "depth_spread: weight must be finite and non-negative", "--depth-spread -1");
+  expect_refused(copy_capture("spread_lm"), "depth_spread: not available with the lm solver",
+                 "--depth-weight 0 --depth-spread 1 --solver lm");
+  expect_refused(copy_capture("spread_word"), "--depth-spread (a number or auto): 'wide' is not a number", "--depth-spread wide");
+  expect_refused(copy_capture("spread_none"), "depth_spread: weight 1.000000 but no training view has a depth map",
+                 "--depth-spread 1");
   // The tiny capture has no depth maps: the term has nothing to train on when asked for...
   expect_refused(copy_capture("depth_none"), "no training view has a depth map", "--depth-weight 1");
   // ... and the default (auto) fits it without the term.
@@ -154,6 +160,7 @@ TEST(BadInput, BadDepthWeightAndDepthMaps) {
                                             " --resolution 16 --levels 1 --rays 512 --solves 1 --iterations 2 -q");
   ASSERT_EQ(fit0.exit_code, 0) << fit0.output;
   EXPECT_EQ(JsonReader::from_file(cap0.parent_path() / "fit" / "metrics.json").at("fit").at("loss").at("depth").number(), 0.0);
+  EXPECT_EQ(JsonReader::from_file(cap0.parent_path() / "fit" / "metrics.json").at("fit").at("loss").at("depth_spread").number(), 0.0);
   // A training view's depth map of the wrong size is named (frame 3 is a training view).
   const fs::path cap = testing::temp_dir("depth_size") / "capture";
   fs::copy(testing::tiny_capture("sphere", 24, 64, true), cap, fs::copy_options::recursive);

@@ -31,6 +31,7 @@ TEST(Binary, FitEvalRender) {
   EXPECT_GT(m.at("peak_rss_bytes").integer(), 0);
   // The render's depth maps are the simulated stereo camera's: --depth-weight auto trains on them.
   EXPECT_EQ(m.at("fit").at("loss").at("depth").number(), kAutoDepthWeight);
+  EXPECT_EQ(m.at("fit").at("loss").at("depth_spread").number(), kAutoDepthSpread);  // auto: with the depth term
   // eval agrees with what fit measured on the same held-out frames.
   r = pong::testing::run_pong("reconstruct eval " + out.string() + " " + cap.string() + " --out " +
                               (root / "eval.json").string());
@@ -57,6 +58,7 @@ TEST(Binary, FitEvalRender) {
   EXPECT_EQ(lm.at("fit").at("solver").string(), "lm");
   EXPECT_EQ(lm.at("fit").at("loss").at("distortion").number(), 0.0);
   EXPECT_EQ(lm.at("fit").at("loss").at("depth").number(), 0.0);  // auto: the LM residuals have no depth term
+  EXPECT_EQ(lm.at("fit").at("loss").at("depth_spread").number(), 0.0);
   EXPECT_GT(JsonReader::from_file(out / "grid.json").at("fit").at("loss").at("distortion").number(), 0.0);
 }
 

@@ -152,6 +152,66 @@ TEST(VolumeRender, DistortionLossMatchesItsDefinition) {
             0.5 * ray_loss(thick, occ, pm, r, t, only, m, 1.0, nullptr, &scratch));
 }
 
+TEST(VolumeRender, DepthSpreadMatchesItsDefinitionAndPaysForAHaze) {
+  // L_spread (volume_render.h) against a brute-force sum over the ray's samples, and its purpose: a
+  // haze in front of an opaque step plus a leak through it can give the target's expected depth D
+  // exactly (L_depth = 0) while the spread term still pays for it.
+  const Grid g = random_grid(23);
+  const Occupancy occ = full(g);
+  const ParameterMap pm = make_parameter_map(g, occ);
+  MarchOptions m;
+  m.min_transmittance = 0;
+  std::vector<Sample> scratch;
+  Ray r;
+  r.origin = Eigen::Vector3d(0.1, -0.05, -3);
+  r.dir = Eigen::Vector3d::UnitZ();
+  double t_in = 0, t_far = 0;
+  const Eigen::AlignedBox3d box(g.origin, g.origin + g.voxel * (g.dims - Eigen::Vector3i::Ones()).cast<double>());
+  ASSERT_TRUE(intersect_box(r, box, &t_in, &t_far));
+  const double L = g.voxel * (g.dims.maxCoeff() - 1);
+  RayTarget t;
+  t.depth = 3.1f;
+  const RayLossWeights spread_only{0.0, 0.0, 0.0, 0.0, 1.0};
+  // With a gradient buffer the scratch keeps the ray's samples (their alphas) for the brute force.
+  std::vector<double> gbuf(size_t(pm.num_active()) * kChannels, 0.0);
+  const double l = ray_loss(g, occ, pm, r, t, spread_only, m, 1.0, gbuf.data(), &scratch);
+  ASSERT_GT(scratch.size(), 5u);
+  double T = 1, brute = 0;
+  for (const Sample& s : scratch) {
+    brute += T * s.alpha * std::pow((s.t - t.depth) / L, 2);
+    T *= 1 - s.alpha;
+  }
+  brute += T * std::pow((t_far - t.depth) / L, 2);
+  EXPECT_NEAR(l, brute, 1e-12 + 1e-9 * brute);
+  // A sharp opaque step at z = 0 against a haze from z = -0.6 to 0.6 whose leak puts D at the same place.
+  Grid step = g, haze = g;
+  for (int64_t p = 0; p < g.num_points(); ++p) {
+    const double z = g.origin.z() + g.voxel * double(p % g.dims.z());
+    step.data[p * 4] = z > 0 ? 8.0f : -12.0f;
+    haze.data[p * 4] = std::abs(z) < 0.6 ? -0.4f : -12.0f;
+  }
+  const RayOutput o_step = render_ray(step, occ, r, m), o_haze = render_ray(haze, occ, r, m);
+  auto expected_D = [&](const Grid& grid) {  // D with the background term, as L_depth has it
+    ray_loss(grid, occ, pm, r, t, spread_only, m, 1.0, gbuf.data(), &scratch);
+    double Tk = 1, D = 0;
+    for (const Sample& s : scratch) D += Tk * s.alpha * s.t, Tk *= 1 - s.alpha;
+    return D + Tk * t_far;
+  };
+  ASSERT_GT(o_step.opacity, 0.999);
+  ASSERT_LT(o_haze.opacity, 0.95);  // the haze leaks
+  RayTarget at;
+  at.depth = float(expected_D(haze));  // the haze's D is exactly on target
+  const RayLossWeights depth_only{0.0, 0.0, 0.0, 1.0, 0.0};
+  EXPECT_LT(ray_loss(haze, occ, pm, r, at, depth_only, m, 1.0, nullptr, &scratch), 1e-12);
+  RayTarget at_step;
+  at_step.depth = float(expected_D(step));
+  const double spread_step = ray_loss(step, occ, pm, r, at_step, spread_only, m, 1.0, nullptr, &scratch);
+  const double spread_haze = ray_loss(haze, occ, pm, r, at, spread_only, m, 1.0, nullptr, &scratch);
+  EXPECT_GT(spread_haze, 10 * spread_step);
+  // Without a depth target the term is off.
+  EXPECT_EQ(ray_loss(haze, occ, pm, r, RayTarget{}, spread_only, m, 1.0, nullptr, &scratch), 0.0);
+}
+
 // Checks every 7th parameter (all channels in turn); `min_nonzero` of them must have a gradient
 // above 1e-4 so that the check is not vacuous.
 void check_gradient(const RayLossWeights& w, uint64_t seed, int min_nonzero);
@@ -281,7 +341,8 @@ TEST(Objective, DepthTermGradientMatchesFiniteDifferences) {
   const Occupancy occ = full(g);
   FitOptions o = tiny_options();
   o.loss.depth = 0.5;
-  o.loss.distortion = 0.1;  // both terms share the backward pass's per-sample loop
+  o.loss.depth_spread = 0.7;  // the spread term on the same targets
+  o.loss.distortion = 0.1;  // all three share the backward pass's per-sample loop
   Trainer t(d, o, g, occ);
   t.sample_rays(40, 5);
   std::vector<double> grad;
@@ -291,7 +352,20 @@ TEST(Objective, DepthTermGradientMatchesFiniteDifferences) {
   o0.loss.depth = 0;
   Trainer t0(d, o0, g, occ);
   t0.sample_rays(40, 5);
-  EXPECT_LT(t0.objective(nullptr), f_depth - 1e-4);
+  const double f_spread = t0.objective(nullptr);
+  EXPECT_LT(f_spread, f_depth - 1e-4);
+  o0.loss.depth_spread = 0;  // and the spread term too
+  Trainer t00(d, o0, g, occ);
+  t00.sample_rays(40, 5);
+  EXPECT_LT(t00.objective(nullptr), f_spread - 1e-4);
+  // The spread term alone, without the mean-depth term: its own gradient.
+  FitOptions os = o;
+  os.loss.depth = 0;
+  Trainer ts(d, os, g, occ);
+  ts.sample_rays(40, 5);
+  std::vector<double> grad_s;
+  ts.objective(&grad_s);
+  EXPECT_GT(expect_gradient_matches_central_differences(ts, grad_s, 4), 50);
   EXPECT_GT(expect_gradient_matches_central_differences(t, grad, 4), 50);  // the density channel: all depth touches
   // The LM residuals have no depth term: the combination is refused by name.
   o.solver = Solver::kLmCgnr;
@@ -301,6 +375,14 @@ TEST(Objective, DepthTermGradientMatchesFiniteDifferences) {
     FAIL();
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("depth: not available with the lm solver"), std::string::npos) << e.what();
+  }
+  o.loss.depth = 0;
+  o.loss.depth_spread = 1;
+  try {
+    o.check();
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("depth_spread: not available with the lm solver"), std::string::npos) << e.what();
   }
 }
 

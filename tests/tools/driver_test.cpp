@@ -61,6 +61,7 @@ TEST(Driver, RunsCaptureReconstructSurfaceAndResumes) {
     EXPECT_TRUE(rec.has("depth_error_median_mm"));       // synthetic: ground-truth depth exists
     // The capture's depth maps are the simulated stereo camera's, so depth_weight "auto" trains on them.
     EXPECT_EQ(rec.at("depth_weight").number(), 10.0);
+    EXPECT_EQ(rec.at("depth_spread").number(), 5.0);  // "auto": on with the depth term
     EXPECT_GT(rec.at("train_depth_views").integer(), 0);
     const auto surf = j.at("stages").at("surface").at("figures");
     EXPECT_GT(surf.at("triangles").integer(), 100);
@@ -133,6 +134,7 @@ TEST(Driver, RunsFromAnExternalCaptureWithoutGroundTruth) {
   EXPECT_TRUE(rec.has("heldout_psnr_db"));
   EXPECT_FALSE(rec.has("depth_error_median_mm"));
   EXPECT_EQ(rec.at("depth_weight").number(), 0.0);  // "auto" without depth maps
+  EXPECT_EQ(rec.at("depth_spread").number(), 0.0);
   EXPECT_FALSE(rec.has("heldout_psnr_object_db"));
   EXPECT_EQ(j.at("stages").at("surface").at("figures").at("level_method").string(), "gradient");
   EXPECT_FALSE(j.at("stages").at("surface").at("figures").has("chamfer_pct_diagonal"));  // no ground truth
@@ -157,6 +159,8 @@ TEST(Driver, RefusesBadInputInOneLine) {
       {"--set reconstruct.resolution=abc" + out, "reconstruct.resolution", 2},
       {"--set surface.level=high" + out, "surface.level: expected \"auto\" or a number", 2},
       {"--set reconstruct.depth_weight=lots" + out, "reconstruct.depth_weight: expected \"auto\" or a number, got 'lots'", 2},
+      {"--set reconstruct.depth_spread=wide" + out, "reconstruct.depth_spread: expected \"auto\" or a number, got 'wide'", 2},
+      {"--set reconstruct.depth_spread=-2" + out, "reconstruct: depth_spread: weight must be finite and non-negative", 2},
       {"--set capture.depth=false" + out, "set depth_noise false too", 2},
       {"--set surface.decompose_faces=many" + out, "surface.decompose_faces: expected \"auto\" or a number of faces, got 'many'", 2},
       {"--set surface.decompose_faces=-3" + out, "surface.decompose_faces: must be >= 0", 2},
