@@ -150,6 +150,16 @@ Json reconstruct_defaults_json() {
           {"orbit_size", {160, 160}}};
 }
 
+// A weight given as "auto" (true; *value untouched, resolved later against the data) or a number.
+bool auto_or_number(const JsonReader& v, double* value) {
+  if (!v.raw().is_string()) {
+    *value = v.number();
+    return false;
+  }
+  if (v.string() != "auto") v.fail("expected \"auto\" or a number, got '" + v.string() + "'");
+  return true;
+}
+
 ReconstructSettings reconstruct_settings(const StageContext& c) {
   const JsonReader s = c.section("reconstruct");
   refuse_unknown(s, {"resolution", "levels", "solver", "rays", "solves", "iterations", "time_budget_s", "holdout_every",
@@ -167,20 +177,8 @@ ReconstructSettings reconstruct_settings(const StageContext& c) {
   f.loss.rgb = s.at("rgb_weight").number();
   f.loss.mask = s.at("mask_weight").number();
   f.loss.distortion = s.at("distortion").number();
-  const JsonReader dw = s.at("depth_weight");
-  r.auto_depth = dw.raw().is_string();
-  if (r.auto_depth) {
-    if (dw.string() != "auto") dw.fail("expected \"auto\" or a number, got '" + dw.string() + "'");
-  } else {
-    f.loss.depth = dw.number();
-  }
-  const JsonReader ds = s.at("depth_spread");
-  r.auto_spread = ds.raw().is_string();
-  if (r.auto_spread) {
-    if (ds.string() != "auto") ds.fail("expected \"auto\" or a number, got '" + ds.string() + "'");
-  } else {
-    f.loss.depth_spread = ds.number();
-  }
+  r.auto_depth = auto_or_number(s.at("depth_weight"), &f.loss.depth);
+  r.auto_spread = auto_or_number(s.at("depth_spread"), &f.loss.depth_spread);
   f.tv_density = s.at("tv_density").number();
   f.tv_color = s.at("tv_color").number();
   f.laplacian_density = s.at("laplacian_density").number();

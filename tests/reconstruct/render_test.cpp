@@ -367,23 +367,21 @@ TEST(Objective, DepthTermGradientMatchesFiniteDifferences) {
   ts.objective(&grad_s);
   EXPECT_GT(expect_gradient_matches_central_differences(ts, grad_s, 4), 50);
   EXPECT_GT(expect_gradient_matches_central_differences(t, grad, 4), 50);  // the density channel: all depth touches
-  // The LM residuals have no depth term: the combination is refused by name.
+  // The LM residuals have neither depth term: each is refused by name.
   o.solver = Solver::kLmCgnr;
   o.loss.distortion = 0;
-  try {
-    o.check();
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("depth: not available with the lm solver"), std::string::npos) << e.what();
-  }
+  auto expect_refused = [](const FitOptions& opts, const std::string& message) {
+    try {
+      opts.check();
+      ADD_FAILURE() << "accepted; expected: " << message;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+    }
+  };
+  expect_refused(o, "depth: not available with the lm solver");
   o.loss.depth = 0;
   o.loss.depth_spread = 1;
-  try {
-    o.check();
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("depth_spread: not available with the lm solver"), std::string::npos) << e.what();
-  }
+  expect_refused(o, "depth_spread: not available with the lm solver");
 }
 
 TEST(Objective, LevenbergMarquardtResidualsGiveTheSameGradient) {
