@@ -170,14 +170,14 @@ constexpr double kAutoDepthWeight = 10.0;
 double auto_depth_weight(const Dataset& data, Solver solver);
 // The depth spread weight "auto" (`--depth-spread`, reconstruct.depth_spread): kAutoDepthSpread when
 // the depth term is on (depth_weight > 0 after its own "auto"), else 0. Measured at 96^3 on the sim5
-// objects and four held-out builtins (README Surface, "Session 15"): the expected-depth term alone
-// left a haze over the teacup's cavity floor, 2.5 mm too high. W 5 lowers the median normal error on
-// all nine (teacup 2.60 -> 2.34 deg, tape 6.01 -> 5.50, box 1.58 -> 1.31) and the Chamfer distance on
-// five (teacup 0.587 -> 0.537%; box +0.026 points, the largest rise), held-out PSNR within 0.1 dB
-// except the box (-0.6 dB). W 10 and 20 do more on the sim5 objects (teacup 0.500 and 0.461%) but
-// leave the sphere's unseen inside and bottom cap empty, and its mesh follows the inner shell
-// (Chamfer 0.32 -> 1.80%): the surface stage has no fill for a hollow open at an unseen bottom.
-constexpr double kAutoDepthSpread = 5.0;
+// objects and four held-out builtins, extracted with the surface stage's defaults (README Surface,
+// "Session 15"): the expected-depth term alone left a haze over the teacup's cavity floor, 2.5 mm too
+// high. W 20 brings the Chamfer distance within 0.5% of the diagonal on all nine (teacup 0.587 ->
+// 0.461%; seed 1: the six tried, teacup 0.457%) and lowers the median normal error on seven (teacup
+// 2.60 -> 2.26 deg, box 1.58 -> 0.97); held-out PSNR -0.4..+0.2 dB (box -0.75 dB). W 5 and 10 gain
+// less on the teacup (0.537%, 0.500%); W 10 and above leave the sphere's unseen inside empty, which
+// the surface stage's unseen-space fill (surface/unseen_space.h) then fills.
+constexpr double kAutoDepthSpread = 20.0;
 double auto_depth_spread(double depth_weight);
 // Whether to load the training views' depth maps (LoadOptions::train_depth) for a fit with options o:
 // an explicit depth weight > 0, or "auto" (auto_depth) with a solver that has the depth term, or an

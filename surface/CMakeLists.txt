@@ -23,6 +23,7 @@ add_library(pong_surface
   marching_cubes.cpp        # vtkFlyingEdges3D + cleaning + curvature PLY
   mesh_smoothing.cpp        # feature-preserving mesh denoising (VTK windowed sinc, CGAL, bilateral normals)
   support_plane.cpp         # cutting the field below the table plane a synthetic capture records
+  unseen_space.cpp          # filling the empty points no camera can have seen (carving by the views' first hits)
   convex_decomposition.cpp  # HACD baseline + metrics
   column_winding.cpp        # inside test for grid points, one vertical ray per column (volume metrics)
   concavity_decomposition.cpp  # our decomposition: voxel cuts by Hausdorff-type concavity, merging

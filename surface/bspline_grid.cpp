@@ -3,6 +3,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -151,6 +152,36 @@ inline void axis_weights(double u, int m, double h, AxisWeights* aw) {
 }
 
 }  // namespace
+
+double trilinear(const ScalarGrid& d, const Eigen::Vector3d& x) {
+  Eigen::Vector3d u = (x - d.origin) / d.spacing;
+  int i[3];
+  double t[3];
+  for (int a = 0; a < 3; ++a) {
+    const double c = std::clamp(u[a], 0.0, double(d.dims[a] - 1));
+    i[a] = std::min(int(c), d.dims[a] - 2);
+    t[a] = c - i[a];
+  }
+  double v = 0;
+  for (int a = 0; a < 2; ++a)
+    for (int b = 0; b < 2; ++b)
+      for (int c = 0; c < 2; ++c)
+        v += d.at(i[0] + a, i[1] + b, i[2] + c) * (a ? t[0] : 1 - t[0]) * (b ? t[1] : 1 - t[1]) * (c ? t[2] : 1 - t[2]);
+  return v;
+}
+
+
+void ray_box_interval(const Eigen::Vector3d& eye, const Eigen::Vector3d& dir, const Eigen::AlignedBox3d& box,
+                      double* t0, double* t1) {
+  *t0 = 0, *t1 = 1e30;
+  for (int ax = 0; ax < 3; ++ax) {
+    const double inv = 1.0 / dir[ax];
+    double ta = (box.min()[ax] - eye[ax]) * inv, tb = (box.max()[ax] - eye[ax]) * inv;
+    if (ta > tb) std::swap(ta, tb);
+    *t0 = std::max(*t0, ta);
+    *t1 = std::min(*t1, tb);
+  }
+}
 
 ScalarGrid gaussian_smoothed(const ScalarGrid& grid, double sigma_m) {
   ScalarGrid out = grid;

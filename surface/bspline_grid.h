@@ -43,6 +43,13 @@ struct ScalarGrid {
 // every value is finite (the message names `what`, the count and the first bad point).
 void check_scalar_grid(const ScalarGrid& grid, const char* what);
 
+// Trilinear value of the grid's samples at x (metres; clamped to the grid's box).
+double trilinear(const ScalarGrid& grid, const Eigen::Vector3d& x);
+
+// The part [*t0, *t1] (t0 >= 0) of the ray eye + t dir inside `box` (slab test); empty when *t0 > *t1.
+void ray_box_interval(const Eigen::Vector3d& eye, const Eigen::Vector3d& dir, const Eigen::AlignedBox3d& box,
+                      double* t0, double* t1);
+
 // Separable Gaussian smoothing with standard deviation `sigma_m` (metres; <= 0: a copy), kernel
 // truncated at 3 sigma, the grid's border values repeated beyond the border. Parallel, deterministic.
 ScalarGrid gaussian_smoothed(const ScalarGrid& grid, double sigma_m);

@@ -65,6 +65,8 @@ void add_extract(CLI::App& group) {
     std::string smooth_method = mesh_smoothing_name(ExtractOptions{}.mesh_smoothing.method);
     std::string support = ExtractOptions{}.support_from_capture ? "capture" : "none";
     double support_fill = ExtractOptions{}.support_fill_voxels;
+    std::string unseen_fill = ExtractOptions{}.unseen_fill.enabled ? "on" : "off";
+    UnseenFillOptions unseen = ExtractOptions{}.unseen_fill;
   };
   auto a = std::make_shared<Args>();
   auto* c = group.add_subcommand(
@@ -130,9 +132,17 @@ void add_extract(CLI::App& group) {
                 "grids, with a support plane: fill the unseen gap under the solid down to the table in the columns "
                 "where the solid starts within this many voxels above it (support_plane.h); 0 = off")
       ->capture_default_str();
+  c->add_option("--unseen-fill", a->unseen_fill,
+                "grids, with a capture: fill the empty points no view can have seen, behind the first surface "
+                "in every view whose image holds them (unseen_space.h)")
+      ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
+  c->add_option("--unseen-depth-stride", a->unseen.depth_stride, "unseen fill: first-hit depth at every N-th pixel")
+      ->check(CLI::PositiveNumber)->capture_default_str();
   a->sigma.add(c);
   c->callback([a] {
     ExtractOptions o;
+    o.unseen_fill = a->unseen;
+    o.unseen_fill.enabled = a->unseen_fill == "on";
     o.support_from_capture = a->support == "capture";
     if (a->support != "capture" && a->support != "none") {
       size_t used = 0;

@@ -96,9 +96,8 @@ Mask reachable_from_border(const Eigen::Vector3i& n, const Mask& m) {
   return seen;
 }
 
-// The median of the values above `level` (a typical inside value; the maximum would put a steep
-// step into the spline where a filled void meets the outside: ringing, bad normals). nullopt when
-// nothing is solid.
+}  // namespace
+
 std::optional<double> solid_median(const std::vector<double>& values, double level) {
   std::vector<double> solid;
   for (double v : values)
@@ -107,8 +106,6 @@ std::optional<double> solid_median(const std::vector<double>& values, double lev
   std::nth_element(solid.begin(), solid.begin() + long(solid.size() / 2), solid.end());
   return solid[solid.size() / 2];
 }
-
-}  // namespace
 
 VoidFilling fill_enclosed_voids(ScalarGrid& d, double level, int radius) {
   check_scalar_grid(d, "void filling");

@@ -31,6 +31,11 @@ struct VoidFilling {
   double fill_value = 0;         // the value given to them (median of {rho > level})
 };
 
+// The median of the values above `level`: the value filled points take (a typical inside value; the
+// maximum would put a steep step into the spline where a filled void meets the outside: ringing, bad
+// normals). nullopt when nothing is solid.
+std::optional<double> solid_median(const std::vector<double>& values, double level);
+
 // Fills `density` in place (density: larger = more solid; `level` the surface level). radius 0:
 // only voids with no empty path at all to the border. Throws InputError for radius < 0 or a bad
 // grid (check_scalar_grid).

@@ -49,7 +49,7 @@ Built build(const std::string& input, const ExtractOptions& options) {
                                                        : density_samples(gf.grid, gf.metres_per_unit, npy.c_str());
     std::optional<capture::Capture> cap;
     std::string capture_note;
-    if (!o.level && o.use_capture) {
+    if ((!o.level || o.unseen_fill.enabled) && o.use_capture) {
       fs::path cp = o.capture;
       const bool explicit_capture = !cp.empty();
       if (cp.empty()) cp = grid_dir(path).parent_path() / "capture";
@@ -85,6 +85,10 @@ Built build(const std::string& input, const ExtractOptions& options) {
     b.summary["void_radius_voxels"] = dc.voids.radius_voxels;
     b.summary["void_filled_points"] = dc.voids.filled_points;
     b.summary["cavity_fill"] = dc.cavities.to_json();
+    if (dc.unseen) {
+      b.summary["unseen_fill"] = dc.unseen->to_json();
+      b.summary["unseen_fill"]["cameras"] = views_to_json(dc.unseen_views);
+    }
     b.summary["support_plane"] = {{"source", support_source}};
     if (dc.support)
       b.summary["support_plane"].update({{"z_m", dc.support->z_m}, {"changed_points", dc.support->changed_points},
@@ -155,6 +159,11 @@ DensityChoice choose_density_surface(ScalarGrid samples, double density_scale, c
                                            o.support_fill_voxels * samples.spacing);
     if (r.support_fill->filled_points > 0) smoothed = gaussian_smoothed(samples, smoothing);
   }
+  if (o.unseen_fill.enabled) {
+    // The cameras recorded by an earlier extraction (load_surface), else the capture's.
+    r.unseen_views = !o.unseen_views.empty() ? o.unseen_views : capture ? capture_views(*capture) : std::vector<ViewCamera>{};
+    r.unseen = fill_unseen_space(smoothed, r.field_level, r.unseen_views, o.unseen_fill);
+  }
   r.voids.radius_voxels = -1;
   if (o.void_radius_voxels >= 0) r.voids = fill_enclosed_voids(smoothed, r.field_level, o.void_radius_voxels);
   // The support plane closes the cavities' outside from below (enclosed_voids.h); then the cut.
@@ -191,6 +200,16 @@ std::unique_ptr<ImplicitSurface> load_surface(const std::string& spec, const Ext
         o.cavity_fill.guide_opening_voxels = int(cf->at("guide_opening_voxels").integer());
         o.cavity_fill.margin_voxels = int(cf->at("margin_voxels").integer());
         o.cavity_fill.table_margin_voxels = int(cf->at("table_margin_voxels").integer());
+      }
+      // The unseen-space fill as recorded, with its cameras (surfaces written before it had none).
+      o.unseen_fill.enabled = false;
+      o.unseen_views.clear();
+      o.use_capture = false;  // the level is given; the cameras, if any, are the recorded ones
+      if (auto uf = r.find("unseen_fill")) {
+        o.unseen_fill.enabled = uf->at("enabled").boolean();
+        o.unseen_fill.depth_stride = int(uf->at("depth_stride").integer());
+        o.unseen_fill.margin_voxels = uf->at("margin_voxels").number();
+        o.unseen_views = views_from_json(uf->at("cameras"));
       }
       // The support cut as recorded (surfaces written before it had none).
       o.support_from_capture = false;

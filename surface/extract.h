@@ -26,6 +26,7 @@
 #include "surface/marching_cubes.h"
 #include "surface/mesh_smoothing.h"
 #include "surface/support_plane.h"
+#include "surface/unseen_space.h"
 
 namespace pong::surface {
 
@@ -87,6 +88,15 @@ struct ExtractOptions {
   // builtins and on fits without depth it helps or is neutral. 4 fills the real gap under the camera's
   // body, which stands 2-5 mm up on small feet (0.39 -> 0.44%, 5.7 -> 6.7 deg).
   double support_fill_voxels = 2;
+  // grids, with the capture's cameras: fill the empty points no view can have seen (unseen_space.h),
+  // after the support fill and before the void and cavity filling. On: on the 9 reconstructed objects
+  // of the depth-spread sweep (README Surface, "Session 15") it alone lowers Chamfer on 5 (camera 0.386
+  // -> 0.312%, Rubik's cube 0.286 -> 0.263%) and the median normal error on 5, the teacup +0.007% /
+  // -0.10 deg, the rest unchanged; with the spread term at W 10-20 it is what keeps the sphere's
+  // hollow, unseen inside solid (1.80 -> 0.32%). 0.1-0.3 s per extraction at 96^3.
+  UnseenFillOptions unseen_fill;
+  // The cameras of the unseen fill when not taken from a capture (load_surface: the ones recorded).
+  std::vector<ViewCamera> unseen_views;
   fs::path capture;                // capture for silhouettes; empty: <grid dir>/../capture if present
   bool use_capture = true;         // false: never use silhouettes
   double object_spacing_m = 0;     // objects: SDF grid spacing (0: diagonal / 160)
@@ -114,6 +124,8 @@ struct DensityChoice {
   CavityFilling cavities;          // options.enabled false: not filled
   std::optional<SupportCut> support;  // when options.support_z_m was set
   std::optional<SupportFill> support_fill;  // when options.support_fill_voxels > 0 and there is a plane
+  std::optional<UnseenFill> unseen;        // when options.unseen_fill.enabled
+  std::vector<ViewCamera> unseen_views;     // the cameras it used
   std::string note;                // why the capture was not used, if it was not
 };
 DensityChoice choose_density_surface(ScalarGrid samples, double density_scale, const ExtractOptions& options,

@@ -68,24 +68,6 @@ std::vector<double> central_gradient_magnitude(const ScalarGrid& d) {
   return g;
 }
 
-// Trilinear value of the samples (clamped to the box).
-double trilinear(const ScalarGrid& d, const Eigen::Vector3d& x) {
-  Eigen::Vector3d u = (x - d.origin) / d.spacing;
-  int i[3];
-  double t[3];
-  for (int a = 0; a < 3; ++a) {
-    const double c = std::clamp(u[a], 0.0, double(d.dims[a] - 1));
-    i[a] = std::min(int(c), d.dims[a] - 2);
-    t[a] = c - i[a];
-  }
-  double v = 0;
-  for (int a = 0; a < 2; ++a)
-    for (int b = 0; b < 2; ++b)
-      for (int c = 0; c < 2; ++c)
-        v += d.at(i[0] + a, i[1] + b, i[2] + c) * (a ? t[0] : 1 - t[0]) * (b ? t[1] : 1 - t[1]) * (c ? t[2] : 1 - t[2]);
-  return v;
-}
-
 }  // namespace
 
 std::vector<double> gradient_scores(const ScalarGrid& d, const std::vector<double>& levels) {
@@ -197,15 +179,8 @@ LevelChoice select_level(const ScalarGrid& d, const LevelOptions& o) {
           const int u = stride / 2 + int(ri % nu) * stride, v = stride / 2 + int(ri / nu) * stride;
           const Eigen::Vector3d dc((u + 0.5) / sx - in.cx, (v + 0.5) / sy - in.cy, 0);
           const Eigen::Vector3d dir = (c2w.block<3, 3>(0, 0) * Eigen::Vector3d(dc.x() / in.fx, dc.y() / in.fy, 1)).normalized();
-          // Slab intersection with the grid box.
-          double t0 = 0, t1 = 1e30;
-          for (int ax = 0; ax < 3; ++ax) {
-            const double inv = 1.0 / dir[ax];
-            double ta = (box.min()[ax] - eye[ax]) * inv, tb = (box.max()[ax] - eye[ax]) * inv;
-            if (ta > tb) std::swap(ta, tb);
-            t0 = std::max(t0, ta);
-            t1 = std::min(t1, tb);
-          }
+          double t0 = 0, t1 = 0;
+          ray_box_interval(eye, dir, box, &t0, &t1);
           double m = 0;
           for (double t = t0; t <= t1; t += 0.5 * d.spacing) m = std::max(m, trilinear(d, eye + t * dir));
           rays[ri].first = float(m);

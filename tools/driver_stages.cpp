@@ -355,6 +355,10 @@ Json surface_defaults_json() {
           // Fill the unseen gap under the solid down to that plane where it starts within this many voxels
           // above it (support_plane.h fill_to_support_plane; `pong surface extract --support-fill`; 0: off).
           {"support_fill_voxels", e.support_fill_voxels},
+          // Fill the empty points no view of the capture can have seen (unseen_space.h; `pong surface
+          // extract --unseen-fill`); needs the capture's cameras, so a capture without masks (whose
+          // capture the stage does not read) is not filled.
+          {"unseen_fill", e.unseen_fill.enabled},
           {"faces", e.target_faces},
           {"sigma_model", surface::sigma_model_name(e.sigma.model)},
           {"k_curv_m", e.sigma.k_curv_m},
@@ -375,7 +379,7 @@ Json surface_defaults_json() {
 
 SurfaceSettings surface_settings(const StageContext& c) {
   const JsonReader s = c.section("surface");
-  refuse_unknown(s, {"level", "field", "void_radius", "cavity_fill", "method", "voxels", "smoothing_m", "mesh_smoothing", "support_plane", "support_fill_voxels", "faces", "sigma_model", "k_curv_m", "sigma0", "decompose", "pieces",
+  refuse_unknown(s, {"level", "field", "void_radius", "cavity_fill", "method", "voxels", "smoothing_m", "mesh_smoothing", "support_plane", "support_fill_voxels", "unseen_fill", "faces", "sigma_model", "k_curv_m", "sigma0", "decompose", "pieces",
                      "hull_vertices", "concavity", "decompose_faces", "metrics_samples", "ground_truth_samples"});
   SurfaceSettings r;
   const JsonReader level = s.at("level");
@@ -405,6 +409,7 @@ SurfaceSettings surface_settings(const StageContext& c) {
   }
   r.extract.support_fill_voxels = s.at("support_fill_voxels").number();
   if (!(r.extract.support_fill_voxels >= 0)) s.at("support_fill_voxels").fail("must be >= 0");
+  r.extract.unseen_fill.enabled = s.at("unseen_fill").boolean();
   r.extract.target_faces = s.at("faces").integer();
   if (r.extract.target_faces < 0) s.at("faces").fail("must be >= 0");
   r.extract.sigma.model = surface::parse_sigma_model(s.at("sigma_model").string());
@@ -541,6 +546,7 @@ StageResult run_surface(const StageContext& c) {
                {"area_m2", sj["mesh"]["area_m2"]},
                {"extract_seconds", extract_seconds}};
   if (sj["level"].contains("silhouette_iou")) r.figures["silhouette_iou"] = sj["level"]["silhouette_iou"];
+  if (sj.contains("unseen_fill")) r.figures["unseen_filled_points"] = sj["unseen_fill"]["filled_points"];
   r.outputs = {(out / "surface.json").string(), (out / "mesh.ply").string(), (out / "curvature.ply").string()};
   const TriangleMesh mesh = datasets::read_mesh(out / "mesh.ply");
   if (!c.external_capture && s.ground_truth_samples > 0 && c.config->contains("object") && (*c.config)["object"].is_string()) {

@@ -6,6 +6,7 @@ pong_add_test(surface_test
     cli_test.cpp
     enclosed_voids_test.cpp
     support_plane_test.cpp
+    unseen_space_test.cpp
   LIBS pong_surface pong_capture)
 if(TARGET pong)
   add_dependencies(surface_test pong)

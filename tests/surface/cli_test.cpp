@@ -11,6 +11,9 @@
 #include <utility>
 #include <vector>
 
+#include "capture/image.h"
+#include "capture/plan.h"
+#include "capture/transforms.h"
 #include "datasets/core/json_io.h"
 #include "reconstruct/grid_io.h"
 #include "surface_fixtures.h"
@@ -84,6 +87,75 @@ TEST(SurfaceCli, ExtractQueryDecompose) {
   EXPECT_GT(cmp.at("chamfer_m").number(), 0.02);
   EXPECT_LT(cmp.at("chamfer_m").number(), 0.05);
   EXPECT_EQ(cmp.at("f_scores").items().size(), 2u);
+  fs::remove_all(dir);
+}
+
+TEST(SurfaceCli, TheUnseenFillClosesAHollowShellAndTheGraspStagesLoadSeesItToo) {
+  // A fit-like hollow ball (solid between r = 28 and 40 mm, empty inside) open at its bottom (cut
+  // at z = -25 mm), so the enclosed-void filling does not close it, in a run folder with a capture
+  // of 8 masked views from above beside it (no ray can enter the opening): --unseen-fill on fills
+  // the inside, records the cameras, and `surface query` (load_surface, as the grasp stage loads a
+  // surface) rebuilds the filled field without the capture.
+  const fs::path dir = temp_dir("unseen");
+  const auto bowl = [](const Eigen::Vector3d& x) { return std::max(std::abs(x.norm() - 0.034) - 0.006, -(x.z() + 0.025)); };
+  reconstruct::GridFile gf;
+  gf.grid = density_grid(bowl, 0.06, 48);
+  reconstruct::write_grid(dir / "run" / "reconstruct", gf);
+  capture::Capture cap;
+  cap.root = dir / "run" / "capture";
+  fs::create_directories(cap.root);
+  capture::Intrinsics in;
+  in.width = in.height = 64, in.fx = in.fy = 90, in.cx = in.cy = 32;
+  for (int i = 0; i < 8; ++i) {
+    const double az = 2 * M_PI * i / 8, el = (i % 2 ? 50 : 20) * M_PI / 180;
+    capture::Frame f;
+    f.intrinsics = in;
+    f.c2w_gl = capture::look_at(0.3 * Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)),
+                                Eigen::Vector3d::Zero());
+    f.file_path = "images/frame_" + std::to_string(i) + ".png";
+    f.image_path = cap.root / f.file_path;
+    f.mask_path = cap.root / ("masks/frame_" + std::to_string(i) + ".png");
+    capture::ImageU8 img(64, 64, 3, 128), mask(64, 64, 1, 0);
+    const Eigen::Matrix4d cv = f.c2w_cv();
+    const Eigen::Vector3d eye = cv.block<3, 1>(0, 3);
+    for (int v = 0; v < 64; ++v)
+      for (int u = 0; u < 64; ++u) {
+        const Eigen::Vector3d ray = (cv.block<3, 3>(0, 0) * Eigen::Vector3d((u + 0.5 - 32) / 90, (v + 0.5 - 32) / 90, 1)).normalized();
+        for (double t = 0.2; t < 0.4 && !mask.at(u, v); t += 5e-4) mask.at(u, v) = bowl(eye + t * ray) < 0 ? 255 : 0;
+      }
+    fs::create_directories(f.image_path.parent_path());
+    fs::create_directories(f.mask_path->parent_path());
+    capture::write_image_atomic(f.image_path, img);
+    capture::write_image_atomic(*f.mask_path, mask);
+    cap.frames.push_back(f);
+  }
+  capture::write_capture(cap, cap.root / "transforms.json");
+  const std::string grid = (dir / "run" / "reconstruct").string();
+  for (const std::string mode : {"off", "on"}) {
+    const fs::path out = dir / "run" / ("surface_" + mode);
+    CmdResult r = run_pong("surface extract " + grid + " --out " + out.string() + " --unseen-fill " + mode);
+    ASSERT_EQ(r.code, 0) << r.out;
+    const JsonReader j = JsonReader::from_file(out / "surface.json");
+    EXPECT_EQ(j.at("level").at("method").string(), "silhouettes");
+    r = run_pong("surface query " + out.string() + " 0 0 0");  // the ball's centre, inside the hollow
+    ASSERT_EQ(r.code, 0) << r.out;
+    const double centre = JsonReader::from_string(r.out, "query").at("value").number();
+    if (mode == "off") {
+      EXPECT_FALSE(j.has("unseen_fill"));
+      EXPECT_GT(centre, 0) << "the hollow is outside without the fill";
+    } else {
+      EXPECT_GT(j.at("unseen_fill").at("filled_points").integer(), 1000);
+      EXPECT_EQ(j.at("unseen_fill").at("cameras").items().size(), 8u);
+      EXPECT_LT(centre, 0) << "replayed by load_surface: the centre is inside";
+    }
+  }
+  // Bad values are refused by the parser with the flag named, before any work.
+  for (const std::string bad : {"--unseen-fill maybe", "--unseen-depth-stride 0"}) {
+    const CmdResult r = run_pong("surface extract " + grid + " --out " + (dir / "bad").string() + " " + bad);
+    EXPECT_NE(r.code, 0) << bad;
+    EXPECT_NE(r.out.find(bad.substr(0, bad.find(' '))), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(dir / "bad"));
+  }
   fs::remove_all(dir);
 }
 

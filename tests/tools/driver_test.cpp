@@ -61,10 +61,11 @@ TEST(Driver, RunsCaptureReconstructSurfaceAndResumes) {
     EXPECT_TRUE(rec.has("depth_error_median_mm"));       // synthetic: ground-truth depth exists
     // The capture's depth maps are the simulated stereo camera's, so depth_weight "auto" trains on them.
     EXPECT_EQ(rec.at("depth_weight").number(), 10.0);
-    EXPECT_EQ(rec.at("depth_spread").number(), 5.0);  // "auto": on with the depth term
+    EXPECT_EQ(rec.at("depth_spread").number(), 20.0);  // "auto": on with the depth term
     EXPECT_GT(rec.at("train_depth_views").integer(), 0);
     const auto surf = j.at("stages").at("surface").at("figures");
     EXPECT_GT(surf.at("triangles").integer(), 100);
+    EXPECT_TRUE(surf.has("unseen_filled_points"));  // the unseen-space fill ran with the capture's cameras
     EXPECT_EQ(surf.at("level_method").string(), "silhouettes");
     EXPECT_GE(surf.at("pieces").integer(), 1);
     EXPECT_LE(surf.at("pieces").integer(), 4);
@@ -165,6 +166,7 @@ TEST(Driver, RefusesBadInputInOneLine) {
       {"--set surface.decompose_faces=many" + out, "surface.decompose_faces: expected \"auto\" or a number of faces, got 'many'", 2},
       {"--set surface.decompose_faces=-3" + out, "surface.decompose_faces: must be >= 0", 2},
       {"--set surface.support_fill_voxels=-1" + out, "surface.support_fill_voxels: must be >= 0", 2},
+      {"--set surface.unseen_fill=3" + out, "surface.unseen_fill", 2},
       {"--set surface.field=bogus" + out, "surface.field: density field: 'bogus' is neither 'raw' nor 'activated'", 2},
       {"--set reconstruct.rays=[]" + out, "reconstruct.rays: must not be empty", 2},
       {"--set threads=0" + out, "threads: must be in 1..256", 2},
