@@ -119,9 +119,11 @@ Dataset load_dataset(const capture::Capture& cap, const LoadOptions& o) {
       views[k] = load_view(cap, order[k], o, d.has_masks);
       const auto& f = cap.frames[order[k]];
       const bool held_out = is_held_out(order[k], o.holdout_every);
-      auto depth_metres = [&](const capture::ImageU16& dm) {  // counts x depth_unit_scale_factor
+      // The maps hold metres (counts x depth_unit_scale_factor); the views, the rays and the depth
+      // targets are in world units (data.h), so divide by metres_per_unit.
+      auto depth_world = [&](const capture::ImageU16& dm) {
         std::vector<float> z(dm.data.size());
-        for (size_t p = 0; p < dm.data.size(); ++p) z[p] = float(dm.data[p] * cap.depth_unit_scale);
+        for (size_t p = 0; p < dm.data.size(); ++p) z[p] = float(dm.data[p] * cap.depth_unit_scale / cap.metres_per_unit);
         return z;
       };
       // Evaluation: the exact map when the capture keeps one apart from the sensor's.
@@ -129,7 +131,7 @@ Dataset load_dataset(const capture::Capture& cap, const LoadOptions& o) {
       if (held_out && truth) {
         const capture::ImageU16 dm = capture::read_image_u16(*truth);
         if (dm.width == views[k].width && dm.height == views[k].height) {
-          views[k].depth = depth_metres(dm);
+          views[k].depth = depth_world(dm);
         }
       }
       // Training: the sensor's map only (depth_file_path), never a held-out view's.
@@ -139,7 +141,7 @@ Dataset load_dataset(const capture::Capture& cap, const LoadOptions& o) {
           throw InputError(f.depth_path->string() + ": frames[" + std::to_string(order[k]) + "]: depth map is " +
                            std::to_string(dm.width) + "x" + std::to_string(dm.height) + " but the image is " +
                            std::to_string(views[k].width) + "x" + std::to_string(views[k].height));
-        views[k].sensor_depth = depth_metres(dm);
+        views[k].sensor_depth = depth_world(dm);
       }
     } catch (const Error& e) {
       std::lock_guard lock(mu);

@@ -159,7 +159,9 @@ DensityChoice choose_density_surface(ScalarGrid samples, double density_scale, c
                                            o.support_fill_voxels * samples.spacing);
     if (r.support_fill->filled_points > 0) smoothed = gaussian_smoothed(samples, smoothing);
   }
-  if (o.unseen_fill.enabled) {
+  // Only with a support plane: the space under the object is unseen down to the grid's bottom, and
+  // the cut below the plane (at the end) is what removes that part of the fill (unseen_space.h).
+  if (o.unseen_fill.enabled && o.support_z_m) {
     // The cameras recorded by an earlier extraction (load_surface), else the capture's.
     r.unseen_views = !o.unseen_views.empty() ? o.unseen_views : capture ? capture_views(*capture) : std::vector<ViewCamera>{};
     r.unseen = fill_unseen_space(smoothed, r.field_level, r.unseen_views, o.unseen_fill);
@@ -208,6 +210,7 @@ std::unique_ptr<ImplicitSurface> load_surface(const std::string& spec, const Ext
       if (auto uf = r.find("unseen_fill")) {
         o.unseen_fill.enabled = uf->at("enabled").boolean();
         o.unseen_fill.depth_stride = int(uf->at("depth_stride").integer());
+        o.unseen_fill.max_depth_samples = int(uf->number_or("max_depth_samples", o.unseen_fill.max_depth_samples));
         o.unseen_fill.margin_voxels = uf->at("margin_voxels").number();
         o.unseen_views = views_from_json(uf->at("cameras"));
       }

@@ -88,8 +88,8 @@ struct ExtractOptions {
   // builtins and on fits without depth it helps or is neutral. 4 fills the real gap under the camera's
   // body, which stands 2-5 mm up on small feet (0.39 -> 0.44%, 5.7 -> 6.7 deg).
   double support_fill_voxels = 2;
-  // grids, with the capture's cameras: fill the empty points no view can have seen (unseen_space.h),
-  // after the support fill and before the void and cavity filling. On: on the 9 reconstructed objects
+  // grids, with the capture's cameras and a support plane: fill the empty points no view can have seen
+  // (unseen_space.h), after the support fill and before the void and cavity filling. On: on the 9 reconstructed objects
   // of the depth-spread sweep (README Surface, "Session 15") it alone lowers Chamfer on 5 (camera 0.386
   // -> 0.312%, Rubik's cube 0.286 -> 0.263%) and the median normal error on 5, the teacup +0.007% /
   // -0.10 deg, the rest unchanged; with the spread term at W 10-20 it is what keeps the sphere's

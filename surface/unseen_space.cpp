@@ -17,13 +17,13 @@ namespace pong::surface {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-constexpr double kNoHit = std::numeric_limits<double>::infinity();
+constexpr float kNoHit = std::numeric_limits<float>::infinity();
 
 // The view's first-hit distances (along each ray, metres; kNoHit: the ray leaves the grid without
 // crossing the level) at the centres of depth_stride x depth_stride pixel blocks.
 struct FirstHits {
   int w = 0, h = 0, stride = 1;
-  std::vector<double> t;
+  std::vector<float> t;  // metres; floats: a view's map stays small whatever the image size
   double at(int a, int b) const { return t[size_t(b) * w + a]; }
 };
 
@@ -49,7 +49,7 @@ FirstHits first_hits(const ScalarGrid& f, double level, const ViewCamera& v, int
       ray_box_interval(eye, dir, box, &t0, &t1);
       for (double t = t0; t <= t1; t += step)
         if (trilinear(f, eye + t * dir) > level) {
-          m.t[i] = t;
+          m.t[i] = float(t);
           break;
         }
     }
@@ -65,6 +65,13 @@ void check_view(const ViewCamera& v, size_t i) {
 }
 
 }  // namespace
+
+int depth_stride_of(const ViewCamera& v, const UnseenFillOptions& o) {
+  int s = std::max(1, o.depth_stride);
+  const auto blocks = [&](int st) { return int64_t((v.width + st - 1) / st) * ((v.height + st - 1) / st); };
+  while (blocks(s) > std::max(1, o.max_depth_samples)) ++s;
+  return s;
+}
 
 std::vector<ViewCamera> capture_views(const capture::Capture& cap) {
   std::vector<ViewCamera> views;
@@ -97,9 +104,11 @@ std::vector<ViewCamera> views_from_json(const JsonReader& a) {
   for (size_t i = 0; i < items.size(); ++i) {
     const JsonReader& e = items[i];
     ViewCamera v;
-    const Eigen::VectorXd size = e.at("size").vector(2), f = e.at("f").vector(2), c = e.at("c").vector(2);
+    const std::vector<JsonReader> size = e.at("size").items();
+    if (size.size() != 2) e.at("size").fail("expected [width, height]");
+    const Eigen::VectorXd f = e.at("f").vector(2), c = e.at("c").vector(2);
     const Eigen::VectorXd m = e.at("c2w_cv_3x4").vector(12);
-    v.width = int(size[0]), v.height = int(size[1]);
+    v.width = int(size[0].integer()), v.height = int(size[1].integer());
     v.fx = f[0], v.fy = f[1], v.cx = c[0], v.cy = c[1];
     for (int r = 0; r < 3; ++r)
       for (int k = 0; k < 4; ++k) v.c2w_cv(r, k) = m[r * 4 + k];
@@ -115,6 +124,7 @@ std::vector<ViewCamera> views_from_json(const JsonReader& a) {
 
 Json UnseenFill::to_json() const {
   return {{"enabled", options.enabled},         {"depth_stride", options.depth_stride},
+          {"max_depth_samples", options.max_depth_samples},
           {"margin_voxels", options.margin_voxels}, {"views", views},
           {"empty_points", empty_points},       {"unseen_points", unseen_points},
           {"filled_points", filled_points},     {"fill_value", fill_value},
@@ -126,6 +136,8 @@ UnseenFill fill_unseen_space(ScalarGrid& f, double level, const std::vector<View
   const auto start = Clock::now();
   check_scalar_grid(f, "unseen-space fill");
   if (o.depth_stride < 1) throw InputError("unseen-space fill: depth stride must be >= 1, got " + std::to_string(o.depth_stride));
+  if (o.max_depth_samples < 1)
+    throw InputError("unseen-space fill: max depth samples must be >= 1, got " + std::to_string(o.max_depth_samples));
   if (!(o.margin_voxels >= 0) || !std::isfinite(o.margin_voxels))
     throw InputError("unseen-space fill: margin must be finite and >= 0 voxels");
   if (!std::isfinite(level)) throw InputError("unseen-space fill: the level must be finite");
@@ -135,7 +147,7 @@ UnseenFill fill_unseen_space(ScalarGrid& f, double level, const std::vector<View
   st.views = int(views.size());
   if (!o.enabled || views.empty()) return st;
   std::vector<FirstHits> hits;
-  for (const auto& v : views) hits.push_back(first_hits(f, level, v, o.depth_stride));
+  for (const auto& v : views) hits.push_back(first_hits(f, level, v, depth_stride_of(v, o)));
   const double margin = o.margin_voxels * f.spacing;
   // 0: solid, 1: seen empty (or outside every image: left alone), 2: empty and unseen.
   std::vector<uint8_t> state(f.values.size(), 0);
@@ -155,9 +167,9 @@ UnseenFill fill_unseen_space(ScalarGrid& f, double level, const std::vector<View
         covered = true;
         // The largest first hit of the 2 x 2 depth samples around the projection.
         const FirstHits& h = hits[vi];
-        const double a = u / h.stride - 0.5, b = w / h.stride - 0.5;
-        const int a0 = std::clamp(int(std::floor(a)), 0, h.w - 1), b0 = std::clamp(int(std::floor(b)), 0, h.h - 1);
-        const int a1 = std::min(a0 + 1, h.w - 1), b1 = std::min(b0 + 1, h.h - 1);
+        const int fa = int(std::floor(u / h.stride - 0.5)), fb = int(std::floor(w / h.stride - 0.5));
+        const int a0 = std::clamp(fa, 0, h.w - 1), a1 = std::clamp(fa + 1, 0, h.w - 1);
+        const int b0 = std::clamp(fb, 0, h.h - 1), b1 = std::clamp(fb + 1, 0, h.h - 1);
         const double t = std::max({h.at(a0, b0), h.at(a1, b0), h.at(a0, b1), h.at(a1, b1)});
         seen = (x - eye).norm() < t - margin;
       }

@@ -15,7 +15,9 @@
 // lie in at least one view's image and are seen empty in none are what no camera can have seen: they
 // take the solid's median value (as enclosed_voids.h fills), so they join the solid. Points outside
 // every view's image are left alone. The margin (in grid spacings) keeps the empty points right in
-// front of a visible surface as they are, whatever the depth map's resolution.
+// front of a visible surface as they are, whatever the depth map's resolution. The space under the
+// object is unseen too, down to the grid's bottom: the extraction runs the fill only with a support
+// plane, whose cut then removes what it filled below the table (extract.h).
 #pragma once
 
 #include <cstdint>
@@ -45,16 +47,21 @@ std::vector<ViewCamera> views_from_json(const JsonReader& array);  // InputError
 
 struct UnseenFillOptions {
   bool enabled = true;
-  int depth_stride = 2;       // depth map at every depth_stride-th pixel (each way); >= 1
+  int depth_stride = 2;       // depth map at every depth_stride-th pixel (each way) at least; >= 1
+  int max_depth_samples = 16384;  // per view: the stride grows until the map has at most this many (a
+                                  // large image costs no more than a 181 x 181 one); >= 1
   double margin_voxels = 0.0; // a point must be this much nearer than the first hit to be seen; >= 0
 };
+// The stride of a view's depth map: depth_stride, or more for an image of more than
+// max_depth_samples blocks.
+int depth_stride_of(const ViewCamera& view, const UnseenFillOptions& options);
 
 struct UnseenFill {
   UnseenFillOptions options;
   int views = 0;
   int64_t empty_points = 0;    // {field <= level} before
   int64_t unseen_points = 0;   // of those, in some view's image and seen empty in none
-  int64_t filled_points = 0;   // = unseen_points (all of them take fill_value)
+  int64_t filled_points = 0;   // = unseen_points, unless nothing is solid (then 0)
   double fill_value = 0;
   double seconds = 0;
   Json to_json() const;

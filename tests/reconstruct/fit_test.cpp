@@ -206,6 +206,33 @@ TEST(Fit, DepthSupervisionFlattensAOneColourFace) {
   }
 }
 
+TEST(Fit, DepthMapsAreReadInWorldUnits) {
+  // The maps hold metres; views, rays and depth targets are in world units. A capture whose unit is
+  // 2 m (metres_per_unit 2) gives half the values of the same maps at 1 m per unit.
+  capture::Capture cap = capture::read_capture(testing::tiny_capture("box", 24, 64, true));
+  LoadOptions lo;
+  lo.train_depth = true;
+  const Dataset metres = load_dataset(cap, lo);
+  cap.metres_per_unit = 2.0;
+  const Dataset units = load_dataset(cap, lo);
+  ASSERT_FALSE(metres.train.empty());
+  int compared = 0;
+  for (size_t v = 0; v < metres.train.size(); ++v) {
+    ASSERT_EQ(metres.train[v].sensor_depth.size(), units.train[v].sensor_depth.size());
+    for (size_t p = 0; p < metres.train[v].sensor_depth.size(); ++p)
+      if (metres.train[v].sensor_depth[p] > 0) {
+        EXPECT_FLOAT_EQ(units.train[v].sensor_depth[p], 0.5f * metres.train[v].sensor_depth[p]);
+        ++compared;
+      }
+  }
+  EXPECT_GT(compared, 1000);
+  for (size_t v = 0; v < metres.test.size(); ++v)
+    for (size_t p = 0; p < metres.test[v].depth.size(); ++p)
+      if (metres.test[v].depth[p] > 0) {
+        EXPECT_FLOAT_EQ(units.test[v].depth[p], 0.5f * metres.test[v].depth[p]);
+      }
+}
+
 TEST(Fit, DeterministicForFixedThreadCount) {
   const capture::Capture cap = capture::read_capture(testing::tiny_capture("sphere", 24, 64));
   const Dataset data = load_dataset(cap, {});

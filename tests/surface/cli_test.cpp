@@ -16,6 +16,7 @@
 #include "capture/transforms.h"
 #include "datasets/core/json_io.h"
 #include "reconstruct/grid_io.h"
+#include "surface/extract.h"
 #include "surface_fixtures.h"
 
 using namespace pong;
@@ -133,7 +134,11 @@ TEST(SurfaceCli, TheUnseenFillClosesAHollowShellAndTheGraspStagesLoadSeesItToo) 
   const std::string grid = (dir / "run" / "reconstruct").string();
   for (const std::string mode : {"off", "on"}) {
     const fs::path out = dir / "run" / ("surface_" + mode);
-    CmdResult r = run_pong("surface extract " + grid + " --out " + out.string() + " --unseen-fill " + mode);
+    // A table 25 mm under the opening: the fill runs only with a support plane, and this one is far
+    // enough below that the cavity filling's table slab does not close the hollow by itself. Stride 3:
+    // the replay must use the recorded one.
+    CmdResult r = run_pong("surface extract " + grid + " --out " + out.string() + " --support-plane -0.05 --smooth none" +
+                           " --unseen-depth-stride 3 --unseen-fill " + mode);
     ASSERT_EQ(r.code, 0) << r.out;
     const JsonReader j = JsonReader::from_file(out / "surface.json");
     EXPECT_EQ(j.at("level").at("method").string(), "silhouettes");
@@ -147,6 +152,15 @@ TEST(SurfaceCli, TheUnseenFillClosesAHollowShellAndTheGraspStagesLoadSeesItToo) 
       EXPECT_GT(j.at("unseen_fill").at("filled_points").integer(), 1000);
       EXPECT_EQ(j.at("unseen_fill").at("cameras").items().size(), 8u);
       EXPECT_LT(centre, 0) << "replayed by load_surface: the centre is inside";
+      EXPECT_EQ(j.at("unseen_fill").at("depth_stride").integer(), 3);
+      // The mesh (not smoothed: its vertices are on the extraction's level set) lies on the replayed
+      // surface too: the grasp stage sees the field the mesh was made from.
+      const auto s = surface::load_surface(out.string(), {}, nullptr);
+      const TriangleMesh mesh = datasets::read_mesh(out / "mesh.ply");
+      double worst = 0;
+      for (Eigen::Index v = 0; v < mesh.num_vertices(); v += 7)
+        worst = std::max(worst, std::abs(s->point(mesh.vertices.row(v).transpose()).value));
+      EXPECT_LT(worst, 2e-4) << "m";
     }
   }
   // Bad values are refused by the parser with the flag named, before any work.

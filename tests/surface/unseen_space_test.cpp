@@ -186,3 +186,20 @@ TEST(UnseenSpace, BadInputsAreClearErrorsAndChangeNothing) {
   EXPECT_EQ(fill_unseen_space(g, 0.5, {}, {}).filled_points, 0);
   EXPECT_EQ(g.values, before.values);
 }
+
+TEST(UnseenSpace, TheDepthMapStrideGrowsWithTheImage) {
+  // A view's depth map has at most max_depth_samples blocks: 200 x 200 keeps the stride of 2, a
+  // 1920 x 1080 image gets the smallest stride that fits (so its cost is that of a small image).
+  ViewCamera v = view_from(Vector3d(0, 0.3, 0));
+  UnseenFillOptions o;
+  v.width = v.height = 200;
+  EXPECT_EQ(depth_stride_of(v, o), 2);
+  v.width = 1920, v.height = 1080;
+  const int s = depth_stride_of(v, o);
+  const auto blocks = [&](int st) { return int64_t((1920 + st - 1) / st) * ((1080 + st - 1) / st); };
+  EXPECT_LE(blocks(s), o.max_depth_samples);
+  EXPECT_GT(blocks(s - 1), o.max_depth_samples);
+  o.max_depth_samples = 0;
+  ScalarGrid g = test_grids::occupancy(kN, [](const Vector3d& p) { return p.norm() <= 0.02; });
+  EXPECT_THROW(fill_unseen_space(g, 0.5, {v}, o), InputError);
+}

@@ -65,7 +65,11 @@ TEST(Driver, RunsCaptureReconstructSurfaceAndResumes) {
     EXPECT_GT(rec.at("train_depth_views").integer(), 0);
     const auto surf = j.at("stages").at("surface").at("figures");
     EXPECT_GT(surf.at("triangles").integer(), 100);
-    EXPECT_TRUE(surf.has("unseen_filled_points"));  // the unseen-space fill ran with the capture's cameras
+    EXPECT_TRUE(surf.has("unseen_filled_points"));
+    // The unseen-space fill ran with the capture's cameras (a synthetic capture: table, masks), recorded.
+    const auto sj = JsonReader::from_file(run / "surface" / "surface.json");
+    EXPECT_GT(sj.at("unseen_fill").at("views").integer(), 0);
+    EXPECT_EQ(sj.at("unseen_fill").at("cameras").items().size(), size_t(sj.at("unseen_fill").at("views").integer()));
     EXPECT_EQ(surf.at("level_method").string(), "silhouettes");
     EXPECT_GE(surf.at("pieces").integer(), 1);
     EXPECT_LE(surf.at("pieces").integer(), 4);
