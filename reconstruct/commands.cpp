@@ -52,6 +52,15 @@ Json metrics_json(const EvalResult& e) {
           {"seconds", e.seconds}};
 }
 
+// A weight given as "auto" (true; *value untouched, resolved against the data later) or one number.
+bool auto_or_number(const std::string& text, const std::string& flag, double* value) {
+  if (text == "auto") return true;
+  const std::vector<double> w = parse_number_list(text, flag + " (a number or auto)");
+  if (w.size() != 1) throw InputError(flag + ": expected one number or auto, got '" + text + "'");
+  *value = w[0];
+  return false;
+}
+
 void add_fit(CLI::App& group) {
   struct Args {
     std::string capture, out, solver = "lbfgs", rays, solves, iterations, background = "1,1,1", depth_weight = "auto",
@@ -116,18 +125,8 @@ void add_fit(CLI::App& group) {
     o.iterations = parse_ints(a->iterations, "--iterations");
     o.memory_limit_bytes = a->memory_limit_gb * double(int64_t(1) << 30);
     o.bounds.use_workspace = !a->no_workspace;
-    const bool auto_depth = a->depth_weight == "auto";
-    if (!auto_depth) {
-      const std::vector<double> w = parse_number_list(a->depth_weight, "--depth-weight (a number or auto)");
-      if (w.size() != 1) throw InputError("--depth-weight: expected one number or auto, got '" + a->depth_weight + "'");
-      o.loss.depth = w[0];
-    }
-    const bool auto_spread = a->depth_spread == "auto";
-    if (!auto_spread) {
-      const std::vector<double> w = parse_number_list(a->depth_spread, "--depth-spread (a number or auto)");
-      if (w.size() != 1) throw InputError("--depth-spread: expected one number or auto, got '" + a->depth_spread + "'");
-      o.loss.depth_spread = w[0];
-    }
+    const bool auto_depth = auto_or_number(a->depth_weight, "--depth-weight", &o.loss.depth);
+    const bool auto_spread = auto_or_number(a->depth_spread, "--depth-spread", &o.loss.depth_spread);
     o.check();
     const auto bg = parse_number_list(a->background, "--background");
     if (bg.size() != 3) throw InputError("--background: expected r,g,b");

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <mutex>
 #include <unordered_map>
+#include <utility>
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
@@ -681,12 +682,10 @@ bool wants_depth_maps(const FitOptions& o, bool auto_depth) {
 
 FitResult fit(const Dataset& data, const FitOptions& options) {
   options.check();
-  if (options.loss.depth > 0 && data.train_depth_views == 0)
-    throw InputError("depth: weight " + std::to_string(options.loss.depth) +
-                     " but no training view has a depth map (depth_file_path, loaded with train_depth)");
-  if (options.loss.depth_spread > 0 && data.train_depth_views == 0)
-    throw InputError("depth_spread: weight " + std::to_string(options.loss.depth_spread) +
-                     " but no training view has a depth map (depth_file_path, loaded with train_depth)");
+  for (const auto& [name, w] : {std::pair{"depth", options.loss.depth}, std::pair{"depth_spread", options.loss.depth_spread}})
+    if (w > 0 && data.train_depth_views == 0)
+      throw InputError(std::string(name) + ": weight " + std::to_string(w) +
+                       " but no training view has a depth map (depth_file_path, loaded with train_depth)");
   keep_large_blocks_in_heap();
   FitOptions o = options;
   const auto start = Clock::now();

@@ -144,7 +144,7 @@ double ray_loss(const Grid& grid, const Occupancy& occ, const ParameterMap& para
   }
   const double L_box = grid.voxel * (grid.dims.maxCoeff() - 1);
   // The spread term's per-sample "colour" ((t - d) / L)^2 and its background (volume_render.h).
-  const bool spread = depth && wt.depth_spread > 0;
+  const bool mean = depth && wt.depth > 0, spread = depth && wt.depth_spread > 0;  // L_depth, L_spread
   auto spread_of = [&](double t) {
     const double r = (t - target.depth) / L_box;
     return r * r;
@@ -166,11 +166,11 @@ double ray_loss(const Grid& grid, const Occupancy& occ, const ParameterMap& para
   // L_depth joins l_dist in the sum below (kept in this order: the README's figures were measured with
   // it; with the term off l_dist is untouched, so the default fit is bit-identical to before).
   const double D = Dsum + T * t_far;
-  if (depth && wt.depth > 0) {
+  if (mean) {
     const double r = (D - target.depth) / L_box;
     l_dist += wt.depth * r * r;
   }
-  const double S = Ssum + T * (spread ? spread_of(t_far) : 0.0);  // E[((t - d) / L)^2]
+  const double S = spread ? Ssum + T * spread_of(t_far) : 0.0;  // E[((t - d) / L)^2]
   if (spread) l_dist += wt.depth_spread * S;
   const double O = 1 - T;
   const Eigen::Vector3d e = C - Eigen::Vector3d(target.rgb[0], target.rgb[1], target.rgb[2]);
@@ -193,7 +193,7 @@ double ray_loss(const Grid& grid, const Occupancy& occ, const ParameterMap& para
 
   const Eigen::Vector3d dLdC = 2 * wt.rgb * e;
   const double dLdO = has_mask ? 2 * wt.mask * em : 0.0;
-  const double dLdD = depth && wt.depth > 0 ? 2 * wt.depth * (D - target.depth) / (L_box * L_box) : 0.0;
+  const double dLdD = mean ? 2 * wt.depth * (D - target.depth) / (L_box * L_box) : 0.0;
   double Pd = 0;  // sum_{j<=k} w_j t_j
   double Ps = 0;  // sum_{j<=k} w_j ((t_j - d) / L)^2
   const double dt = o.step_ratio * grid.voxel;
@@ -210,7 +210,7 @@ double ray_loss(const Grid& grid, const Occupancy& occ, const ParameterMap& para
       dist_prefix += w * s.dist_grad;
       dLdtau += wt.distortion * (Tnext * s.dist_grad - (dist_total - dist_prefix));
     }
-    if (depth && wt.depth > 0) {
+    if (mean) {
       Pd += w * s.t;
       dLdtau += dLdD * (Tnext * s.t - (D - Pd));
     }

@@ -24,6 +24,8 @@ constexpr float kNoHit = std::numeric_limits<float>::infinity();
 struct FirstHits {
   int w = 0, h = 0, stride = 1;
   std::vector<float> t;  // metres; floats: a view's map stays small whatever the image size
+  Eigen::Matrix3d world_to_camera = Eigen::Matrix3d::Identity();  // the view's frame, for the projections
+  Eigen::Vector3d eye = Eigen::Vector3d::Zero();
   double at(int a, int b) const { return t[size_t(b) * w + a]; }
 };
 
@@ -38,7 +40,9 @@ FirstHits first_hits(const ScalarGrid& f, double level, const ViewCamera& v, int
   m.w = (v.width + stride - 1) / stride;
   m.h = (v.height + stride - 1) / stride;
   m.t.assign(size_t(m.w) * m.h, kNoHit);
-  const Eigen::Vector3d eye = v.c2w_cv.block<3, 1>(0, 3);
+  m.world_to_camera = v.c2w_cv.topLeftCorner<3, 3>().transpose();
+  m.eye = v.c2w_cv.block<3, 1>(0, 3);
+  const Eigen::Vector3d& eye = m.eye;
   const Eigen::AlignedBox3d box = f.box();
   const double step = 0.5 * f.spacing;  // as the level selection's silhouettes march
   tbb::parallel_for(tbb::blocked_range<size_t>(0, m.t.size()), [&](const tbb::blocked_range<size_t>& r) {
@@ -159,19 +163,18 @@ UnseenFill fill_unseen_space(ScalarGrid& f, double level, const std::vector<View
       bool covered = false, seen = false;
       for (size_t vi = 0; vi < views.size() && !seen; ++vi) {
         const ViewCamera& v = views[vi];
-        const Eigen::Vector3d eye = v.c2w_cv.block<3, 1>(0, 3);
-        const Eigen::Vector3d c = v.c2w_cv.topLeftCorner<3, 3>().transpose() * (x - eye);
+        const FirstHits& h = hits[vi];
+        const Eigen::Vector3d c = h.world_to_camera * (x - h.eye);
         if (!(c.z() > 0)) continue;
         const double u = v.fx * c.x() / c.z() + v.cx, w = v.fy * c.y() / c.z() + v.cy;
         if (!(u >= 0 && u < v.width && w >= 0 && w < v.height)) continue;
         covered = true;
         // The largest first hit of the 2 x 2 depth samples around the projection.
-        const FirstHits& h = hits[vi];
         const int fa = int(std::floor(u / h.stride - 0.5)), fb = int(std::floor(w / h.stride - 0.5));
         const int a0 = std::clamp(fa, 0, h.w - 1), a1 = std::clamp(fa + 1, 0, h.w - 1);
         const int b0 = std::clamp(fb, 0, h.h - 1), b1 = std::clamp(fb + 1, 0, h.h - 1);
         const double t = std::max({h.at(a0, b0), h.at(a1, b0), h.at(a0, b1), h.at(a1, b1)});
-        seen = (x - eye).norm() < t - margin;
+        seen = (x - h.eye).norm() < t - margin;
       }
       state[size_t(p)] = covered && !seen ? 2 : 1;
     }
