@@ -29,6 +29,7 @@ add_library(pong_surface
   concavity_decomposition.cpp  # our decomposition: voxel cuts by Hausdorff-type concavity, merging
   extract.cpp               # the `surface extract` pipeline and surface loading
   mesh_compare.cpp          # Chamfer / normal error / F-score of a mesh against ground truth
+  view_visibility.cpp       # which reference points a capture's views see (the compare's seen / unseen split)
 )
 target_include_directories(pong_surface PUBLIC ${PONG_SOURCE_ROOT})
 target_link_libraries(pong_surface

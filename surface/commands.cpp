@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "datasets/core/error.h"
@@ -17,6 +18,7 @@
 #include "surface/curvature_sigma.h"
 #include "surface/mesh_compare.h"
 #include "surface/extract.h"
+#include "surface/view_visibility.h"
 
 namespace pong::surface {
 namespace {
@@ -315,8 +317,9 @@ void add_query(CLI::App& group) {
 
 void add_compare(CLI::App& group) {
   struct Args {
-    std::string mesh, reference, out;
+    std::string mesh, reference, out, capture;
     MeshCompareOptions o;
+    VisibilityOptions v;
   };
   auto a = std::make_shared<Args>();
   auto* c = group.add_subcommand("compare",
@@ -329,6 +332,14 @@ void add_compare(CLI::App& group) {
   c->add_option("--f-thresholds", a->o.f_thresholds_m, "F-score distance thresholds (m)")->capture_default_str();
   c->add_option("--seed", a->o.seed, "sampling seed")->capture_default_str();
   c->add_option("--out", a->out, "write the figures here (JSON); printed either way");
+  c->add_option("--capture", a->capture,
+                "also split the figures into the reference surface this capture's views see and the rest "
+                "(\"seen\" / \"unseen\"; view_visibility.h); the reference must be in the capture's frame, in metres");
+  c->add_option("--seen-views", a->v.min_views, "with --capture: views a reference point needs to count as seen")
+      ->capture_default_str();
+  c->add_option("--seen-tolerance", a->v.tolerance_m,
+                "with --capture: depth tolerance (m) on top of 2 pixel footprints")
+      ->capture_default_str();
   c->callback([a] {
     fs::path mp = a->mesh;
     if (fs::is_directory(mp)) mp /= "mesh.ply";
@@ -337,6 +348,14 @@ void add_compare(CLI::App& group) {
     const fs::path rp = a->reference;
     const bool ref_is_file = fs::is_regular_file(rp);
     const TriangleMesh reference = ref_is_file ? datasets::read_mesh(rp) : datasets::resolve_object(a->reference).mesh;
+    if (a->v.min_views < 1) throw InputError("--seen-views: must be >= 1, got " + std::to_string(a->v.min_views));
+    if (!(a->v.tolerance_m >= 0) || !std::isfinite(a->v.tolerance_m))
+      throw InputError("--seen-tolerance: must be finite and >= 0 (m)");
+    std::optional<ViewVisibility> visibility;
+    if (!a->capture.empty()) {
+      visibility.emplace(capture_visibility(reference, a->capture, a->v));
+      a->o.seen = [&visibility](const Eigen::Vector3d& p, const Eigen::Vector3d& n) { return visibility->seen(p, n); };
+    }
     MeshComparison m;
     try {
       m = compare_meshes(mesh, reference, a->o);
@@ -346,6 +365,10 @@ void add_compare(CLI::App& group) {
     Json j = m.to_json();
     j["mesh"] = fs::absolute(mp).string();
     j["reference"] = ref_is_file ? fs::absolute(rp).string() : a->reference;
+    if (visibility)
+      j["visibility"] = {{"capture", fs::absolute(a->capture).string()}, {"views", visibility->views()},
+                         {"min_views", a->v.min_views}, {"tolerance_m", a->v.tolerance_m},
+                         {"slack_pixels", a->v.slack_pixels}};
     if (!a->out.empty()) write_json_atomic(a->out, j);
     std::printf("%s\n", j.dump(2).c_str());
   });

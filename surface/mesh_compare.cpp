@@ -25,21 +25,40 @@ Vector3d face_normal(const TriangleMesh& m, Eigen::Index f) {
   return l > 0 ? Vector3d(n / l) : Vector3d::Zero();
 }
 
-// Unsigned distances from every point to the mesh behind `surface`; normals of the closest feature
-// and signed distances (> 0 outside) when asked for.
+// Unsigned distances from every point to the mesh behind `surface`; normals of the closest feature,
+// signed distances (> 0 outside) and the closest points when asked for.
 std::vector<double> distances(const datasets::GroundTruthSurface& surface, const std::vector<Vector3d>& points,
-                              std::vector<Vector3d>* normals, std::vector<double>* signed_d = nullptr) {
+                              std::vector<Vector3d>* normals, std::vector<double>* signed_d = nullptr,
+                              std::vector<Vector3d>* closest = nullptr) {
   std::vector<double> d(points.size());
   if (normals) normals->resize(points.size());
   if (signed_d) signed_d->resize(points.size());
+  if (closest) closest->resize(points.size());
   // Each index writes only its own slot: the result does not depend on the thread count.
   tbb::parallel_for(size_t(0), points.size(), [&](size_t i) {
     const auto q = surface.query(points[i]);
     d[i] = (points[i] - q.closest_point).norm();
     if (normals) (*normals)[i] = q.normal;
     if (signed_d) (*signed_d)[i] = q.signed_distance;
+    if (closest) (*closest)[i] = q.closest_point;
   });
   return d;
+}
+
+// options.seen at every point (0/1 per point; parallel, one slot per index).
+std::vector<char> seen_flags(const std::function<bool(const Vector3d&, const Vector3d&)>& seen,
+                             const std::vector<Vector3d>& points, const std::vector<Vector3d>& normals) {
+  std::vector<char> f(points.size());
+  tbb::parallel_for(size_t(0), points.size(), [&](size_t i) { f[i] = seen(points[i], normals[i]) ? 1 : 0; });
+  return f;
+}
+
+template <class T>
+std::vector<T> select(const std::vector<T>& v, const std::vector<char>& flags, char want) {
+  std::vector<T> out;
+  for (size_t i = 0; i < v.size(); ++i)
+    if (flags[i] == want) out.push_back(v[i]);
+  return out;
 }
 
 double mean(const std::vector<double>& v) {
@@ -69,6 +88,24 @@ double quantile(std::vector<double> v, double q) {
 double fraction_within(const std::vector<double>& d, double tau) {
   return d.empty() ? 0.0 : static_cast<double>(std::count_if(d.begin(), d.end(), [&](double x) { return x <= tau; })) /
                                static_cast<double>(d.size());
+}
+
+// The figures on the part of the reference whose flag is `want` (1 seen, 0 unseen).
+PartComparison part(const std::vector<char>& test_flags, const std::vector<char>& ref_flags, char want,
+                    const std::vector<double>& d_tr, const std::vector<double>& d_rt, const std::vector<double>& angles,
+                    double diagonal) {
+  PartComparison p;
+  const std::vector<double> dt = select(d_tr, test_flags, want), dr = select(d_rt, ref_flags, want);
+  const std::vector<double> a = select(angles, test_flags, want);
+  p.test_samples = static_cast<int>(dt.size());
+  p.reference_samples = static_cast<int>(dr.size());
+  p.reference_area_fraction = ref_flags.empty() ? 0.0 : static_cast<double>(dr.size()) / static_cast<double>(ref_flags.size());
+  p.accuracy_m = mean(dt);
+  p.completeness_m = mean(dr);
+  p.chamfer_pct_diagonal = 100.0 * 0.5 * (p.accuracy_m + p.completeness_m) / diagonal;
+  p.normal_error_median_deg = median(a);
+  p.normal_error_mean_deg = mean(a);
+  return p;
 }
 
 }  // namespace
@@ -109,11 +146,12 @@ MeshComparison compare_meshes(const TriangleMesh& test, const TriangleMesh& refe
   if (reference.num_faces() == 0) throw InputError("reference mesh: has no triangles");
   std::vector<int> test_faces;
   const std::vector<Vector3d> ts = sample_mesh_surface(test, o.samples, o.seed, &test_faces);
-  const std::vector<Vector3d> rs = sample_mesh_surface(reference, o.samples, o.seed ^ 0x5bd1e995ULL);
+  std::vector<int> ref_faces;
+  const std::vector<Vector3d> rs = sample_mesh_surface(reference, o.samples, o.seed ^ 0x5bd1e995ULL, &ref_faces);
   const datasets::GroundTruthSurface ref_surface(reference), test_surface(test);
-  std::vector<Vector3d> ref_normals;
+  std::vector<Vector3d> ref_normals, ref_closest;
   std::vector<double> sd_tr;
-  const std::vector<double> d_tr = distances(ref_surface, ts, &ref_normals, &sd_tr);
+  const std::vector<double> d_tr = distances(ref_surface, ts, &ref_normals, &sd_tr, o.seen ? &ref_closest : nullptr);
   const std::vector<double> d_rt = distances(test_surface, rs, nullptr);
 
   MeshComparison c;
@@ -144,14 +182,34 @@ MeshComparison compare_meshes(const TriangleMesh& test, const TriangleMesh& refe
     f.f = f.precision + f.recall > 0 ? 2 * f.precision * f.recall / (f.precision + f.recall) : 0.0;
     c.f_scores.push_back(f);
   }
+  if (o.seen) {
+    // A test sample by its closest reference point and that point's (pseudo-)normal; a reference
+    // sample by itself and its face's normal.
+    std::vector<Vector3d> rs_normals(rs.size());
+    for (size_t i = 0; i < rs.size(); ++i) rs_normals[i] = face_normal(reference, ref_faces[i]);
+    const std::vector<char> tf = seen_flags(o.seen, ref_closest, ref_normals), rf = seen_flags(o.seen, rs, rs_normals);
+    c.seen = part(tf, rf, 1, d_tr, d_rt, angles, c.reference_diagonal_m);
+    c.unseen = part(tf, rf, 0, d_tr, d_rt, angles, c.reference_diagonal_m);
+  }
   return c;
+}
+
+Json PartComparison::to_json() const {
+  return {{"reference_area_fraction", reference_area_fraction},
+          {"test_samples", test_samples},
+          {"reference_samples", reference_samples},
+          {"accuracy_m", accuracy_m},
+          {"completeness_m", completeness_m},
+          {"chamfer_pct_diagonal", chamfer_pct_diagonal},
+          {"normal_error_median_deg", normal_error_median_deg},
+          {"normal_error_mean_deg", normal_error_mean_deg}};
 }
 
 Json MeshComparison::to_json() const {
   Json fs = Json::array();
   for (const FScore& f : f_scores)
     fs.push_back({{"threshold_m", f.threshold_m}, {"precision", f.precision}, {"recall", f.recall}, {"f_score", f.f}});
-  return {{"samples_per_mesh", samples},
+  Json j = {{"samples_per_mesh", samples},
           {"accuracy_m", accuracy_m},
           {"completeness_m", completeness_m},
           {"accuracy_median_m", accuracy_median_m},
@@ -166,6 +224,9 @@ Json MeshComparison::to_json() const {
           {"normal_error_median_deg", normal_error_median_deg},
           {"normal_error_mean_deg", normal_error_mean_deg},
           {"f_scores", fs}};
+  if (seen) j["seen"] = seen->to_json();
+  if (unseen) j["unseen"] = unseen->to_json();
+  return j;
 }
 
 }  // namespace pong::surface

@@ -23,10 +23,19 @@
 //   F-score at tau   precision P = fraction of test samples with d <= tau, recall R = fraction of
 //                    reference samples with d <= tau, F = 2PR / (P + R) (Knapitsch et al., Tanks and
 //                    Temples, 2017); tau = 1 mm and 2 mm by default
+//   seen / unseen    with a visibility test (options.seen, e.g. view_visibility.h: which reference
+//                    points a capture's views see), the same figures on the two parts of the truth: a
+//                    test sample belongs to the part its closest reference point is in, a reference
+//                    sample to its own. What no view saw is the fit's guess (the underside between a
+//                    camera's feet); what the views saw is what the images constrain.
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <optional>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "datasets/core/json_io.h"
 #include "datasets/core/mesh.h"
@@ -37,11 +46,23 @@ struct MeshCompareOptions {
   int samples = 100000;                     // per mesh
   std::vector<double> f_thresholds_m = {0.001, 0.002};
   uint64_t seed = 0;
+  // When set: true for the reference points (position, outward normal) the capture saw; called from
+  // several threads.
+  std::function<bool(const Eigen::Vector3d&, const Eigen::Vector3d&)> seen;
   void validate() const;                    // throws InputError naming the field
 };
 
 struct FScore {
   double threshold_m = 0, precision = 0, recall = 0, f = 0;
+};
+
+// The figures on one part (seen or unseen) of the reference.
+struct PartComparison {
+  double reference_area_fraction = 0;  // of the reference's samples (so of its area)
+  int test_samples = 0, reference_samples = 0;
+  double accuracy_m = 0, completeness_m = 0, chamfer_pct_diagonal = 0;  // means over the part's samples
+  double normal_error_median_deg = 0, normal_error_mean_deg = 0;
+  Json to_json() const;
 };
 
 struct MeshComparison {
@@ -52,6 +73,7 @@ struct MeshComparison {
   double normal_error_median_deg = 0, normal_error_mean_deg = 0;
   std::vector<FScore> f_scores;
   int samples = 0;
+  std::optional<PartComparison> seen, unseen;  // with options.seen
   Json to_json() const;
 };
 

@@ -19,6 +19,7 @@
 #include "reconstruct/memory.h"
 #include "reconstruct/render.h"
 #include "surface/mesh_compare.h"
+#include "surface/view_visibility.h"
 #include "surface/convex_decomposition.h"
 #if __has_include("surface/concavity_decomposition.h")
 #include "surface/concavity_decomposition.h"
@@ -555,12 +556,19 @@ StageResult run_surface(const StageContext& c) {
     o.samples = s.ground_truth_samples;
     o.seed = run_seed(c);
     const TriangleMesh truth = datasets::resolve_object((*c.config)["object"].get<std::string>()).mesh;
+    // Split into the truth the capture's views see and the rest (the fit's guess; view_visibility.h).
+    const surface::ViewVisibility visibility = surface::capture_visibility(truth, c.capture_dir.string());
+    o.seen = [&visibility](const Eigen::Vector3d& p, const Eigen::Vector3d& n) { return visibility.seen(p, n); };
     const surface::MeshComparison q = surface::compare_meshes(mesh, truth, o);
     write_json_atomic(out / "ground_truth.json", q.to_json());
     r.figures["chamfer_pct_diagonal"] = q.chamfer_pct_diagonal;
     r.figures["chamfer_mm"] = 1e3 * q.chamfer_m;
     r.figures["accuracy_median_mm"] = 1e3 * q.accuracy_median_m;
     r.figures["normal_error_median_deg"] = q.normal_error_median_deg;
+    r.figures["seen_area_fraction"] = q.seen->reference_area_fraction;
+    r.figures["seen_chamfer_pct_diagonal"] = q.seen->chamfer_pct_diagonal;
+    r.figures["seen_normal_error_median_deg"] = q.seen->normal_error_median_deg;
+    r.figures["unseen_normal_error_median_deg"] = q.unseen->normal_error_median_deg;
     for (const surface::FScore& f : q.f_scores)
       r.figures["f_score_" + std::to_string(static_cast<int>(std::lround(1e3 * f.threshold_m))) + "mm"] = f.f;
     r.outputs.push_back((out / "ground_truth.json").string());

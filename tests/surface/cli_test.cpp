@@ -15,6 +15,7 @@
 #include "capture/plan.h"
 #include "capture/transforms.h"
 #include "datasets/core/json_io.h"
+#include "datasets/object.h"
 #include "reconstruct/grid_io.h"
 #include "surface/extract.h"
 #include "surface_fixtures.h"
@@ -88,6 +89,40 @@ TEST(SurfaceCli, ExtractQueryDecompose) {
   EXPECT_GT(cmp.at("chamfer_m").number(), 0.02);
   EXPECT_LT(cmp.at("chamfer_m").number(), 0.05);
   EXPECT_EQ(cmp.at("f_scores").items().size(), 2u);
+  fs::remove_all(dir);
+}
+
+// `surface compare --capture`: the builtin sphere against its own mesh, seen by 8 views of a rendered
+// capture from 20-50 deg above the table: the cap that faces away from every camera is unseen; the
+// split's areas add up; bad flags and a folder without transforms.json are refused in one line.
+TEST(SurfaceCli, CompareSplitsTheFiguresIntoTheSurfaceTheCaptureSees) {
+  const fs::path dir = temp_dir("seen");
+  CmdResult r = run_pong("capture render sphere -q --out " + (dir / "cap").string() +
+                         " --views 8 --size 48x48 --elevations 20,50 --seed 0");
+  ASSERT_EQ(r.code, 0) << r.out;
+  datasets::write_ply(datasets::resolve_object("sphere").mesh, dir / "sphere.ply");
+  r = run_pong("surface compare " + (dir / "sphere.ply").string() + " --reference sphere --samples 4000 --capture " +
+               (dir / "cap").string() + " --out " + (dir / "c.json").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const JsonReader c = JsonReader::from_file(dir / "c.json");
+  const double seen = c.at("seen").at("reference_area_fraction").number();
+  // A view 20 deg up sees (from afar) down to 70 deg below the equator on its side: the cap below that
+  // is (1 - sin 70 deg) / 2 = 3% of the area; nearer views and 8 azimuths see less (measured 93%).
+  EXPECT_GT(seen, 0.85);
+  EXPECT_LT(seen, 0.97);
+  EXPECT_NEAR(seen + c.at("unseen").at("reference_area_fraction").number(), 1.0, 1e-12);
+  EXPECT_LT(c.at("seen").at("chamfer_pct_diagonal").number(), 1e-9);  // the mesh against itself
+  EXPECT_EQ(c.at("visibility").at("views").integer(), 8);
+  r = run_pong("surface compare " + (dir / "sphere.ply").string() + " --reference sphere --capture " + (dir / "nothing").string());
+  EXPECT_NE(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("nothing"), std::string::npos) << r.out;
+  EXPECT_EQ(lines(r.out), 1) << r.out;
+  r = run_pong("surface compare " + (dir / "sphere.ply").string() + " --reference sphere --capture " + (dir / "cap").string() +
+               " --seen-views 0 --out " + (dir / "bad.json").string());
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("--seen-views"), std::string::npos) << r.out;
+  EXPECT_EQ(lines(r.out), 1) << r.out;
+  EXPECT_FALSE(fs::exists(dir / "bad.json"));
   fs::remove_all(dir);
 }
 

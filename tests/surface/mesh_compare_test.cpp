@@ -1,4 +1,5 @@
-// surface/mesh_compare.h against meshes whose distances are known in closed form.
+// surface/mesh_compare.h against meshes whose distances are known in closed form; the seen / unseen
+// split with surface/view_visibility.h.
 #include "surface/mesh_compare.h"
 
 #include <gtest/gtest.h>
@@ -6,7 +7,9 @@
 #include <cmath>
 
 #include "../capture/test_meshes.h"
+#include "capture/plan.h"
 #include "datasets/core/error.h"
+#include "surface/view_visibility.h"
 
 namespace pong::surface {
 namespace {
@@ -94,7 +97,9 @@ TEST(MeshCompare, SameSeedSameFiguresAndBadInputIsRefused) {
   o.samples = 3000;
   EXPECT_EQ(compare_meshes(a, b, o).to_json().dump(), compare_meshes(a, b, o).to_json().dump());
   o.seed = 7;
-  EXPECT_NE(compare_meshes(a, b, o).chamfer_m, compare_meshes(a, b, MeshCompareOptions{.samples = 3000}).chamfer_m);
+  MeshCompareOptions seed0;
+  seed0.samples = 3000;
+  EXPECT_NE(compare_meshes(a, b, o).chamfer_m, compare_meshes(a, b, seed0).chamfer_m);
   EXPECT_THROW(compare_meshes(TriangleMesh{}, b), InputError);
   EXPECT_THROW(compare_meshes(a, TriangleMesh{}), InputError);
   MeshCompareOptions bad;
@@ -103,6 +108,91 @@ TEST(MeshCompare, SameSeedSameFiguresAndBadInputIsRefused) {
   bad = {};
   bad.f_thresholds_m = {-1.0};
   EXPECT_THROW(compare_meshes(a, b, bad), InputError);
+}
+
+// n 64 x 64 views (40 deg field of view) on a ring at `elevation_deg`, 0.3 m from `target`, looking at it.
+std::vector<ViewCamera> ring(int n, double elevation_deg, const Vector3d& target) {
+  std::vector<ViewCamera> vs;
+  const double el = elevation_deg * M_PI / 180;
+  for (int i = 0; i < n; ++i) {
+    const double az = 2 * M_PI * (i + 0.5) / n;
+    const Vector3d eye = target + 0.3 * Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+    ViewCamera v;
+    v.width = v.height = 64;
+    v.fx = v.fy = 32 / std::tan(20 * M_PI / 180);
+    v.cx = v.cy = 32;
+    v.c2w_cv = capture::look_at(eye, target) * Eigen::Vector4d(1, -1, -1, 1).asDiagonal();
+    vs.push_back(v);
+  }
+  return vs;
+}
+
+// A 10 x 10 x 5 cm box on the table seen by 8 views from 30 deg above: its top is seen by all of them,
+// each side by the views on its side only, its bottom and its inside by none; a point in free space in
+// front of a face counts as seen when it faces the view (nothing hides it).
+TEST(ViewVisibility, ABoxOnTheTableShowsItsTopAndSidesButNotItsBottom) {
+  const TriangleMesh b = box(Vector3d(-0.05, -0.05, 0), Vector3d(0.05, 0.05, 0.05));
+  const ViewVisibility vis(b, ring(8, 30, Vector3d(0, 0, 0.025)));
+  EXPECT_EQ(vis.views(), 8);
+  const Vector3d up(0, 0, 1), down(0, 0, -1), px(1, 0, 0);
+  EXPECT_EQ(vis.views_seeing(Vector3d(0, 0, 0.05), up), 8);           // top centre
+  EXPECT_EQ(vis.views_seeing(Vector3d(0.01, -0.02, 0), down), 0);     // bottom
+  EXPECT_EQ(vis.views_seeing(Vector3d(0.049, -0.02, 0), down), 0);    // bottom, 1 mm from a seen side
+  EXPECT_EQ(vis.views_seeing(Vector3d(0.035, -0.02, 0), up), 0);      // facing up 15 mm in, but hidden by the box
+  const int side = vis.views_seeing(Vector3d(0.05, 0, 0.025), px);
+  EXPECT_GE(side, 2);  // the views within 90 deg of azimuth of +x: 4 of 8, two of them at grazing 67.5 deg
+  EXPECT_LE(side, 4);
+  EXPECT_EQ(side, vis.views_seeing(Vector3d(-0.05, 0, 0.025), -px));  // the ring is symmetric
+  EXPECT_EQ(vis.views_seeing(Vector3d(0, 0, 0.045), up), 0);          // 5 mm below the top, inside
+  EXPECT_EQ(vis.views_seeing(Vector3d(0.06, 0, 0.025), px), side);    // in free space in front of +x
+  EXPECT_TRUE(vis.seen(Vector3d(0.02, 0.02, 0.05), up));
+  EXPECT_FALSE(vis.seen(Vector3d(0.02, 0.02, 0), down));
+}
+
+// The test mesh is the reference box with its bottom 4 mm lower. The split puts the error where it is:
+// the unseen part (the bottom, a quarter of the area) is 4 mm off, the seen part (top and sides) is
+// almost exact; the overall figures are those of the comparison without the split.
+TEST(MeshCompare, TheSeenSplitPutsAnUnseenBottomsErrorInTheUnseenPart) {
+  const TriangleMesh ref = box(Vector3d(-0.05, -0.05, 0), Vector3d(0.05, 0.05, 0.05));
+  const TriangleMesh test = box(Vector3d(-0.05, -0.05, -0.004), Vector3d(0.05, 0.05, 0.05));
+  const ViewVisibility vis(ref, ring(8, 30, Vector3d(0, 0, 0.025)));
+  MeshCompareOptions o;
+  o.samples = 20000;
+  const MeshComparison plain = compare_meshes(test, ref, o);
+  o.seen = [&vis](const Vector3d& p, const Vector3d& n) { return vis.seen(p, n); };
+  const MeshComparison c = compare_meshes(test, ref, o);
+  EXPECT_FALSE(plain.seen.has_value());
+  ASSERT_TRUE(c.seen.has_value() && c.unseen.has_value());
+  EXPECT_EQ(c.chamfer_m, plain.chamfer_m);
+  EXPECT_EQ(c.normal_error_median_deg, plain.normal_error_median_deg);
+  EXPECT_NEAR(c.seen->reference_area_fraction, 0.75, 0.02);  // top 100 + sides 200 of 400 cm^2
+  EXPECT_NEAR(c.seen->reference_area_fraction + c.unseen->reference_area_fraction, 1.0, 1e-12);
+  EXPECT_EQ(c.seen->test_samples + c.unseen->test_samples, o.samples);
+  EXPECT_NEAR(c.unseen->accuracy_m, 0.004, 2e-4);  // the lowered bottom, nearest to the true bottom
+  // The true bottom is 4 mm from the test mesh, except within 4 mm of its edge, where the lowered
+  // sides are nearer (t at t from the edge, 2 mm on average): 0.846 x 4 + 0.154 x 2 = 3.69 mm.
+  EXPECT_NEAR(c.unseen->completeness_m, 0.00369, 8e-5);
+  EXPECT_LT(c.seen->accuracy_m, 1e-4);  // the sides' 4 mm skirt (1% of the samples) is 4 mm off at most
+  EXPECT_LT(c.seen->completeness_m, 1e-9);
+  EXPECT_LT(c.seen->normal_error_median_deg, 1e-6);
+  const Json j = c.to_json();
+  EXPECT_TRUE(j.contains("seen") && j.contains("unseen"));
+  EXPECT_FALSE(plain.to_json().contains("seen"));
+}
+
+TEST(ViewVisibility, BadInputIsRefused) {
+  const TriangleMesh b = box(Vector3d(-0.05, -0.05, 0), Vector3d(0.05, 0.05, 0.05));
+  EXPECT_THROW(ViewVisibility(b, {}), InputError);
+  EXPECT_THROW(ViewVisibility(TriangleMesh{}, ring(2, 30, Vector3d::Zero())), InputError);
+  VisibilityOptions o;
+  o.min_views = 0;
+  EXPECT_THROW(ViewVisibility(b, ring(2, 30, Vector3d::Zero()), o), InputError);
+  o = {};
+  o.tolerance_m = -1;
+  EXPECT_THROW(ViewVisibility(b, ring(2, 30, Vector3d::Zero()), o), InputError);
+  o = {};
+  o.slack_pixels = std::nan("");
+  EXPECT_THROW(ViewVisibility(b, ring(2, 30, Vector3d::Zero()), o), InputError);
 }
 
 }  // namespace

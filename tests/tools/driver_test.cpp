@@ -85,6 +85,12 @@ TEST(Driver, RunsCaptureReconstructSurfaceAndResumes) {
     EXPECT_LT(surf.at("chamfer_pct_diagonal").number(), 10.0);
     EXPECT_LT(surf.at("normal_error_median_deg").number(), 45.0);
     EXPECT_TRUE(surf.has("f_score_2mm"));
+    // The split by what the capture's views see: the sphere's bottom cap is unseen, most of it is seen.
+    EXPECT_GT(surf.at("seen_area_fraction").number(), 0.5);
+    EXPECT_LT(surf.at("seen_area_fraction").number(), 1.0);
+    EXPECT_TRUE(surf.has("seen_normal_error_median_deg") && surf.has("unseen_normal_error_median_deg"));
+    const auto gt = JsonReader::from_file(run / "surface" / "ground_truth.json");
+    EXPECT_EQ(gt.at("seen").at("reference_area_fraction").number(), surf.at("seen_area_fraction").number());
   }
   for (const char* f : {"capture/transforms.json", "reconstruct/grid.npy", "reconstruct/grid.json", "reconstruct/metrics.json",
                         "reconstruct/renders/frame_0000.png", "reconstruct/renders/orbit_001.png", "surface/surface.json",
