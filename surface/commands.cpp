@@ -138,10 +138,12 @@ void add_extract(CLI::App& group) {
                 "grids, with a capture: fill the empty points no view can have seen, behind the first surface "
                 "in every view whose image holds them (unseen_space.h)")
       ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
-  c->add_option("--unseen-depth-stride", a->unseen.depth_stride, "unseen fill: first-hit depth at every N-th pixel")
-      ->check(CLI::PositiveNumber)->capture_default_str();
+  auto* stride = c->add_option("--unseen-depth-stride", a->unseen.depth_stride, "unseen fill: first-hit depth at every N-th pixel")
+                     ->check(CLI::PositiveNumber)->capture_default_str();
   a->sigma.add(c);
-  c->callback([a] {
+  c->callback([a, stride] {
+    if (stride->count() > 0 && a->unseen_fill == "off")
+      throw InputError("--unseen-depth-stride: has no effect with --unseen-fill off (drop one of them)");
     ExtractOptions o;
     o.unseen_fill = a->unseen;
     o.unseen_fill.enabled = a->unseen_fill == "on";

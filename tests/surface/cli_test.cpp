@@ -173,7 +173,7 @@ TEST(SurfaceCli, TheUnseenFillClosesAHollowShellAndTheGraspStagesLoadSeesItToo) 
     // enough below that the cavity filling's table slab does not close the hollow by itself. Stride 3:
     // the replay must use the recorded one.
     CmdResult r = run_pong("surface extract " + grid + " --out " + out.string() + " --support-plane -0.05 --smooth none" +
-                           " --unseen-depth-stride 3 --unseen-fill " + mode);
+                           (mode == "on" ? " --unseen-depth-stride 3" : "") + " --unseen-fill " + mode);
     ASSERT_EQ(r.code, 0) << r.out;
     const JsonReader j = JsonReader::from_file(out / "surface.json");
     EXPECT_EQ(j.at("level").at("method").string(), "silhouettes");
@@ -199,7 +199,7 @@ TEST(SurfaceCli, TheUnseenFillClosesAHollowShellAndTheGraspStagesLoadSeesItToo) 
     }
   }
   // Bad values are refused by the parser with the flag named, before any work.
-  for (const std::string bad : {"--unseen-fill maybe", "--unseen-depth-stride 0"}) {
+  for (const std::string bad : {"--unseen-fill maybe", "--unseen-depth-stride 0", "--unseen-depth-stride 3 --unseen-fill off"}) {
     const CmdResult r = run_pong("surface extract " + grid + " --out " + (dir / "bad").string() + " " + bad);
     EXPECT_NE(r.code, 0) << bad;
     EXPECT_NE(r.out.find(bad.substr(0, bad.find(' '))), std::string::npos) << r.out;
