@@ -13,7 +13,7 @@
 //   signed distance to the truth (m; < 0 inside): mean (bias: the level) and spread (std, p05, p95:
 //   bumps); normal error with the mesh's face normals and with the implicit surface's gradient
 //   normal at the same point; both split by visibility of the closest truth point (how many
-//   capture views see it, from the capture's depth maps: cup interiors see few) and by the truth's
+//   capture views see it, view_visibility.h: cup interiors see few) and by the truth's
 //   curvature there (max |kappa| of the truth SDF, mesh_sdf_surface.h).
 // Reference samples are split by visibility too (completeness: what the cameras never saw).
 // The tail: a histogram of the signed distance, and each region's share of the Chamfer mean (test
@@ -44,7 +44,6 @@
 
 #include <tbb/parallel_for.h>
 
-#include "capture/image.h"
 #include "capture/transforms.h"
 #include "datasets/core/error.h"
 #include "datasets/mesh_io.h"
@@ -57,6 +56,7 @@
 #include "surface/mesh_compare.h"
 #include "surface/mesh_smoothing.h"
 #include "surface/mesh_sdf_surface.h"
+#include "surface/view_visibility.h"
 
 using namespace pong;
 using namespace pong::surface;
@@ -86,37 +86,6 @@ double stddev(const std::vector<double>& v) {
   for (double x : v) s += (x - m) * (x - m);
   return v.size() < 2 ? NAN : std::sqrt(s / double(v.size() - 1));
 }
-
-// How many capture views see point p: it projects inside the image and the view's depth there
-// matches its own depth within `tol` (the capture's depth maps are of the true object).
-struct Visibility {
-  struct View {
-    Eigen::Matrix4d w2c;  // world -> OpenCV camera
-    capture::Intrinsics k;
-    capture::ImageU16 depth;
-  };
-  std::vector<View> views;
-  double unit = 1e-4, tol = 2e-3;
-
-  explicit Visibility(const capture::Capture& c) : unit(c.depth_unit_scale * c.metres_per_unit) {
-    for (const auto& f : c.frames) {
-      if (!f.depth_path) continue;
-      views.push_back({f.c2w_cv().inverse(), f.intrinsics, capture::read_image_u16(*f.depth_path)});
-    }
-  }
-  int count(const Vector3d& p) const {
-    int n = 0;
-    for (const View& v : views) {
-      const Eigen::Vector4d q = v.w2c * p.homogeneous();
-      if (q.z() <= 0) continue;
-      const int u = int(std::floor(v.k.fx * q.x() / q.z() + v.k.cx)), w = int(std::floor(v.k.fy * q.y() / q.z() + v.k.cy));
-      if (u < 0 || w < 0 || u >= v.depth.width || w >= v.depth.height) continue;
-      const double d = v.depth.at(u, w) * unit;
-      if (d > 0 && std::abs(d - q.z()) < tol) ++n;
-    }
-    return n;
-  }
-};
 
 struct Bins {
   std::string name;
@@ -202,8 +171,9 @@ Json tail(const std::vector<double>& sd, const std::vector<Sample>& test, const 
           {"completeness_by_region", contributions(ref)}};
 }
 
-Json analyse(const TriangleMesh& mesh, const ImplicitSurface& implicit, const Truth& truth, const Visibility& vis,
-             const MeshCompareOptions& co, const std::string& dump) {
+Json analyse(const TriangleMesh& mesh, const ImplicitSurface& implicit, const Truth& truth, const ViewVisibility& vis,
+             MeshCompareOptions co, const std::string& dump) {
+  co.seen = [&vis](const Vector3d& p, const Vector3d& n) { return vis.seen(p, n); };
   Json j = compare_meshes(mesh, truth.object.mesh, co).to_json();
   std::vector<int> faces;
   const std::vector<Vector3d> ts = sample_mesh_surface(mesh, co.samples, co.seed, &faces);
@@ -220,7 +190,7 @@ Json analyse(const TriangleMesh& mesh, const ImplicitSurface& implicit, const Tr
     fe[i] = deg((b - a).cross(c - a).normalized().dot(q.normal));
     const Vector3d g = implicit.gradient(ts[i]);
     ie[i] = g.squaredNorm() > 0 ? deg(g.normalized().dot(q.normal)) : 180.0;
-    seen[i] = vis.count(q.closest_point);
+    seen[i] = vis.views_seeing(q.closest_point, q.normal);
     try {
       const Curvature cv = truth.smooth->point(q.closest_point).curvature;
       kap[i] = std::max(std::abs(cv.kappa1), std::abs(cv.kappa2));
@@ -243,10 +213,11 @@ Json analyse(const TriangleMesh& mesh, const ImplicitSurface& implicit, const Tr
   tbb::parallel_for(size_t(0), rs.size(), [&](size_t i) {
     const auto q = test_surface.query(rs[i]);
     rd[i] = std::abs(q.signed_distance);
-    rv[i] = vis.count(rs[i]);
     const Vector3d a = tm.vertices.row(tm.faces(ref_faces[i], 0)), b = tm.vertices.row(tm.faces(ref_faces[i], 1)),
                    c = tm.vertices.row(tm.faces(ref_faces[i], 2));
-    ref_regions[i] = {region_of((b - a).cross(c - a).normalized(), rs[i].z(), zmin), q.signed_distance > 0, rd[i]};
+    const Vector3d normal = (b - a).cross(c - a).normalized();
+    rv[i] = vis.views_seeing(rs[i], normal);
+    ref_regions[i] = {region_of(normal, rs[i].z(), zmin), q.signed_distance > 0, rd[i]};
   });
   const Bins vb{"views", {0, 1, 4, 16, 1e9}};
   Json comp = Json::array();
@@ -350,7 +321,7 @@ ScreenSpec parse_spec(const std::string& text) {
 }
 
 Json run_variant(const std::string& variant, const DensityChoice& dc, const ScreenSpec& spec, const Truth& truth,
-                 const Visibility& vis, const MeshCompareOptions& co, const std::string& dump_dir) {
+                 const ViewVisibility& vis, const MeshCompareOptions& co, const std::string& dump_dir) {
   MeshStats st;
   MeshOptions mo;
   mo.smoothing = spec.mesh;
@@ -426,11 +397,11 @@ int main(int argc, char** argv) {
       truth.exact = std::make_unique<datasets::GroundTruthSurface>(truth.object.mesh);
       truth.smooth = std::make_unique<MeshSdfSurface>(truth.object.mesh);
       const capture::Capture cap = capture::read_capture(dir / "capture");
-      const Visibility vis(cap);
+      const ViewVisibility vis(truth.object.mesh, capture_views(cap));
       const reconstruct::GridFile gf = reconstruct::read_grid(dir / "fit");
       const ScalarGrid samples = density_samples(gf.grid, gf.metres_per_unit);
       Json obj = {{"object", name}, {"dims", {gf.grid.dims.x(), gf.grid.dims.y(), gf.grid.dims.z()}},
-                  {"voxel_m", samples.spacing}, {"views_with_depth", vis.views.size()}};
+                  {"voxel_m", samples.spacing}, {"views", vis.views()}};
       const double scale = gf.grid.density_scale;
       for (const std::string& v : variants) {
         // The variant's density samples and field.
