@@ -337,12 +337,15 @@ void add_compare(CLI::App& group) {
   c->add_option("--capture", a->capture,
                 "also split the figures into the reference surface this capture's views see and the rest "
                 "(\"seen\" / \"unseen\"; view_visibility.h); the reference must be in the capture's frame, in metres");
-  c->add_option("--seen-views", a->v.min_views, "with --capture: views a reference point needs to count as seen")
-      ->capture_default_str();
-  c->add_option("--seen-tolerance", a->v.tolerance_m,
-                "with --capture: depth tolerance (m) on top of 2 pixel footprints")
-      ->capture_default_str();
-  c->callback([a] {
+  auto* seen_views = c->add_option("--seen-views", a->v.min_views, "with --capture: views a reference point needs to count as seen")
+                         ->capture_default_str();
+  auto* seen_tol = c->add_option("--seen-tolerance", a->v.tolerance_m, "with --capture: depth tolerance (m) on top of 2 pixel footprints")
+                       ->capture_default_str();
+  c->callback([a, seen_views, seen_tol] {
+    if (a->capture.empty() && (seen_views->count() > 0 || seen_tol->count() > 0))
+      throw InputError(std::string(seen_views->count() > 0 ? "--seen-views" : "--seen-tolerance") +
+                       ": needs --capture (the views that see the reference)");
+    a->v.validate();
     fs::path mp = a->mesh;
     if (fs::is_directory(mp)) mp /= "mesh.ply";
     require_file(mp, "mesh");
@@ -350,17 +353,15 @@ void add_compare(CLI::App& group) {
     const fs::path rp = a->reference;
     const bool ref_is_file = fs::is_regular_file(rp);
     const TriangleMesh reference = ref_is_file ? datasets::read_mesh(rp) : datasets::resolve_object(a->reference).mesh;
-    if (a->v.min_views < 1) throw InputError("--seen-views: must be >= 1, got " + std::to_string(a->v.min_views));
-    if (!(a->v.tolerance_m >= 0) || !std::isfinite(a->v.tolerance_m))
-      throw InputError("--seen-tolerance: must be finite and >= 0 (m)");
     std::optional<ViewVisibility> visibility;
+    MeshCompareOptions o = a->o;  // local: its predicate refers to the local visibility
     if (!a->capture.empty()) {
       visibility.emplace(capture_visibility(reference, a->capture, a->v));
-      a->o.seen = [&visibility](const Eigen::Vector3d& p, const Eigen::Vector3d& n) { return visibility->seen(p, n); };
+      o.seen = visibility->seen_test();
     }
     MeshComparison m;
     try {
-      m = compare_meshes(mesh, reference, a->o);
+      m = compare_meshes(mesh, reference, o);
     } catch (const InputError& e) {
       throw InputError(std::string("surface compare: ") + e.what());
     }
@@ -370,7 +371,7 @@ void add_compare(CLI::App& group) {
     if (visibility)
       j["visibility"] = {{"capture", fs::absolute(a->capture).string()}, {"views", visibility->views()},
                          {"min_views", a->v.min_views}, {"tolerance_m", a->v.tolerance_m},
-                         {"slack_pixels", a->v.slack_pixels}};
+                         {"slack_pixels", a->v.slack_pixels}, {"table_z_m", visibility->options().table_z_m}};
     if (!a->out.empty()) write_json_atomic(a->out, j);
     std::printf("%s\n", j.dump(2).c_str());
   });

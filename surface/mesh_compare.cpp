@@ -100,11 +100,12 @@ PartComparison part(const std::vector<char>& test_flags, const std::vector<char>
   p.test_samples = static_cast<int>(dt.size());
   p.reference_samples = static_cast<int>(dr.size());
   p.reference_area_fraction = ref_flags.empty() ? 0.0 : static_cast<double>(dr.size()) / static_cast<double>(ref_flags.size());
-  p.accuracy_m = mean(dt);
-  p.completeness_m = mean(dr);
+  // A side without samples has no figure (NaN, written as null), not a perfect 0.
+  p.accuracy_m = dt.empty() ? NAN : mean(dt);
+  p.completeness_m = dr.empty() ? NAN : mean(dr);
   p.chamfer_pct_diagonal = 100.0 * 0.5 * (p.accuracy_m + p.completeness_m) / diagonal;
-  p.normal_error_median_deg = median(a);
-  p.normal_error_mean_deg = mean(a);
+  p.normal_error_median_deg = a.empty() ? NAN : median(a);
+  p.normal_error_mean_deg = a.empty() ? NAN : mean(a);
   return p;
 }
 
@@ -195,14 +196,15 @@ MeshComparison compare_meshes(const TriangleMesh& test, const TriangleMesh& refe
 }
 
 Json PartComparison::to_json() const {
+  const auto figure = [](double x) { return std::isnan(x) ? Json(nullptr) : Json(x); };
   return {{"reference_area_fraction", reference_area_fraction},
           {"test_samples", test_samples},
           {"reference_samples", reference_samples},
-          {"accuracy_m", accuracy_m},
-          {"completeness_m", completeness_m},
-          {"chamfer_pct_diagonal", chamfer_pct_diagonal},
-          {"normal_error_median_deg", normal_error_median_deg},
-          {"normal_error_mean_deg", normal_error_mean_deg}};
+          {"accuracy_m", figure(accuracy_m)},
+          {"completeness_m", figure(completeness_m)},
+          {"chamfer_pct_diagonal", figure(chamfer_pct_diagonal)},
+          {"normal_error_median_deg", figure(normal_error_median_deg)},
+          {"normal_error_mean_deg", figure(normal_error_mean_deg)}};
 }
 
 Json MeshComparison::to_json() const {

@@ -56,7 +56,8 @@ struct FScore {
   double threshold_m = 0, precision = 0, recall = 0, f = 0;
 };
 
-// The figures on one part (seen or unseen) of the reference.
+// The figures on one part (seen or unseen) of the reference; NaN (null in JSON) where the part has no
+// samples on the side a figure needs (e.g. everything is seen: the unseen part has none).
 struct PartComparison {
   double reference_area_fraction = 0;  // of the reference's samples (so of its area)
   int test_samples = 0, reference_samples = 0;

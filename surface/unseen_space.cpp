@@ -24,8 +24,7 @@ constexpr float kNoHit = std::numeric_limits<float>::infinity();
 struct FirstHits {
   int w = 0, h = 0, stride = 1;
   std::vector<float> t;  // metres; floats: a view's map stays small whatever the image size
-  Eigen::Matrix3d world_to_camera = Eigen::Matrix3d::Identity();  // the view's frame, for the projections
-  Eigen::Vector3d eye = Eigen::Vector3d::Zero();
+  ViewFrame frame;  // for the projections
   double at(int a, int b) const { return t[size_t(b) * w + a]; }
 };
 
@@ -40,9 +39,8 @@ FirstHits first_hits(const ScalarGrid& f, double level, const ViewCamera& v, int
   m.w = (v.width + stride - 1) / stride;
   m.h = (v.height + stride - 1) / stride;
   m.t.assign(size_t(m.w) * m.h, kNoHit);
-  m.world_to_camera = v.c2w_cv.topLeftCorner<3, 3>().transpose();
-  m.eye = v.c2w_cv.block<3, 1>(0, 3);
-  const Eigen::Vector3d& eye = m.eye;
+  m.frame = frame_of(v);
+  const Eigen::Vector3d& eye = m.frame.eye;
   const Eigen::AlignedBox3d box = f.box();
   const double step = 0.5 * f.spacing;  // as the level selection's silhouettes march
   tbb::parallel_for(tbb::blocked_range<size_t>(0, m.t.size()), [&](const tbb::blocked_range<size_t>& r) {
@@ -61,14 +59,26 @@ FirstHits first_hits(const ScalarGrid& f, double level, const ViewCamera& v, int
   return m;
 }
 
-void check_view(const ViewCamera& v, size_t i) {
-  if (v.width < 1 || v.height < 1 || !(v.fx > 0) || !(v.fy > 0) || !std::isfinite(v.cx) || !std::isfinite(v.cy) ||
-      !v.c2w_cv.allFinite())
-    throw InputError("unseen-space fill: view " + std::to_string(i) +
-                     ": needs a positive image size and focal lengths and a finite pose");
+}  // namespace
+
+ViewFrame frame_of(const ViewCamera& v) {
+  return {v.c2w_cv.topLeftCorner<3, 3>().transpose(), v.c2w_cv.block<3, 1>(0, 3)};
 }
 
-}  // namespace
+bool project(const ViewCamera& v, const ViewFrame& frame, const Eigen::Vector3d& x, double* u, double* w, double* z) {
+  const Eigen::Vector3d c = frame.world_to_camera * (x - frame.eye);
+  if (!(c.z() > 0)) return false;
+  *u = v.fx * c.x() / c.z() + v.cx;
+  *w = v.fy * c.y() / c.z() + v.cy;
+  *z = c.z();
+  return *u >= 0 && *u < v.width && *w >= 0 && *w < v.height;  // false for NaN too
+}
+
+void check_view(const ViewCamera& v, size_t i, const std::string& what) {
+  if (v.width < 1 || v.height < 1 || !(v.fx > 0) || !(v.fy > 0) || !std::isfinite(v.cx) || !std::isfinite(v.cy) ||
+      !v.c2w_cv.allFinite())
+    throw InputError(what + ": view " + std::to_string(i) + ": needs a positive image size and focal lengths and a finite pose");
+}
 
 int depth_stride_of(const ViewCamera& v, const UnseenFillOptions& o) {
   int s = std::max(1, o.depth_stride);
@@ -117,7 +127,7 @@ std::vector<ViewCamera> views_from_json(const JsonReader& a) {
     for (int r = 0; r < 3; ++r)
       for (int k = 0; k < 4; ++k) v.c2w_cv(r, k) = m[r * 4 + k];
     try {
-      check_view(v, i);
+      check_view(v, i, "unseen-space fill");
     } catch (const InputError& err) {
       e.fail(err.what());
     }
@@ -145,7 +155,7 @@ UnseenFill fill_unseen_space(ScalarGrid& f, double level, const std::vector<View
   if (!(o.margin_voxels >= 0) || !std::isfinite(o.margin_voxels))
     throw InputError("unseen-space fill: margin must be finite and >= 0 voxels");
   if (!std::isfinite(level)) throw InputError("unseen-space fill: the level must be finite");
-  for (size_t i = 0; i < views.size(); ++i) check_view(views[i], i);
+  for (size_t i = 0; i < views.size(); ++i) check_view(views[i], i, "unseen-space fill");
   UnseenFill st;
   st.options = o;
   st.views = int(views.size());
@@ -164,17 +174,15 @@ UnseenFill fill_unseen_space(ScalarGrid& f, double level, const std::vector<View
       for (size_t vi = 0; vi < views.size() && !seen; ++vi) {
         const ViewCamera& v = views[vi];
         const FirstHits& h = hits[vi];
-        const Eigen::Vector3d c = h.world_to_camera * (x - h.eye);
-        if (!(c.z() > 0)) continue;
-        const double u = v.fx * c.x() / c.z() + v.cx, w = v.fy * c.y() / c.z() + v.cy;
-        if (!(u >= 0 && u < v.width && w >= 0 && w < v.height)) continue;
+        double u = 0, w = 0, z = 0;
+        if (!project(v, h.frame, x, &u, &w, &z)) continue;
         covered = true;
         // The largest first hit of the 2 x 2 depth samples around the projection.
         const int fa = int(std::floor(u / h.stride - 0.5)), fb = int(std::floor(w / h.stride - 0.5));
         const int a0 = std::clamp(fa, 0, h.w - 1), a1 = std::clamp(fa + 1, 0, h.w - 1);
         const int b0 = std::clamp(fb, 0, h.h - 1), b1 = std::clamp(fb + 1, 0, h.h - 1);
         const double t = std::max({h.at(a0, b0), h.at(a1, b0), h.at(a0, b1), h.at(a1, b1)});
-        seen = (x - h.eye).norm() < t - margin;
+        seen = (x - h.frame.eye).norm() < t - margin;
       }
       state[size_t(p)] = covered && !seen ? 2 : 1;
     }

@@ -21,6 +21,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -37,6 +38,22 @@ struct ViewCamera {
   double fx = 0, fy = 0, cx = 0, cy = 0;
   Eigen::Matrix4d c2w_cv = Eigen::Matrix4d::Identity();  // OpenCV camera axes to world, metres (capture/camera.h)
 };
+
+// A view's world-to-camera rotation and eye, taken once per view for projecting many points.
+struct ViewFrame {
+  Eigen::Matrix3d world_to_camera = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d eye = Eigen::Vector3d::Zero();
+};
+ViewFrame frame_of(const ViewCamera& view);
+
+// Pinhole projection of the world point x: pixel coordinates (u, w) (top-left origin: pixel (i, j)
+// spans [i, i + 1) x [j, j + 1), its centre at + 0.5) and depth z along the optical axis (m). False
+// when x is not in front of the camera or falls outside the image (tested in floating point, so a
+// far-off or non-finite point never overflows an integer pixel index).
+bool project(const ViewCamera& view, const ViewFrame& frame, const Eigen::Vector3d& x, double* u, double* w, double* z);
+
+// InputError "<what>: view <index>: needs a positive image size and focal lengths and a finite pose".
+void check_view(const ViewCamera& view, size_t index, const std::string& what);
 
 // The capture's undistorted frames as ViewCameras (metres_per_unit applied); distorted frames are
 // skipped (the rays here are pinhole rays).

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "capture/plan.h"
 #include "capture/synthetic.h"
@@ -557,18 +558,27 @@ StageResult run_surface(const StageContext& c) {
     o.seed = run_seed(c);
     const TriangleMesh truth = datasets::resolve_object((*c.config)["object"].get<std::string>()).mesh;
     // Split into the truth the capture's views see and the rest (the fit's guess; view_visibility.h).
-    const surface::ViewVisibility visibility = surface::capture_visibility(truth, c.capture_dir.string());
-    o.seen = [&visibility](const Eigen::Vector3d& p, const Eigen::Vector3d& n) { return visibility.seen(p, n); };
+    // The split is a diagnosis: a capture it cannot use (moved away after the reconstruct stage, no
+    // pinhole frame) loses the split, not the stage.
+    std::optional<surface::ViewVisibility> visibility;
+    try {
+      visibility.emplace(surface::capture_visibility(truth, c.capture_dir.string()));
+      o.seen = visibility->seen_test();
+    } catch (const Error& e) {
+      r.figures["seen_split"] = std::string("not computed: ") + e.what();
+    }
     const surface::MeshComparison q = surface::compare_meshes(mesh, truth, o);
     write_json_atomic(out / "ground_truth.json", q.to_json());
     r.figures["chamfer_pct_diagonal"] = q.chamfer_pct_diagonal;
     r.figures["chamfer_mm"] = 1e3 * q.chamfer_m;
     r.figures["accuracy_median_mm"] = 1e3 * q.accuracy_median_m;
     r.figures["normal_error_median_deg"] = q.normal_error_median_deg;
-    r.figures["seen_area_fraction"] = q.seen->reference_area_fraction;
-    r.figures["seen_chamfer_pct_diagonal"] = q.seen->chamfer_pct_diagonal;
-    r.figures["seen_normal_error_median_deg"] = q.seen->normal_error_median_deg;
-    r.figures["unseen_normal_error_median_deg"] = q.unseen->normal_error_median_deg;
+    if (q.seen) {
+      r.figures["seen_area_fraction"] = q.seen->reference_area_fraction;
+      r.figures["seen_chamfer_pct_diagonal"] = q.seen->chamfer_pct_diagonal;
+      r.figures["seen_normal_error_median_deg"] = q.seen->normal_error_median_deg;
+      r.figures["unseen_normal_error_median_deg"] = q.unseen->normal_error_median_deg;
+    }
     for (const surface::FScore& f : q.f_scores)
       r.figures["f_score_" + std::to_string(static_cast<int>(std::lround(1e3 * f.threshold_m))) + "mm"] = f.f;
     r.outputs.push_back((out / "ground_truth.json").string());

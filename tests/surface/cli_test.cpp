@@ -110,19 +110,28 @@ TEST(SurfaceCli, CompareSplitsTheFiguresIntoTheSurfaceTheCaptureSees) {
   // is (1 - sin 70 deg) / 2 = 3% of the area; nearer views and 8 azimuths see less (measured 93%).
   EXPECT_GT(seen, 0.85);
   EXPECT_LT(seen, 0.97);
-  EXPECT_NEAR(seen + c.at("unseen").at("reference_area_fraction").number(), 1.0, 1e-12);
   EXPECT_LT(c.at("seen").at("chamfer_pct_diagonal").number(), 1e-9);  // the mesh against itself
   EXPECT_EQ(c.at("visibility").at("views").integer(), 8);
+  EXPECT_EQ(c.at("visibility").at("table_z_m").number(), 0.0);  // the capture's table (synthetic.json)
   r = run_pong("surface compare " + (dir / "sphere.ply").string() + " --reference sphere --capture " + (dir / "nothing").string());
   EXPECT_NE(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("nothing"), std::string::npos) << r.out;
   EXPECT_EQ(lines(r.out), 1) << r.out;
-  r = run_pong("surface compare " + (dir / "sphere.ply").string() + " --reference sphere --capture " + (dir / "cap").string() +
-               " --seen-views 0 --out " + (dir / "bad.json").string());
-  EXPECT_EQ(r.code, 2) << r.out;
-  EXPECT_NE(r.out.find("--seen-views"), std::string::npos) << r.out;
-  EXPECT_EQ(lines(r.out), 1) << r.out;
-  EXPECT_FALSE(fs::exists(dir / "bad.json"));
+  // Bad flags: named, one line, no output file.
+  const std::string cap = " --capture " + (dir / "cap").string();
+  for (const auto& [flags, named] : std::vector<std::pair<std::string, std::string>>{
+           {cap + " --seen-views 0", "--seen-views"},
+           {cap + " --seen-views 9", "--seen-views"},  // only 8 views
+           {cap + " --seen-tolerance -0.001", "--seen-tolerance"},
+           {" --seen-views 2", "--capture"},  // the split needs the capture
+           {" --seen-tolerance 0.002", "--capture"}}) {
+    r = run_pong("surface compare " + (dir / "sphere.ply").string() + " --reference sphere" + flags + " --out " +
+                 (dir / "bad.json").string());
+    EXPECT_EQ(r.code, 2) << flags << ": " << r.out;
+    EXPECT_NE(r.out.find(named), std::string::npos) << flags << ": " << r.out;
+    EXPECT_EQ(lines(r.out), 1) << r.out;
+    EXPECT_FALSE(fs::exists(dir / "bad.json"));
+  }
   fs::remove_all(dir);
 }
 

@@ -12,6 +12,7 @@
 #include "capture/plan.h"
 #include "datasets/core/error.h"
 #include "tests/surface/occupancy_grid.h"
+#include "tests/surface/test_views.h"
 
 using namespace pong;
 using namespace pong::surface;
@@ -21,26 +22,8 @@ namespace {
 
 constexpr int kN = 41;  // points per axis over [-0.05, 0.05]^3: 2.5 mm
 
-// A 64 x 64 pinhole view from `eye` looking at the origin (OpenCV axes, metres), 40 deg field of view.
-ViewCamera view_from(const Vector3d& eye) {
-  ViewCamera v;
-  v.width = v.height = 64;
-  v.fx = v.fy = 32 / std::tan(20 * M_PI / 180);
-  v.cx = v.cy = 32;
-  v.c2w_cv = capture::look_at(eye, Vector3d::Zero()) * Eigen::Vector4d(1, -1, -1, 1).asDiagonal();
-  return v;
-}
-
-// Views on a ring at `elevation_deg`, 0.3 m from the origin.
-std::vector<ViewCamera> ring(int n, double elevation_deg) {
-  std::vector<ViewCamera> vs;
-  const double el = elevation_deg * M_PI / 180;
-  for (int i = 0; i < n; ++i) {
-    const double az = 2 * M_PI * (i + 0.5) / n;
-    vs.push_back(view_from(0.3 * Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el))));
-  }
-  return vs;
-}
+using test_views::ring;
+using test_views::view_from;
 
 int64_t count_empty(const ScalarGrid& g) {
   int64_t n = 0;

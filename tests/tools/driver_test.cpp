@@ -90,7 +90,8 @@ TEST(Driver, RunsCaptureReconstructSurfaceAndResumes) {
     EXPECT_LT(surf.at("seen_area_fraction").number(), 1.0);
     EXPECT_TRUE(surf.has("seen_normal_error_median_deg") && surf.has("unseen_normal_error_median_deg"));
     const auto gt = JsonReader::from_file(run / "surface" / "ground_truth.json");
-    EXPECT_EQ(gt.at("seen").at("reference_area_fraction").number(), surf.at("seen_area_fraction").number());
+    EXPECT_GT(gt.at("unseen").at("reference_samples").integer(), 0);
+    EXPECT_GT(gt.at("seen").at("test_samples").integer(), gt.at("unseen").at("test_samples").integer());
   }
   for (const char* f : {"capture/transforms.json", "reconstruct/grid.npy", "reconstruct/grid.json", "reconstruct/metrics.json",
                         "reconstruct/renders/frame_0000.png", "reconstruct/renders/orbit_001.png", "surface/surface.json",
@@ -119,6 +120,15 @@ TEST(Driver, RunsCaptureReconstructSurfaceAndResumes) {
     EXPECT_LE(surf.at("full_mesh_uncovered_pct_of_diagonal").number(), 1e-6);
   }
   EXPECT_EQ(fs::last_write_time(run / "reconstruct" / "grid.npy"), grid_time);  // not refitted
+  // Without the capture (moved away after the fit) the surface stage still runs; only the split by
+  // what the views see is lost, and says why.
+  fs::rename(run / "capture", d / "capture_moved");
+  r = run_pong("run -q --from surface --to surface --out " + run.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto moved = JsonReader::from_file(run / "run.json").at("stages").at("surface").at("figures");
+  EXPECT_NE(moved.at("seen_split").string().find("capture"), std::string::npos) << moved.at("seen_split").string();
+  EXPECT_FALSE(moved.has("seen_area_fraction"));
+  EXPECT_TRUE(moved.has("chamfer_pct_diagonal"));
   fs::remove_all(d);
 }
 

@@ -173,7 +173,7 @@ Json tail(const std::vector<double>& sd, const std::vector<Sample>& test, const 
 
 Json analyse(const TriangleMesh& mesh, const ImplicitSurface& implicit, const Truth& truth, const ViewVisibility& vis,
              MeshCompareOptions co, const std::string& dump) {
-  co.seen = [&vis](const Vector3d& p, const Vector3d& n) { return vis.seen(p, n); };
+  co.seen = vis.seen_test();
   Json j = compare_meshes(mesh, truth.object.mesh, co).to_json();
   std::vector<int> faces;
   const std::vector<Vector3d> ts = sample_mesh_surface(mesh, co.samples, co.seed, &faces);
