@@ -53,6 +53,15 @@ TEST(Evaluation, RecordsFailuresPerObjectAggregatesAndResumes) {
   EXPECT_EQ(st.at("status").string(), "skipped");
   EXPECT_NE(st.at("reason").string().find("upstream capture failed"), std::string::npos);
 
+  // The reconstructed mesh against the true sphere, split by what the capture's 12 views (20-50 deg up) see.
+  EXPECT_EQ(objects[0].at("surface_accuracy_status").string(), "done");
+  EXPECT_GT(objects[0].at("chamfer_pct_diagonal").number(), 0.0);
+  EXPECT_GT(objects[0].at("seen_area_fraction").number(), 0.5);
+  EXPECT_LT(objects[0].at("seen_area_fraction").number(), 1.0);
+  EXPECT_TRUE(objects[0].has("seen_normal_error_median_deg") && objects[0].has("f_score_1mm"));
+  EXPECT_TRUE(fs::exists(d / "out" / "objects" / "sphere" / "surface_accuracy.json"));
+  EXPECT_EQ(objects[1].at("surface_accuracy_status").string(), "skipped");
+
   // The sphere went through grasp synthesis and the simulations; the missing object's stages say why not.
   EXPECT_EQ(objects[0].at("decompose_status").string(), "disabled");
   EXPECT_EQ(objects[0].at("grasp_pong_status").string(), "done");

@@ -156,12 +156,12 @@ TEST_F(SlurmLocalhost, RunsEveryRuleAsAJobWithTheLocalRunsOutputsAndResumes) {
   ASSERT_EQ(local_run.exit_code, 0) << local_run.output;
   const fs::path out = dir_ / "slurm";
 
-  // (a) One Slurm job per rule job: 6 stages x 2 objects, execute_config, table, plots.
+  // (a) One Slurm job per rule job: 7 stages x 2 objects, execute_config, table, plots.
   const auto jobs = slurm_jobs(out);
   std::map<std::string, int> per_rule;
   for (const auto& [id, rule] : jobs) ++per_rule[rule];
-  const std::map<std::string, int> expected = {{"capture", 2}, {"reconstruct", 2}, {"surface", 2}, {"decompose", 2},
-                                               {"grasp", 2},   {"execute", 2},     {"execute_config", 1},
+  const std::map<std::string, int> expected = {{"capture", 2}, {"reconstruct", 2}, {"surface", 2}, {"surface_accuracy", 2},
+                                               {"decompose", 2}, {"grasp", 2},    {"execute", 2},  {"execute_config", 1},
                                                {"table", 1},   {"plots", 1}};
   EXPECT_EQ(per_rule, expected) << r.output;
   // Every job the controller was given is one of these (the local run submitted nothing).
@@ -200,7 +200,7 @@ TEST_F(SlurmLocalhost, RunsEveryRuleAsAJobWithTheLocalRunsOutputsAndResumes) {
   EXPECT_EQ(slurm_rows[1].at("status"), "failed");
   EXPECT_EQ(slurm_rows[1].at("failed_stage"), "capture");
   const auto st = statuses(out);
-  EXPECT_EQ(st.size(), 12u);
+  EXPECT_EQ(st.size(), 14u);  // 7 stages x 2 objects
   EXPECT_EQ(st, statuses(dir_ / "local"));
   EXPECT_EQ(st.at("sphere/execute_pong").rfind("done", 0), 0u);
   EXPECT_EQ(st.at("no_such_object/surface").rfind("skipped: upstream capture failed", 0), 0u) << st.at("no_such_object/surface");

@@ -1,7 +1,8 @@
 """Per-object figures of every stage, per-grasp trial rows and the success-rate summary of an evaluation.
 
 Reads, per object under objects/<name>/: status/<stage>.json, reconstruct/metrics.json,
-surface/surface.json, surface/hulls/decomposition.json and, per grasp objective, <objective>/grasp/grasps.json
+surface/surface.json, surface_accuracy.json (`pong surface compare --capture`), surface/hulls/decomposition.json
+and, per grasp objective, <objective>/grasp/grasps.json
 (format pong.grasps: ranked grasps with feasible, L_fc, lbar_star, ferrari_canny, solve_seconds) and
 <objective>/execute/sim.json (format pong.sim_summary: one run per simulated grasp and perturbation, with
 success, reason, failure_time_s). Writes:
@@ -19,11 +20,14 @@ import csv
 import json
 import os
 
-RECON_STAGES = ["capture", "reconstruct", "surface", "decompose"]
+RECON_STAGES = ["capture", "reconstruct", "surface", "surface_accuracy", "decompose"]
+ACCURACY_COLUMNS = ["chamfer_pct_diagonal", "normal_error_median_deg", "f_score_1mm", "f_score_2mm",
+                    "seen_area_fraction", "seen_chamfer_pct_diagonal", "seen_normal_error_median_deg",
+                    "unseen_normal_error_median_deg"]
 OBJECT_COLUMNS = ["object", "status", "failed_stage", "reason",
                   "heldout_psnr_db", "heldout_ssim", "heldout_psnr_object_db", "depth_error_median", "fit_seconds",
-                  "level", "level_method", "triangles", "watertight", "volume_m3",
-                  "pieces", "excess_volume_pct", "uncovered_pct_of_diagonal",
+                  "level", "level_method", "triangles", "watertight", "volume_m3"] + ACCURACY_COLUMNS + [
+                  "pieces", "excess_volume_pct", "uncovered_pct_of_diagonal", "outside_pct_of_diagonal",
                   "grasps", "feasible", "best_L_fc", "trials", "success_rate", "success_rate_unperturbed",
                   "success_rate_perturbed"]
 TRIAL_COLUMNS = ["object", "objective", "surface_source", "pieces_source", "rank", "feasible", "L_fc", "lbar_star",
@@ -95,10 +99,14 @@ def object_row(name, stages, objectives, source, all_grasps, all_trials):
         row.update(level=s.get("level", {}).get("value"), level_method=s.get("level", {}).get("method"),
                    triangles=s.get("mesh", {}).get("faces"), watertight=s.get("mesh", {}).get("watertight"),
                    volume_m3=s.get("mesh", {}).get("volume_m3"))
+    acc = load(os.path.join(d, "surface_accuracy.json"))
+    if acc:
+        row.update(accuracy_figures(acc))
     dec = load(os.path.join(d, "surface", "hulls", "decomposition.json"))
     if dec:
         row.update(pieces=dec.get("pieces"), excess_volume_pct=dec.get("excess_volume_pct"),
-                   uncovered_pct_of_diagonal=dec.get("uncovered_pct_of_diagonal"))
+                   uncovered_pct_of_diagonal=dec.get("uncovered_pct_of_diagonal"),
+                   outside_pct_of_diagonal=dec.get("outside_pct_of_diagonal"))
     for i, objective in enumerate(objectives):
         rows, trials = grasp_rows(name, objective, source, d)
         all_grasps += rows
@@ -112,6 +120,17 @@ def object_row(name, stages, objectives, source, all_grasps, all_trials):
                            success_rate_unperturbed=rate([t for t in trials if not t["perturbed"]]),
                            success_rate_perturbed=rate([t for t in trials if t["perturbed"]]))
     return row
+
+
+def accuracy_figures(acc):
+    """The ACCURACY_COLUMNS of a `pong surface compare` JSON (seen / unseen only when it had --capture)."""
+    f = {round(1000 * x["threshold_m"]): x["f_score"] for x in acc.get("f_scores", [])}
+    seen, unseen = acc.get("seen", {}), acc.get("unseen", {})
+    return {"chamfer_pct_diagonal": acc.get("chamfer_pct_diagonal"), "normal_error_median_deg": acc.get("normal_error_median_deg"),
+            "f_score_1mm": f.get(1), "f_score_2mm": f.get(2), "seen_area_fraction": seen.get("reference_area_fraction"),
+            "seen_chamfer_pct_diagonal": seen.get("chamfer_pct_diagonal"),
+            "seen_normal_error_median_deg": seen.get("normal_error_median_deg"),
+            "unseen_normal_error_median_deg": unseen.get("normal_error_median_deg")}
 
 
 def rate(trials):

@@ -84,6 +84,18 @@ def surface_command(pong, odir, settings):
     return " ".join(_q(a) for a in args)
 
 
+def surface_accuracy_command(pong, obj, odir, settings):
+    """The reconstructed mesh against the true object (issue 5's figures), split into the truth the capture's
+    views see and the rest: `pong surface compare` into <odir>/surface_accuracy.json. "" when skipped."""
+    if settings.get("skip"):
+        return ""
+    args = [pong, "surface", "compare", f"{odir}/surface", "--reference", obj["source"], "--capture", f"{odir}/capture",
+            "--out", f"{odir}/surface_accuracy.json"]
+    if "samples" in settings:
+        args += ["--samples", settings["samples"]]
+    return " ".join(_q(a) for a in args)
+
+
 def decompose_command(pong, odir, settings):
     if settings.get("skip"):
         return ""
@@ -114,7 +126,7 @@ _DEFAULTS = {
                 "config": {}},
     "truth": {"faces": [20000, 40000, 0], "pieces": 16, "method": "ours"},
 }
-_STAGES = ("capture", "reconstruct", "surface", "decompose")
+_STAGES = ("capture", "reconstruct", "surface", "surface_accuracy", "decompose")
 OBJECTIVES = ("pong", "min_weight", "ferrari_canny")
 
 
