@@ -105,7 +105,7 @@ TEST(Evaluation, RecordsFailuresPerObjectAggregatesAndResumes) {
   EXPECT_EQ(trial_csv[0].rfind("object,objective,surface_source,pieces_source,rank,feasible,L_fc,lbar_star", 0), 0u) << trial_csv[0];
   EXPECT_EQ(trial_csv[1].rfind("sphere,pong,reconstructed", 0), 0u) << trial_csv[1];
   EXPECT_NE(read_file(d / "out" / "summary.md").find("| pong | 2 |"), std::string::npos);
-  for (const char* png : {"reconstruction_quality.png", "fig6_lfc_histograms.png", "success_vs_lfc.png", "synthesis_time.png",
+  for (const char* png : {"reconstruction_quality.png", "surface_accuracy.png", "fig6_lfc_histograms.png", "success_vs_lfc.png", "synthesis_time.png",
                           "objectives.png"}) {
     EXPECT_TRUE(fs::exists(d / "out" / "plots" / png)) << png;
     if (fs::exists(d / "out" / "plots" / png)) {

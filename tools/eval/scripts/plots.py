@@ -1,7 +1,9 @@
 """Plots of an evaluation table (aggregate.py's table.json), matplotlib with the Agg backend.
 
 reconstruction_quality.png (held-out PSNR and SSIM per object; failed objects marked) when the surfaces
-were reconstructed. When grasp / execute results exist (table.json "grasps" / "trials" / "success"): the
+were reconstructed, and surface_accuracy.png (Chamfer % of the diagonal and median normal error per object,
+on the whole truth and on the part the capture's views see, against issue 5's 0.5% / 3 deg targets) when
+the surface_accuracy stage ran. When grasp / execute results exist (table.json "grasps" / "trials" / "success"): the
 paper's Fig. 6 histograms of successes and failures against L_fc, unperturbed and perturbed
 (fig6_lfc_histograms.png), the success rate per L_fc bin (success_vs_lfc.png, with counts), the success
 rate per objective against the paper's 59% / 75% (objectives.png) and the synthesis-time distribution
@@ -45,6 +47,30 @@ def reconstruction(rows, path):
 
 
 COLORS = {"pong": "#4c72b0", "min_weight": "#dd8452", "ferrari_canny": "#55a868"}
+
+
+def surface_accuracy(rows, path):
+    """Chamfer % of D and median normal error per object: the whole truth and its seen part, with the targets."""
+    rows = [r for r in rows if r.get("chamfer_pct_diagonal") is not None]
+    names = [r["object"] for r in rows]
+    fig, axes = plt.subplots(1, 2, figsize=(max(7, 2.2 * len(rows) + 2), 3.6))
+    for ax, key, seen_key, target, label in (
+            (axes[0], "chamfer_pct_diagonal", "seen_chamfer_pct_diagonal", 0.5, "Chamfer, % of the diagonal"),
+            (axes[1], "normal_error_median_deg", "seen_normal_error_median_deg", 3.0, "median normal error, deg")):
+        xs = range(len(rows))
+        ax.bar([x - 0.2 for x in xs], [r[key] for r in rows], width=0.4, color="#4c72b0", label="whole truth")
+        ax.bar([x + 0.2 for x in xs], [r.get(seen_key) or 0.0 for r in rows], width=0.4, color="#55a868",
+               label="seen by the capture")
+        ax.axhline(target, color="#c44e52", linestyle="--", linewidth=1, label=f"target {target:g}")
+        ax.set_ylim(0, 1.4 * max([target] + [r[key] for r in rows] + [r.get(seen_key) or 0.0 for r in rows]))
+        ax.set_xticks(list(xs))
+        ax.set_xticklabels(names, rotation=20)
+        ax.set_ylabel(label)
+        ax.legend(fontsize=7, loc="upper left")
+    axes[0].set_title("Reconstructed surface against the truth")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def fig6(trials, path):
@@ -150,6 +176,11 @@ def main():
         index["written"].append("reconstruction_quality.png")
     else:
         index["not_written"]["reconstruction_quality.png"] = "no reconstruction (surface_source ground_truth)"
+    if any(r.get("chamfer_pct_diagonal") is not None for r in table["objects"]):
+        surface_accuracy(table["objects"], os.path.join(a.out, "surface_accuracy.png"))
+        index["written"].append("surface_accuracy.png")
+    else:
+        index["not_written"]["surface_accuracy.png"] = "no surface accuracy (surface_accuracy.json) yet"
     trials = [t for t in table.get("trials", []) if t.get("L_fc") is not None]
     if trials:
         fig6(trials, os.path.join(a.out, "fig6_lfc_histograms.png"))
