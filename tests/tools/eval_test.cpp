@@ -113,7 +113,7 @@ TEST(Evaluation, RecordsFailuresPerObjectAggregatesAndResumes) {
     }
   }
   const auto index = JsonReader::from_file(d / "out" / "plots" / "index.json");
-  EXPECT_EQ(index.at("written").items().size(), 5u);
+  EXPECT_EQ(index.at("written").items().size(), 6u);
 
   // Resume: nothing to do, nothing rewritten.
   const auto fit_time = fs::last_write_time(d / "out" / "objects" / "sphere" / "status" / "reconstruct.json");
