@@ -47,26 +47,25 @@ Built build(const std::string& input, const ExtractOptions& options) {
     const std::string npy = (grid_dir(path) / "grid.npy").string();
     ScalarGrid samples = o.field == DensityField::kRaw ? raw_density_samples(gf.grid, gf.metres_per_unit, npy.c_str())
                                                        : density_samples(gf.grid, gf.metres_per_unit, npy.c_str());
-    std::optional<capture::Capture> cap;
-    std::string capture_note;
-    if ((!o.level || o.unseen_fill.enabled) && o.use_capture) {
-      fs::path cp = o.capture;
-      const bool explicit_capture = !cp.empty();
-      if (cp.empty()) cp = grid_dir(path).parent_path() / "capture";
-      if (explicit_capture || fs::exists(cp / "transforms.json")) {
-        try {
-          cap = capture::read_capture(cp);
-        } catch (const Error& e) {
-          if (explicit_capture) throw;
-          capture_note = std::string("capture not used: ") + e.what();
-        }
-      }
-    }
+    const bool explicit_capture = !o.capture.empty();
+    const fs::path cp = explicit_capture ? o.capture : grid_dir(path).parent_path() / "capture";
     std::string support_source = o.support_z_m ? "given" : "none";
     if (!o.support_z_m && o.support_from_capture) {
-      const fs::path cp = !o.capture.empty() ? o.capture : grid_dir(path).parent_path() / "capture";
       o.support_z_m = capture_support_z(cp);
       if (o.support_z_m) support_source = "capture " + (cp / "synthetic.json").string();
+    }
+    // The capture serves the silhouette level and the unseen fill, which runs only with a support plane
+    // (choose_density_surface): read it only for those.
+    std::optional<capture::Capture> cap;
+    std::string capture_note;
+    if ((!o.level || (o.unseen_fill.enabled && o.support_z_m)) && o.use_capture &&
+        (explicit_capture || fs::exists(cp / "transforms.json"))) {
+      try {
+        cap = capture::read_capture(cp);
+      } catch (const Error& e) {
+        if (explicit_capture) throw;
+        capture_note = std::string("capture not used: ") + e.what();
+      }
     }
     DensityChoice dc =
         choose_density_surface(std::move(samples), gf.grid.density_scale, o, cap ? &*cap : nullptr, !o.capture.empty());
