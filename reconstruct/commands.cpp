@@ -17,21 +17,6 @@
 namespace pong::reconstruct {
 namespace {
 
-std::vector<int> parse_ints(const std::string& text, const std::string& option) {
-  std::vector<int> out;
-  for (double v : parse_number_list(text, option)) {
-    if (v != std::floor(v)) throw InputError(option + ": '" + std::to_string(v) + "' is not an integer");
-    out.push_back(int(v));
-  }
-  return out;
-}
-
-std::string join(const std::vector<int>& v) {
-  std::string s;
-  for (size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + std::to_string(v[i]);
-  return s;
-}
-
 Json metrics_json(const EvalResult& e) {
   Json views = Json::array();
   for (const auto& v : e.views)
@@ -71,9 +56,9 @@ void add_fit(CLI::App& group) {
     double memory_limit_gb = 0;
   };
   auto a = std::make_shared<Args>();
-  a->rays = join(a->fit.rays);
-  a->solves = join(a->fit.solves);
-  a->iterations = join(a->fit.iterations);
+  a->rays = join_ints(a->fit.rays);
+  a->solves = join_ints(a->fit.solves);
+  a->iterations = join_ints(a->fit.iterations);
   auto* c = group.add_subcommand("fit", "Fit a density + colour grid to a capture (Ceres); writes grid.npy, grid.json, "
                                         "renders/ of the held-out views and metrics.json");
   c->add_option("capture", a->capture, "Capture folder or transforms.json")->required();
@@ -120,9 +105,9 @@ void add_fit(CLI::App& group) {
     FitOptions o = a->fit;
     o.solver = parse_solver(a->solver);
     if (o.solver == Solver::kLmCgnr && distortion->count() == 0) o.loss.distortion = 0;  // LM has no such term
-    o.rays = parse_ints(a->rays, "--rays");
-    o.solves = parse_ints(a->solves, "--solves");
-    o.iterations = parse_ints(a->iterations, "--iterations");
+    o.rays = parse_int_list(a->rays, "--rays");
+    o.solves = parse_int_list(a->solves, "--solves");
+    o.iterations = parse_int_list(a->iterations, "--iterations");
     o.memory_limit_bytes = a->memory_limit_gb * double(int64_t(1) << 30);
     o.bounds.use_workspace = !a->no_workspace;
     const bool auto_depth = auto_or_number(a->depth_weight, "--depth-weight", &o.loss.depth);
@@ -247,7 +232,7 @@ void add_render(CLI::App& group) {
       if (a->frames.empty())
         for (size_t i = 0; i < cap.frames.size(); ++i) frames.push_back(int(i));
       else
-        frames = parse_ints(a->frames, "--frames");
+        frames = parse_int_list(a->frames, "--frames");
       for (int i : frames) {
         if (i < 0 || i >= int(cap.frames.size()))
           throw InputError("--frames: " + std::to_string(i) + " is not a frame of " + a->capture + " (" +
@@ -369,7 +354,7 @@ void add_memory(CLI::App& group) {
     o.solver = parse_solver(a->solver);
     const int64_t avail = available_memory_bytes();
     std::printf("resolution  points      estimated peak   (available %s)\n", format_bytes(avail).c_str());
-    for (int r : parse_ints(a->resolutions, "--resolutions")) {
+    for (int r : parse_int_list(a->resolutions, "--resolutions")) {
       const MemoryEstimate m = estimate_memory(Eigen::Vector3i::Constant(r + 1), int64_t(a->views) * w * h, o);
       std::printf("%10d  %10lld  %14s%s\n", r, static_cast<long long>(m.points), format_bytes(m.total_bytes).c_str(),
                   m.total_bytes > avail ? "  (refused here)" : "");

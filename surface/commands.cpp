@@ -10,6 +10,7 @@
 
 #include "datasets/core/error.h"
 #include "datasets/core/files.h"
+#include "datasets/core/text.h"
 #include "datasets/mesh_check.h"
 #include "datasets/mesh_io.h"
 #include "datasets/object.h"
@@ -192,12 +193,22 @@ void add_extract(CLI::App& group) {
   });
 }
 
+// --retry-voxels: a comma list of voxel counts, or "none".
+std::vector<int> parse_retry_voxels(const std::string& text) {
+  if (text == "none" || text.empty()) return {};
+  std::vector<int> v = parse_int_list(text, "--retry-voxels");
+  for (int x : v)
+    if (x < 8) throw InputError("--retry-voxels: must be at least 8 (got " + std::to_string(x) + ")");
+  return v;
+}
+
 void add_decompose(CLI::App& group) {
   struct Args {
     std::string mesh, out, method = "ours";
     int pieces = 16, hull_vertices = 64, voxels = ConcavityOptions{}.voxels;
     int64_t proxy_faces = ConcavityOptions{}.proxy_faces;
     double concavity = 0.2;
+    std::string retry_voxels = join_ints(ConcavityOptions{}.retry_voxels);
   };
   auto a = std::make_shared<Args>();
   auto* c = group.add_subcommand("decompose",
@@ -214,11 +225,16 @@ void add_decompose(CLI::App& group) {
                 "ours: a mesh with more triangles has its hulls judged on an edge-collapsed copy of about this many "
                 "(faster; the pieces still cover the mesh itself); 0 = judge on the mesh")
       ->capture_default_str();
+  c->add_option("--retry-voxels", a->retry_voxels,
+                "ours: while a piece lies more than 2% of the diagonal outside the mesh, decompose again at these "
+                "voxel counts in turn (comma list; keeps the lowest outside); none = no retry")
+      ->capture_default_str();
   c->add_option("--hull-vertices", a->hull_vertices, "hacd: at most this many vertices per piece")->capture_default_str();
   c->add_option("--concavity", a->concavity, "hacd: concavity threshold (fraction of the diagonal)")->capture_default_str();
   c->callback([a] {
     if (a->pieces < 1) throw InputError("--pieces: must be at least 1 (got " + std::to_string(a->pieces) + ")");
     if (a->proxy_faces < 0) throw InputError("--proxy-faces: must be >= 0 (got " + std::to_string(a->proxy_faces) + ")");
+    const std::vector<int> retry_voxels = parse_retry_voxels(a->retry_voxels);
     fs::path mp = a->mesh;
     if (fs::is_directory(mp)) mp /= "mesh.ply";
     require_file(mp, "mesh");
@@ -239,12 +255,14 @@ void add_decompose(CLI::App& group) {
       o.max_pieces = a->pieces;
       o.voxels = a->voxels;
       o.proxy_faces = a->proxy_faces;
+      o.retry_voxels = retry_voxels;
       ConcavityStats st;
       pieces = decompose_concavity(mesh, o, &secs, &st);
       options = {{"max_pieces", o.max_pieces},         {"voxels", o.voxels},
                  {"concavity", o.concavity},           {"merge_concavity", o.merge_concavity},
                  {"volume_weight", o.volume_weight},   {"candidates_per_axis", o.candidates_per_axis},
-                 {"proxy_faces", o.proxy_faces},       {"stats", st.to_json()}};
+                 {"proxy_faces", o.proxy_faces},       {"retry_voxels", o.retry_voxels},
+                 {"stats", st.to_json()}};
     }
     DecompositionMetrics m = decomposition_metrics(mesh, pieces);
     m.seconds = secs;

@@ -1034,36 +1034,31 @@ Polygons triangles_of(const TriangleMesh& mesh) {
 }  // namespace
 
 Json ConcavityStats::to_json() const {
+  auto attempts_json = [&] {
+    Json a = Json::array();
+    for (const auto& t : attempts) a.push_back({{"voxels", t.voxels}, {"outside_pct_of_diagonal", t.outside_pct}, {"seconds", t.seconds}});
+    return a;
+  };
   return {{"voxels_solid", voxels_solid},         {"surface_samples", surface_samples},   {"cuts", cuts},
           {"parts_after_cutting", parts_after_cutting}, {"merges", merges}, {"merge_hull_points_max", merge_hull_points_max},
           {"exact_merge_evaluations", exact_merge_evaluations},            {"seconds_voxels", seconds_voxels},
           {"seconds_cutting", seconds_cutting},   {"seconds_merging", seconds_merging}, {"seconds_pieces", seconds_pieces},
           {"piece_leaves", piece_leaves},         {"piece_concavity_m", piece_concavity_m},
-          {"proxy_faces", proxy_faces},           {"seconds_proxy", seconds_proxy}};
+          {"proxy_faces", proxy_faces},           {"seconds_proxy", seconds_proxy},
+          {"voxels_used", voxels_used},           {"outside_pct_of_diagonal", outside_pct},
+          {"attempts", attempts_json()}};
 }
 
-std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const ConcavityOptions& o, double* seconds,
-                                             ConcavityStats* stats_out) {
-  if (o.max_pieces < 1)
-    throw InputError("convex decomposition: the number of pieces must be at least 1 (got " + std::to_string(o.max_pieces) + ")");
-  if (o.voxels < 8) throw InputError("convex decomposition: voxels must be at least 8 (got " + std::to_string(o.voxels) + ")");
-  if (o.merge_directions < 0)
-    throw InputError("convex decomposition: merge directions must be >= 0 (got " + std::to_string(o.merge_directions) + ")");
-  if (o.merge_exact_points < 0)
-    throw InputError("convex decomposition: merge exact points must be >= 0 (got " + std::to_string(o.merge_exact_points) + ")");
-  if (!(o.outside_limit >= 0))
-    throw InputError("convex decomposition: outside limit must be >= 0 (got " + std::to_string(o.outside_limit) + ")");
-  if (o.proxy_faces < 0)
-    throw InputError("convex decomposition: proxy faces must be >= 0 (got " + std::to_string(o.proxy_faces) + ")");
-  if (mesh.num_faces() == 0 || mesh.num_vertices() == 0) throw InputError("convex decomposition: input mesh: empty mesh");
-  datasets::require_watertight(mesh, "convex decomposition: input mesh");
+namespace {
+
+// One decomposition at o.voxels (steps 1-5 of the header); gt_mesh is the mesh's; fills `st`.
+std::vector<ConvexPiece> decompose_once(const TriangleMesh& mesh, const datasets::GroundTruthSurface& gt_mesh,
+                                        const ConcavityOptions& o, ConcavityStats& st) {
   const auto t0 = Clock::now();
-  ConcavityStats st;
   const double diag = (mesh.bbox_max() - mesh.bbox_min()).norm();
   // The voxels come from the mesh itself; the hulls are judged on the mesh or, for a fine one, on its
   // edge-collapsed copy (step 5), made on one thread while the voxels take the other. `mesh` itself
   // always makes the pieces.
-  const datasets::GroundTruthSurface gt_mesh(mesh);
   Voxels g;
   TriangleMesh proxy;
   tbb::parallel_invoke(
@@ -1311,6 +1306,55 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
   }
   st.seconds_pieces += since(t4);
   if (pieces.empty()) throw NumericalError("convex decomposition: no piece has volume");
+  return pieces;
+}
+
+}  // namespace
+
+std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const ConcavityOptions& o, double* seconds,
+                                             ConcavityStats* stats_out) {
+  if (o.max_pieces < 1)
+    throw InputError("convex decomposition: the number of pieces must be at least 1 (got " + std::to_string(o.max_pieces) + ")");
+  if (o.voxels < 8) throw InputError("convex decomposition: voxels must be at least 8 (got " + std::to_string(o.voxels) + ")");
+  if (o.merge_directions < 0)
+    throw InputError("convex decomposition: merge directions must be >= 0 (got " + std::to_string(o.merge_directions) + ")");
+  if (o.merge_exact_points < 0)
+    throw InputError("convex decomposition: merge exact points must be >= 0 (got " + std::to_string(o.merge_exact_points) + ")");
+  if (!(o.outside_limit >= 0))
+    throw InputError("convex decomposition: outside limit must be >= 0 (got " + std::to_string(o.outside_limit) + ")");
+  if (o.proxy_faces < 0)
+    throw InputError("convex decomposition: proxy faces must be >= 0 (got " + std::to_string(o.proxy_faces) + ")");
+  for (int v : o.retry_voxels)
+    if (v < 8) throw InputError("convex decomposition: retry voxels must be at least 8 (got " + std::to_string(v) + ")");
+  if (mesh.num_faces() == 0 || mesh.num_vertices() == 0) throw InputError("convex decomposition: input mesh: empty mesh");
+  datasets::require_watertight(mesh, "convex decomposition: input mesh");
+  const auto t0 = Clock::now();
+  // The voxel size is the method's resolution, and how far a piece bulges out of the mesh does not
+  // fall monotonically with it (README Surface, "Session 17"): a decomposition that misses the
+  // outside limit is made again at each of retry_voxels in turn, until one meets it; the lowest
+  // outside wins (the earlier attempt on ties). Each attempt is judged by the target's own measure.
+  const datasets::GroundTruthSurface gt_mesh(mesh);  // AABB tree: voxels, exact outside, the attempts' measure
+  const double diag = (mesh.bbox_max() - mesh.bbox_min()).norm();
+  ConcavityStats st;
+  std::vector<ConvexPiece> pieces;
+  double best = 0;
+  const double limit = 100 * o.outside_limit;
+  for (size_t k = 0; k <= o.retry_voxels.size(); ++k) {
+    if (k > 0 && (limit <= 0 || best <= limit)) break;
+    ConcavityOptions ok = o;
+    if (k > 0) ok.voxels = o.retry_voxels[k - 1];
+    const auto ta = Clock::now();
+    ConcavityStats sk;
+    std::vector<ConvexPiece> pk = decompose_once(mesh, gt_mesh, ok, sk);
+    const double out = outside_pct(gt_mesh, diag, pk);
+    st.attempts.push_back({ok.voxels, out, since(ta)});
+    if (k == 0 || out < best) {
+      auto attempts = std::move(st.attempts);
+      st = std::move(sk), st.attempts = std::move(attempts);
+      st.voxels_used = ok.voxels, st.outside_pct = out;
+      pieces = std::move(pk), best = out;
+    }
+  }
   if (seconds) *seconds = since(t0);
   if (stats_out) *stats_out = st;
   return pieces;

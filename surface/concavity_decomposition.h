@@ -91,6 +91,11 @@ struct ConcavityOptions {
                                    // are judged on an edge-collapsed copy of about this many, while the
                                    // mesh's own triangles make the pieces (coverage of the mesh itself
                                    // stays by construction); 0: judged on the mesh. Step 5 above.
+  // A decomposition with a piece more than outside_limit * D outside the mesh (exact, on the pieces)
+  // is made again at each of these voxel counts in turn until one is within it; the lowest outside is
+  // kept. Default: one retry at 80 (measured, README Surface "Session 17": the tape dispenser 2.61 ->
+  // 1.63% of D; no retry when outside_limit is 0). Each entry >= 8.
+  std::vector<int> retry_voxels = {80};
 };
 
 struct ConcavityStats {
@@ -103,6 +108,14 @@ struct ConcavityStats {
   std::vector<int> piece_leaves;          // per piece (output order): how many leaves (cut parts) it merges
   std::vector<double> piece_concavity_m;  // per piece: the concavity it was judged on (m): a leaf's from
                                           // the cutting (on its own polygons' hull), a group's from its last merge
+  struct Attempt {
+    int voxels = 0;
+    double outside_pct = 0;  // the pieces' exact outside (convex_decomposition.h outside_pct), % of D
+    double seconds = 0;
+  };
+  std::vector<Attempt> attempts;  // in order: options.voxels, then the retries made (ConcavityOptions::retry_voxels)
+  int voxels_used = 0;            // the attempt kept (the other figures are its own)
+  double outside_pct = 0;         // its outside, % of D
   Json to_json() const;
 };
 

@@ -8,6 +8,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -181,6 +182,53 @@ std::vector<ConvexPiece> decompose_hacd(const TriangleMesh& mesh, const Decompos
   return pieces;
 }
 
+double outside_pct(const datasets::GroundTruthSurface& gt, double diagonal, const std::vector<ConvexPiece>& pieces) {
+  // Every vertex is queried; then each face centroid and edge midpoint x gets an upper bound of its
+  // signed distance, sd(v) + |x - v| for the vertices v of its face (edge), the distance being
+  // 1-Lipschitz, and these are queried in decreasing bound until no bound can beat the running
+  // maximum: the same maximum as querying them all, with a fraction of the AABB queries (the pieces of
+  // a 100k-triangle mesh have ~80k samples, and their vertices lie on or inside the mesh).
+  struct Sample {
+    Eigen::Vector3d x;
+    double bound;
+  };
+  std::vector<Sample> hs;
+  double worst = -1e300;
+  for (const auto& p : pieces) {
+    const auto& pm = p.mesh;
+    std::vector<double> sd(size_t(pm.num_vertices()));
+    tbb::parallel_for(size_t(0), sd.size(), [&](size_t i) { sd[i] = gt.signed_distance(pm.vertices.row(Eigen::Index(i)).transpose()); });
+    for (double d : sd) worst = std::max(worst, d);
+    for (Eigen::Index f = 0; f < pm.num_faces(); ++f) {
+      const int ia = pm.faces(f, 0), ib = pm.faces(f, 1), ic = pm.faces(f, 2);
+      const Eigen::Vector3d a = pm.vertices.row(ia), b = pm.vertices.row(ib), c = pm.vertices.row(ic);
+      const Eigen::Vector3d m = (a + b + c) / 3, e = 0.5 * (a + b);
+      hs.push_back({m, std::min({sd[size_t(ia)] + (m - a).norm(), sd[size_t(ib)] + (m - b).norm(), sd[size_t(ic)] + (m - c).norm()})});
+      hs.push_back({e, std::min(sd[size_t(ia)], sd[size_t(ib)]) + 0.5 * (a - b).norm()});
+    }
+  }
+  // Decreasing bound, ties by position: the order does not depend on the run (nor does the maximum).
+  std::vector<size_t> order(hs.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](size_t i, size_t j) { return hs[i].bound != hs[j].bound ? hs[i].bound > hs[j].bound : i < j; });
+  constexpr size_t kChunk = 256;
+  for (size_t start = 0; start < order.size() && hs[order[start]].bound > worst; start += kChunk) {
+    const size_t end = std::min(order.size(), start + kChunk);
+    worst = std::max(worst, tbb::parallel_reduce(
+        tbb::blocked_range<size_t>(start, end), -1e300,
+        [&](const tbb::blocked_range<size_t>& r, double w) {
+          for (size_t k = r.begin(); k != r.end(); ++k) w = std::max(w, gt.signed_distance(hs[order[k]].x));
+          return w;
+        },
+        [](double x, double y) { return std::max(x, y); }));
+  }
+  return 100 / diagonal * std::max(0.0, worst);
+}
+
+double outside_pct(const TriangleMesh& mesh, const std::vector<ConvexPiece>& pieces) {
+  return outside_pct(datasets::GroundTruthSurface(mesh), (mesh.bbox_max() - mesh.bbox_min()).norm(), pieces);
+}
+
 double uncovered_pct(const TriangleMesh& mesh, const std::vector<ConvexPiece>& pieces, int64_t max_surface_samples) {
   const double diagonal = (mesh.bbox_max() - mesh.bbox_min()).norm();
   std::vector<Planes> planes;
@@ -265,24 +313,7 @@ DecompositionMetrics decomposition_metrics(const TriangleMesh& mesh, const std::
   m.excess_volume = double(acc.union_only) * cell / sampled_mesh;
   m.missing_volume = double(acc.mesh_only) * cell / sampled_mesh;
   m.uncovered_pct = uncovered_pct(mesh, pieces, o.max_surface_samples);
-  // Piece surface samples outside the mesh.
-  std::vector<Eigen::Vector3d> hs;
-  for (const auto& p : pieces) {
-    const auto& pm = p.mesh;
-    for (Eigen::Index i = 0; i < pm.num_vertices(); ++i) hs.push_back(pm.vertices.row(i));
-    for (Eigen::Index f = 0; f < pm.num_faces(); ++f) {
-      const Eigen::Vector3d a = pm.vertices.row(pm.faces(f, 0)), b = pm.vertices.row(pm.faces(f, 1)), c = pm.vertices.row(pm.faces(f, 2));
-      hs.push_back((a + b + c) / 3);
-      hs.push_back(0.5 * (a + b));
-    }
-  }
-  m.outside_pct = 100 / m.diagonal_m * std::max(0.0, tbb::parallel_reduce(
-      tbb::blocked_range<size_t>(0, hs.size()), -1e300,
-      [&](const tbb::blocked_range<size_t>& r, double worst) {
-        for (size_t s = r.begin(); s != r.end(); ++s) worst = std::max(worst, gt.signed_distance(hs[s]));
-        return worst;
-      },
-      [](double a, double b) { return std::max(a, b); }));
+  m.outside_pct = outside_pct(gt, m.diagonal_m, pieces);
   return m;
 }
 

@@ -25,6 +25,10 @@
 #include "datasets/core/json_io.h"
 #include "datasets/core/mesh.h"
 
+namespace pong::datasets {
+class GroundTruthSurface;
+}
+
 namespace pong::surface {
 
 struct ConvexPiece {
@@ -73,6 +77,12 @@ ConvexPiece convex_hull(const std::vector<Eigen::Vector3d>& points);
 // uncovered_pct; also for a mesh other than the one decomposed, e.g. the full-resolution original of a
 // decimated copy).
 double uncovered_pct(const TriangleMesh& mesh, const std::vector<ConvexPiece>& pieces, int64_t max_surface_samples = 20000);
+
+// The largest exact signed distance to the mesh of a piece surface sample (hull vertices, face
+// centroids and edge midpoints), in % of the mesh's diagonal (decomposition_metrics' outside_pct).
+double outside_pct(const TriangleMesh& mesh, const std::vector<ConvexPiece>& pieces);
+// The same against the mesh behind `gt` (its AABB tree, built once), in % of `diagonal`.
+double outside_pct(const datasets::GroundTruthSurface& gt, double diagonal, const std::vector<ConvexPiece>& pieces);
 
 DecompositionMetrics decomposition_metrics(const TriangleMesh& mesh, const std::vector<ConvexPiece>& pieces,
                                            const MetricsOptions& options = {});

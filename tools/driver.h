@@ -29,7 +29,7 @@
 //                    memory_limit_gb},
 //    "surface":     {level ("auto" | number), field, void_radius, cavity_fill, smoothing_m, mesh_smoothing,
 //                    support_plane, support_fill_voxels, unseen_fill, faces, sigma_model, k_curv_m, sigma0,
-//                    decompose, method, voxels, pieces, hull_vertices, concavity, decompose_faces, metrics_samples,
+//                    decompose, method, voxels, retry_voxels, pieces, hull_vertices, concavity, decompose_faces, metrics_samples,
 //                    ground_truth_samples},
 //    "grasp": {...}, "execute": {...}   passed to those stages' run functions as they are,
 //    "report": {enabled}}

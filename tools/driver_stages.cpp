@@ -329,6 +329,7 @@ struct SurfaceSettings {
   surface::MetricsOptions metrics;
   std::string method = "hacd";  // "ours" (concavity_decomposition.h) or "hacd", as `pong surface decompose --method`
   int voxels = 48;
+  std::vector<int> retry_voxels;     // "ours": ConcavityOptions::retry_voxels
   int ground_truth_samples = 50000;  // mesh vs the dataset object (mesh_compare.h); 0: not compared
 };
 
@@ -338,13 +339,17 @@ Json surface_defaults_json() {
 #ifdef PONG_DRIVER_HAS_CONCAVITY
   const std::string method = "ours";  // the decompose command's default
   const int voxels = surface::ConcavityOptions{}.voxels;
+  const std::vector<int> retry_voxels = surface::ConcavityOptions{}.retry_voxels;
 #else
   const std::string method = "hacd";
   const int voxels = 48;
+  const std::vector<int> retry_voxels;
 #endif
   return {{"level", "auto"},
           {"method", method},
           {"voxels", voxels},
+          // "ours": decomposed again at these voxel counts while a piece lies more than 2% of D outside.
+          {"retry_voxels", retry_voxels},
           {"field", surface::density_field_name(e.field)},
           {"void_radius", e.void_radius_voxels},
           // Cavity filling guided by a smoother copy (enclosed_voids.h; `pong surface extract --cavity-guide`).
@@ -381,7 +386,7 @@ Json surface_defaults_json() {
 
 SurfaceSettings surface_settings(const StageContext& c) {
   const JsonReader s = c.section("surface");
-  refuse_unknown(s, {"level", "field", "void_radius", "cavity_fill", "method", "voxels", "smoothing_m", "mesh_smoothing", "support_plane", "support_fill_voxels", "unseen_fill", "faces", "sigma_model", "k_curv_m", "sigma0", "decompose", "pieces",
+  refuse_unknown(s, {"level", "field", "void_radius", "cavity_fill", "method", "voxels", "retry_voxels", "smoothing_m", "mesh_smoothing", "support_plane", "support_fill_voxels", "unseen_fill", "faces", "sigma_model", "k_curv_m", "sigma0", "decompose", "pieces",
                      "hull_vertices", "concavity", "decompose_faces", "metrics_samples", "ground_truth_samples"});
   SurfaceSettings r;
   const JsonReader level = s.at("level");
@@ -431,6 +436,10 @@ SurfaceSettings surface_settings(const StageContext& c) {
 #endif
   r.voxels = int(s.at("voxels").integer());
   if (r.voxels < 8) s.at("voxels").fail("must be at least 8");
+  for (const JsonReader& v : s.at("retry_voxels").items()) {
+    r.retry_voxels.push_back(int(v.integer()));
+    if (r.retry_voxels.back() < 8) v.fail("must be at least 8");
+  }
   r.pieces.max_pieces = int(s.at("pieces").integer());
   if (r.pieces.max_pieces < 1) s.at("pieces").fail("must be at least 1");
   r.pieces.max_hull_vertices = int(s.at("hull_vertices").integer());
@@ -478,8 +487,13 @@ Json decompose_into(const TriangleMesh& mesh, const SurfaceSettings& s, const fs
     surface::ConcavityOptions co;
     co.max_pieces = s.pieces.max_pieces;
     co.voxels = s.voxels;
-    pieces = surface::decompose_concavity(input, co, &hacd_seconds);
+    co.retry_voxels = s.retry_voxels;
+    surface::ConcavityStats st;
+    pieces = surface::decompose_concavity(input, co, &hacd_seconds, &st);
     options["voxels"] = co.voxels;
+    options["retry_voxels"] = co.retry_voxels;
+    options["voxels_used"] = st.voxels_used;
+    options["attempts"] = st.to_json().at("attempts");
   }
 #endif
   if (s.method == "hacd") {

@@ -1,6 +1,7 @@
 // Parsing small values given on the command line, with errors that name the option.
 #pragma once
 
+#include <cmath>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -27,6 +28,24 @@ inline std::vector<double> parse_number_list(const std::string& text, const std:
   }
   if (out.empty()) throw InputError(option + ": empty list");
   return out;
+}
+
+// "16384,32768" -> {16384, 32768}: parse_number_list, and each must be an integer
+// ("<option>: '2.5' is not an integer").
+inline std::vector<int> parse_int_list(const std::string& text, const std::string& option) {
+  std::vector<int> out;
+  for (double v : parse_number_list(text, option)) {
+    if (v != std::floor(v)) throw InputError(option + ": '" + std::to_string(v) + "' is not an integer");
+    out.push_back(int(v));
+  }
+  return out;
+}
+
+// {16384, 32768} -> "16384,32768" (a default shown in --help).
+inline std::string join_ints(const std::vector<int>& v) {
+  std::string s;
+  for (size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + std::to_string(v[i]);
+  return s;
 }
 
 }  // namespace pong

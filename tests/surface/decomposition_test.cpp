@@ -222,6 +222,60 @@ TEST(ConcavityDecomposition, PiecesAreJudgedOnTheirOwnHulls) {
   EXPECT_LE(q.uncovered_pct, 1e-6);  // (a)
 }
 
+// A decomposition that misses the outside limit is made again at each retry voxel count until one meets
+// it, and the attempt with the lowest outside (on the pieces, by the metrics' own measure) is kept: the
+// same pieces as a direct call at that voxel count. A limit every attempt misses makes all of them.
+TEST(ConcavityDecomposition, RetriesAtOtherVoxelCountsKeepTheLowestOutside) {
+  const TriangleMesh m = builtin("tape_dispenser", 1000);
+  ConcavityOptions o;
+  o.voxels = 16;
+  o.retry_voxels = {20, 24};
+  o.outside_limit = 1e-6;  // missed by every attempt
+  ConcavityStats st;
+  const auto pieces = decompose_concavity(m, o, nullptr, &st);
+  ASSERT_EQ(st.attempts.size(), 3u);
+  EXPECT_EQ(st.attempts[0].voxels, 16);
+  EXPECT_EQ(st.attempts[1].voxels, 20);
+  EXPECT_EQ(st.attempts[2].voxels, 24);
+  double lowest = 1e300;
+  int lowest_voxels = 0;
+  for (const auto& a : st.attempts) {
+    EXPECT_GT(a.outside_pct, 0);
+    EXPECT_GT(a.seconds, 0);
+    if (a.outside_pct < lowest) lowest = a.outside_pct, lowest_voxels = a.voxels;
+  }
+  EXPECT_EQ(st.voxels_used, lowest_voxels);
+  EXPECT_EQ(st.outside_pct, lowest);
+  EXPECT_DOUBLE_EQ(outside_pct(m, pieces), lowest);
+  EXPECT_DOUBLE_EQ(decomposition_metrics(m, pieces).outside_pct, lowest);
+  // The kept attempt is the direct decomposition at its voxel count (same limit, no retries).
+  ConcavityOptions direct = o;
+  direct.voxels = st.voxels_used;
+  direct.retry_voxels = {};
+  ConcavityStats ds;
+  const auto again = decompose_concavity(m, direct, nullptr, &ds);
+  ASSERT_EQ(again.size(), pieces.size());
+  for (size_t i = 0; i < pieces.size(); ++i) EXPECT_EQ(again[i].mesh.vertices, pieces[i].mesh.vertices) << "piece " << i;
+  EXPECT_EQ(ds.attempts.size(), 1u);
+  EXPECT_EQ(ds.parts_after_cutting, st.parts_after_cutting);
+  // The retries stop at the first attempt within the limit: with the limit at the lowest outside (and
+  // a hair above it, for the rounding of a fraction of D vs a percentage), at that attempt.
+  size_t first_lowest = 0;
+  while (st.attempts[first_lowest].outside_pct != lowest) ++first_lowest;
+  o.outside_limit = lowest * (1 + 1e-9) / 100;
+  ConcavityStats stop;
+  decompose_concavity(m, o, nullptr, &stop);
+  EXPECT_EQ(stop.attempts.size(), first_lowest + 1);
+  EXPECT_EQ(stop.voxels_used, lowest_voxels);
+  // Within the limit at the first attempt (all of D): no retry; and none without a limit.
+  for (const double limit : {1.0, 0.0}) {
+    o.outside_limit = limit;
+    decompose_concavity(m, o, nullptr, &stop);
+    EXPECT_EQ(stop.attempts.size(), 1u) << limit;
+    EXPECT_EQ(stop.voxels_used, 16) << limit;
+  }
+}
+
 // The per-piece diagnostics (pong_decomp_diag) account for every leaf once.
 TEST(ConcavityDecomposition, PieceStatsCoverEveryLeaf) {
   const TriangleMesh m = builtin("teddy_bear", 1500);
@@ -449,6 +503,14 @@ TEST(ConcavityDecomposition, BadInputsGiveClearErrors) {
   EXPECT_THROW(decompose_concavity(m, o), InputError);
   o.outside_limit = std::nan("");
   EXPECT_THROW(decompose_concavity(m, o), InputError);
+  o = {};
+  o.retry_voxels = {64, 4};
+  try {
+    decompose_concavity(m, o);
+    FAIL() << "retry voxels 4 accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("retry voxels must be at least 8 (got 4)"), std::string::npos) << e.what();
+  }
 
   try {
     decompose_concavity(TriangleMesh{});
@@ -486,5 +548,15 @@ TEST(ConcavityDecomposition, CommandChoosesTheMethod) {
   const CmdResult bad = run_pong("surface decompose " + (dir / "l.ply").string() + " --method vhacd --out " + (dir / "x").string());
   EXPECT_NE(bad.code, 0);
   EXPECT_FALSE(fs::exists(dir / "x"));
+  // --retry-voxels: a comma list, or none; recorded in the summary.
+  const CmdResult none = run_pong("surface decompose " + (dir / "l.ply").string() + " --retry-voxels none --out " + (dir / "n").string());
+  ASSERT_EQ(none.code, 0) << none.out;
+  EXPECT_EQ(JsonReader::from_file(dir / "n" / "decomposition.json").at("options").at("retry_voxels").raw(), Json::array());
+  for (const std::string v : {"2", "64,x"}) {
+    const CmdResult r = run_pong("surface decompose " + (dir / "l.ply").string() + " --retry-voxels " + v + " --out " + (dir / "y").string());
+    EXPECT_NE(r.code, 0) << v;
+    EXPECT_NE(r.out.find("--retry-voxels"), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(dir / "y"));
+  }
   fs::remove_all(dir);
 }
