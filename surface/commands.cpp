@@ -195,7 +195,7 @@ void add_extract(CLI::App& group) {
 
 // --retry-voxels: a comma list of voxel counts, or "none".
 std::vector<int> parse_retry_voxels(const std::string& text) {
-  if (text == "none" || text.empty()) return {};
+  if (text == "none") return {};
   std::vector<int> v = parse_int_list(text, "--retry-voxels");
   for (int x : v)
     if (x < 8) throw InputError("--retry-voxels: must be at least 8 (got " + std::to_string(x) + ")");

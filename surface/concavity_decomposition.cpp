@@ -1036,7 +1036,10 @@ Polygons triangles_of(const TriangleMesh& mesh) {
 Json ConcavityStats::to_json() const {
   auto attempts_json = [&] {
     Json a = Json::array();
-    for (const auto& t : attempts) a.push_back({{"voxels", t.voxels}, {"outside_pct_of_diagonal", t.outside_pct}, {"seconds", t.seconds}});
+    for (const auto& t : attempts)
+      a.push_back({{"voxels", t.voxels},
+                   {"outside_pct_of_diagonal", std::isfinite(t.outside_pct) ? Json(t.outside_pct) : Json(nullptr)},
+                   {"seconds", t.seconds}});
     return a;
   };
   return {{"voxels_solid", voxels_solid},         {"surface_samples", surface_samples},   {"cuts", cuts},
@@ -1339,13 +1342,23 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
   std::vector<ConvexPiece> pieces;
   double best = 0;
   const double limit = 100 * o.outside_limit;
+  std::vector<int> tried;
   for (size_t k = 0; k <= o.retry_voxels.size(); ++k) {
     if (k > 0 && (limit <= 0 || best <= limit)) break;
     ConcavityOptions ok = o;
     if (k > 0) ok.voxels = o.retry_voxels[k - 1];
+    if (std::find(tried.begin(), tried.end(), ok.voxels) != tried.end()) continue;  // deterministic: the same pieces
+    tried.push_back(ok.voxels);
     const auto ta = Clock::now();
     ConcavityStats sk;
-    std::vector<ConvexPiece> pk = decompose_once(mesh, gt_mesh, ok, sk);
+    std::vector<ConvexPiece> pk;
+    try {
+      pk = decompose_once(mesh, gt_mesh, ok, sk);
+    } catch (const NumericalError&) {
+      if (k == 0) throw;
+      st.attempts.push_back({ok.voxels, NAN, since(ta)});  // a retry that fails keeps the earlier pieces
+      continue;
+    }
     const double out = outside_pct(gt_mesh, diag, pk);
     st.attempts.push_back({ok.voxels, out, since(ta)});
     if (k == 0 || out < best) {

@@ -63,6 +63,11 @@
 //     rule), and each piece is the hull of its leaves' mesh polygons and cap points: the union still
 //     covers every triangle of the mesh. A piece can lie outside by about the copy's distance from the
 //     mesh more than it was judged on.
+//  6. Retry (retry_voxels): when the pieces lie more than outside_limit * D outside the mesh, by the
+//     metrics' exact measure (convex_decomposition.h outside_pct), steps 1-5 are made again at each of
+//     retry_voxels in turn (a count already tried is skipped) until an attempt is within it; the attempt
+//     with the lowest outside is kept (the earlier on ties). The voxel size is the method's resolution,
+//     and the outside figure does not fall monotonically with it (README Surface, "Session 17").
 #pragma once
 
 #include <cstdint>
@@ -82,7 +87,8 @@ struct ConcavityOptions {
   double volume_weight = 0.15;     // k in c = max(depth, outside, k cbrt(excess volume)) (CoACD's R_v weight)
   int candidates_per_axis = 7;     // plane positions per direction (6 directions)
   double outside_limit = 0.02;     // merges keeping a piece's exact outside <= this (fraction of D, the
-                                   // issue's target (c)) go before any that does not; 0: concavity order only
+                                   // issue's target (c)) go before any that does not, and pieces beyond it
+                                   // start the retries (step 6); 0: concavity order only, no retry
   int merge_directions = 256;      // a merge of two hulls with more than merge_exact_points vertices is
   int merge_exact_points = 1024;   // judged on the hull of their extreme points in merge_directions
                                    // directions (bounded, whatever the mesh resolution), a smaller one on
@@ -110,8 +116,9 @@ struct ConcavityStats {
                                           // the cutting (on its own polygons' hull), a group's from its last merge
   struct Attempt {
     int voxels = 0;
-    double outside_pct = 0;  // the pieces' exact outside (convex_decomposition.h outside_pct), % of D
-    double seconds = 0;
+    double outside_pct = 0;  // the pieces' exact outside (convex_decomposition.h outside_pct), % of D;
+                             // NaN: the attempt failed (NumericalError) and the earlier pieces were kept
+    double seconds = 0;      // the attempt and its measure
   };
   std::vector<Attempt> attempts;  // in order: options.voxels, then the retries made (ConcavityOptions::retry_voxels)
   int voxels_used = 0;            // the attempt kept (the other figures are its own)
@@ -119,8 +126,10 @@ struct ConcavityStats {
   Json to_json() const;
 };
 
-// Throws InputError for N < 1, voxels < 8, an empty mesh or a mesh that is not closed / manifold /
-// outward (check_mesh's problem is named); NumericalError when no piece has volume.
+// Throws InputError for N < 1, voxels or a retry voxel count < 8, an empty mesh or a mesh that is not
+// closed / manifold / outward (check_mesh's problem is named); NumericalError when no piece of the first
+// attempt has volume. `seconds`: the whole call (every attempt, the AABB tree, the outside measure);
+// stats' seconds_* are the kept attempt's own.
 // Deterministic: the same mesh and options give the same pieces, whatever the thread count.
 std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const ConcavityOptions& options = {},
                                              double* seconds = nullptr, ConcavityStats* stats = nullptr);

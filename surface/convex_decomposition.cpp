@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "datasets/cgal_mesh.h"
 #include "datasets/core/error.h"
@@ -207,12 +208,16 @@ double outside_pct(const datasets::GroundTruthSurface& gt, double diagonal, cons
       hs.push_back({e, std::min(sd[size_t(ia)], sd[size_t(ib)]) + 0.5 * (a - b).norm()});
     }
   }
+  for (auto& h : hs)
+    if (!std::isfinite(h.bound)) h.bound = std::numeric_limits<double>::infinity();  // (NaN vertices) queried first
   // Decreasing bound, ties by position: the order does not depend on the run (nor does the maximum).
   std::vector<size_t> order(hs.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::sort(order.begin(), order.end(), [&](size_t i, size_t j) { return hs[i].bound != hs[j].bound ? hs[i].bound > hs[j].bound : i < j; });
+  // A sample is skipped only when its bound is below the maximum by more than rounding (1e-12 D).
   constexpr size_t kChunk = 256;
-  for (size_t start = 0; start < order.size() && hs[order[start]].bound > worst; start += kChunk) {
+  const double margin = 1e-12 * diagonal;
+  for (size_t start = 0; start < order.size() && hs[order[start]].bound > worst - margin; start += kChunk) {
     const size_t end = std::min(order.size(), start + kChunk);
     worst = std::max(worst, tbb::parallel_reduce(
         tbb::blocked_range<size_t>(start, end), -1e300,

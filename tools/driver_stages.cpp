@@ -437,8 +437,9 @@ SurfaceSettings surface_settings(const StageContext& c) {
   r.voxels = int(s.at("voxels").integer());
   if (r.voxels < 8) s.at("voxels").fail("must be at least 8");
   for (const JsonReader& v : s.at("retry_voxels").items()) {
-    r.retry_voxels.push_back(int(v.integer()));
-    if (r.retry_voxels.back() < 8) v.fail("must be at least 8");
+    const int64_t x = v.integer();
+    if (x < 8 || x > 4096) v.fail("must be in 8..4096");
+    r.retry_voxels.push_back(int(x));
   }
   r.pieces.max_pieces = int(s.at("pieces").integer());
   if (r.pieces.max_pieces < 1) s.at("pieces").fail("must be at least 1");

@@ -11,8 +11,8 @@
 
 namespace pong {
 
-// "10,30,50" -> {10, 30, 50}. Throws InputError "<option>: 'x' is not a number" or
-// "<option>: empty list".
+// "10,30,50" -> {10, 30, 50}. Throws InputError "<option>: 'x' is not a number" (an empty item, as
+// in "10,,30" or "10,30,", too) or "<option>: empty list".
 inline std::vector<double> parse_number_list(const std::string& text, const std::string& option) {
   std::vector<double> out;
   std::stringstream ss(text);
@@ -27,6 +27,7 @@ inline std::vector<double> parse_number_list(const std::string& text, const std:
     }
   }
   if (out.empty()) throw InputError(option + ": empty list");
+  if (text.back() == ',') throw InputError(option + ": '' is not a number");
   return out;
 }
 
@@ -35,7 +36,8 @@ inline std::vector<double> parse_number_list(const std::string& text, const std:
 inline std::vector<int> parse_int_list(const std::string& text, const std::string& option) {
   std::vector<int> out;
   for (double v : parse_number_list(text, option)) {
-    if (v != std::floor(v)) throw InputError(option + ": '" + std::to_string(v) + "' is not an integer");
+    if (!std::isfinite(v) || v != std::floor(v) || std::fabs(v) > 2147483647.0)
+      throw InputError(option + ": '" + std::to_string(v) + "' is not an integer (32 bits)");
     out.push_back(int(v));
   }
   return out;

@@ -11,6 +11,7 @@
 
 #include "datasets/core/error.h"
 #include "datasets/core/json_io.h"
+#include "datasets/core/random.h"
 #include "datasets/mesh_check.h"
 #include "datasets/mesh_io.h"
 #include "datasets/object.h"
@@ -244,6 +245,9 @@ TEST(ConcavityDecomposition, RetriesAtOtherVoxelCountsKeepTheLowestOutside) {
     EXPECT_GT(a.seconds, 0);
     if (a.outside_pct < lowest) lowest = a.outside_pct, lowest_voxels = a.voxels;
   }
+  // The case has its lowest outside at the middle attempt (3.11 / 2.81 / 3.66% of D), so neither the first
+  // nor the last attempt is what "the lowest" means here.
+  ASSERT_EQ(lowest_voxels, 20);
   EXPECT_EQ(st.voxels_used, lowest_voxels);
   EXPECT_EQ(st.outside_pct, lowest);
   EXPECT_DOUBLE_EQ(outside_pct(m, pieces), lowest);
@@ -258,16 +262,15 @@ TEST(ConcavityDecomposition, RetriesAtOtherVoxelCountsKeepTheLowestOutside) {
   for (size_t i = 0; i < pieces.size(); ++i) EXPECT_EQ(again[i].mesh.vertices, pieces[i].mesh.vertices) << "piece " << i;
   EXPECT_EQ(ds.attempts.size(), 1u);
   EXPECT_EQ(ds.parts_after_cutting, st.parts_after_cutting);
-  // The retries stop at the first attempt within the limit: with the limit at the lowest outside (and
-  // a hair above it, for the rounding of a fraction of D vs a percentage), at that attempt.
-  size_t first_lowest = 0;
-  while (st.attempts[first_lowest].outside_pct != lowest) ++first_lowest;
-  o.outside_limit = lowest * (1 + 1e-9) / 100;
+  // A voxel count already tried is not tried again (the same pieces).
+  o.retry_voxels = {16, 20, 16, 20};
   ConcavityStats stop;
   decompose_concavity(m, o, nullptr, &stop);
-  EXPECT_EQ(stop.attempts.size(), first_lowest + 1);
-  EXPECT_EQ(stop.voxels_used, lowest_voxels);
-  // Within the limit at the first attempt (all of D): no retry; and none without a limit.
+  ASSERT_EQ(stop.attempts.size(), 2u);
+  EXPECT_EQ(stop.attempts[1].voxels, 20);
+  // Within the limit at the first attempt (all of D): no retry; and none without a limit. (The limit
+  // also orders the merges, so a limit between two attempts' outsides would change the attempts.)
+  o.retry_voxels = {20, 24};
   for (const double limit : {1.0, 0.0}) {
     o.outside_limit = limit;
     decompose_concavity(m, o, nullptr, &stop);
@@ -308,6 +311,45 @@ TEST(ConcavityDecomposition, UncoveredOfAnotherMesh) {
   const double corner = 0.05 * Eigen::Vector3d(a, b, c).norm(), diag = 1.1 * Eigen::Vector3d(a, b, c).norm();
   EXPECT_NEAR(uncovered_pct(big, pieces), 100 * corner / diag, 1e-9);
   EXPECT_NEAR(decomposition_metrics(big, pieces).uncovered_pct, 100 * corner / diag, 1e-9);
+}
+
+// outside_pct skips the samples whose 1-Lipschitz bound cannot beat the running maximum: the same figure
+// as the largest signed distance over every sample (vertices, face centroids, edge midpoints), for our
+// pieces (vertices on or inside the mesh) and for hulls whose vertices lie outside it.
+TEST(ConcavityDecomposition, OutsideIsTheLargestDistanceOverAllSamples) {
+  const TriangleMesh m = builtin("teddy_bear", 1000);
+  const datasets::GroundTruthSurface gt(m);
+  const double diag = (m.bbox_max() - m.bbox_min()).norm();
+  auto brute = [&](const std::vector<ConvexPiece>& pieces) {
+    double worst = 0;
+    for (const auto& piece : pieces) {
+      const TriangleMesh& p = piece.mesh;
+      for (Eigen::Index i = 0; i < p.num_vertices(); ++i) worst = std::max(worst, gt.signed_distance(p.vertices.row(i)));
+      for (Eigen::Index f = 0; f < p.num_faces(); ++f) {
+        const Eigen::Vector3d a = p.vertices.row(p.faces(f, 0)), b = p.vertices.row(p.faces(f, 1)), c = p.vertices.row(p.faces(f, 2));
+        worst = std::max({worst, gt.signed_distance((a + b + c) / 3), gt.signed_distance(0.5 * (a + b))});
+      }
+    }
+    return 100 / diag * worst;  // as the library rounds it
+  };
+  const Eigen::Vector3d centre = 0.5 * (m.bbox_min() + m.bbox_max());
+  std::vector<Eigen::Vector3d> grown, scattered;
+  for (Eigen::Index i = 0; i < m.num_vertices(); ++i) grown.push_back(centre + 1.05 * (Eigen::Vector3d(m.vertices.row(i)) - centre));
+  Rng rng(7);
+  for (int i = 0; i < 200; ++i) {
+    Eigen::Vector3d u;
+    for (int a = 0; a < 3; ++a) u[a] = rng.uniform(-0.3, 0.3);
+    scattered.push_back(centre + (m.bbox_max() - m.bbox_min()).cwiseProduct(u));
+  }
+  const std::vector<std::vector<ConvexPiece>> sets = {decompose_concavity(m), {convex_hull(grown)}, {convex_hull(scattered)}};
+  for (size_t k = 0; k < sets.size(); ++k) {
+    const double want = brute(sets[k]);
+    EXPECT_GT(want, 0) << "set " << k;
+    EXPECT_EQ(outside_pct(m, sets[k]), want) << "set " << k;
+    EXPECT_EQ(outside_pct(gt, diag, sets[k]), want) << "set " << k;
+    EXPECT_EQ(decomposition_metrics(m, sets[k]).outside_pct, want) << "set " << k;
+  }
+  EXPECT_EQ(outside_pct(m, {}), 0.0);
 }
 
 // Step 5: a mesh finer than proxy_faces has its hulls judged on an edge-collapsed copy, while the
@@ -552,7 +594,7 @@ TEST(ConcavityDecomposition, CommandChoosesTheMethod) {
   const CmdResult none = run_pong("surface decompose " + (dir / "l.ply").string() + " --retry-voxels none --out " + (dir / "n").string());
   ASSERT_EQ(none.code, 0) << none.out;
   EXPECT_EQ(JsonReader::from_file(dir / "n" / "decomposition.json").at("options").at("retry_voxels").raw(), Json::array());
-  for (const std::string v : {"2", "64,x"}) {
+  for (const std::string v : {"2", "64,x", "80,", "''", "1e10"}) {
     const CmdResult r = run_pong("surface decompose " + (dir / "l.ply").string() + " --retry-voxels " + v + " --out " + (dir / "y").string());
     EXPECT_NE(r.code, 0) << v;
     EXPECT_NE(r.out.find("--retry-voxels"), std::string::npos) << r.out;

@@ -186,7 +186,7 @@ TEST(Driver, RefusesBadInputInOneLine) {
       {"--set surface.decompose_faces=many" + out, "surface.decompose_faces: expected \"auto\" or a number of faces, got 'many'", 2},
       {"--set surface.decompose_faces=-3" + out, "surface.decompose_faces: must be >= 0", 2},
       {"--set surface.support_fill_voxels=-1" + out, "surface.support_fill_voxels: must be >= 0", 2},
-      {"--set 'surface.retry_voxels=[64,4]'" + out, "surface.retry_voxels[1]: must be at least 8", 2},
+      {"--set 'surface.retry_voxels=[64,4]'" + out, "surface.retry_voxels[1]: must be in 8..4096", 2},
       {"--set surface.retry_voxels=80" + out, "surface.retry_voxels: expected an array", 2},
       {"--set surface.unseen_fill=3" + out, "surface.unseen_fill", 2},
       {"--set surface.field=bogus" + out, "surface.field: density field: 'bogus' is neither 'raw' nor 'activated'", 2},

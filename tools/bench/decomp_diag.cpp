@@ -51,19 +51,6 @@ TriangleMesh object_mesh(const std::string& name, int faces, const std::string& 
   return mesh;
 }
 
-// The largest exact signed distance to the mesh over a piece's vertices, face centroids and edge
-// midpoints (decomposition_metrics' outside samples), in % of the mesh's diagonal.
-double piece_outside_pct(const datasets::GroundTruthSurface& gt, const TriangleMesh& piece, double diagonal) {
-  double worst = 0;
-  const TriangleMesh& p = piece;
-  for (Eigen::Index i = 0; i < p.num_vertices(); ++i) worst = std::max(worst, gt.signed_distance(p.vertices.row(i)));
-  for (Eigen::Index f = 0; f < p.num_faces(); ++f) {
-    const Eigen::Vector3d a = p.vertices.row(p.faces(f, 0)), b = p.vertices.row(p.faces(f, 1)), c = p.vertices.row(p.faces(f, 2));
-    worst = std::max({worst, gt.signed_distance((a + b + c) / 3), gt.signed_distance(0.5 * (a + b))});
-  }
-  return 100 * worst / diagonal;
-}
-
 Json box_mm(const TriangleMesh& m) {
   const Eigen::Vector3d lo = 1e3 * m.bbox_min(), hi = 1e3 * m.bbox_max();
   return {{lo.x(), lo.y(), lo.z()}, {hi.x(), hi.y(), hi.z()}};
@@ -112,7 +99,7 @@ int run(int argc, char** argv) {
                     {"leaves", st.piece_leaves[i]},
                     {"judged_concavity_pct_of_diagonal", 100 * st.piece_concavity_m[i] / m.diagonal_m},
                     {"volume_m3", p.volume_m3},
-                    {"outside_pct_of_diagonal", piece_outside_pct(gt, p.mesh, m.diagonal_m)},
+                    {"outside_pct_of_diagonal", surface::outside_pct(gt, m.diagonal_m, {p})},
                     {"box_mm", box_mm(p.mesh)}});
   }
   out["pieces"] = list;
