@@ -31,8 +31,8 @@ inline std::vector<double> parse_number_list(const std::string& text, const std:
   return out;
 }
 
-// "16384,32768" -> {16384, 32768}: parse_number_list, and each must be an integer
-// ("<option>: '2.5' is not an integer").
+// "16384,32768" -> {16384, 32768}: parse_number_list, and each must be a finite integer of at most 32 bits
+// in magnitude ("<option>: '2.500000' is not an integer (32 bits)").
 inline std::vector<int> parse_int_list(const std::string& text, const std::string& option) {
   std::vector<int> out;
   for (double v : parse_number_list(text, option)) {

@@ -279,6 +279,19 @@ TEST(ConcavityDecomposition, RetriesAtOtherVoxelCountsKeepTheLowestOutside) {
   }
 }
 
+// A retry that failed (NumericalError: no piece with volume) is recorded with a null outside in the JSON.
+TEST(ConcavityDecomposition, AFailedRetryIsRecordedAsNull) {
+  ConcavityStats st;
+  st.attempts = {{48, 2.5, 1.0}, {80, NAN, 0.5}};
+  st.voxels_used = 48, st.outside_pct = 2.5;
+  const Json j = st.to_json();
+  ASSERT_EQ(j.at("attempts").size(), 2u);
+  EXPECT_EQ(j.at("attempts")[0].at("outside_pct_of_diagonal").get<double>(), 2.5);
+  EXPECT_TRUE(j.at("attempts")[1].at("outside_pct_of_diagonal").is_null());
+  EXPECT_EQ(j.at("attempts")[1].at("voxels").get<int>(), 80);
+  EXPECT_EQ(j.at("voxels_used").get<int>(), 48);
+}
+
 // The per-piece diagnostics (pong_decomp_diag) account for every leaf once.
 TEST(ConcavityDecomposition, PieceStatsCoverEveryLeaf) {
   const TriangleMesh m = builtin("teddy_bear", 1500);
