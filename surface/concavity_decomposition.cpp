@@ -1033,15 +1033,16 @@ Polygons triangles_of(const TriangleMesh& mesh) {
 
 }  // namespace
 
+Json ConcavityStats::attempts_json() const {
+  Json a = Json::array();
+  for (const auto& t : attempts)
+    a.push_back({{"voxels", t.voxels},
+                 {"outside_pct_of_diagonal", std::isfinite(t.outside_pct) ? Json(t.outside_pct) : Json(nullptr)},
+                 {"seconds", t.seconds}});
+  return a;
+}
+
 Json ConcavityStats::to_json() const {
-  auto attempts_json = [&] {
-    Json a = Json::array();
-    for (const auto& t : attempts)
-      a.push_back({{"voxels", t.voxels},
-                   {"outside_pct_of_diagonal", std::isfinite(t.outside_pct) ? Json(t.outside_pct) : Json(nullptr)},
-                   {"seconds", t.seconds}});
-    return a;
-  };
   return {{"voxels_solid", voxels_solid},         {"surface_samples", surface_samples},   {"cuts", cuts},
           {"parts_after_cutting", parts_after_cutting}, {"merges", merges}, {"merge_hull_points_max", merge_hull_points_max},
           {"exact_merge_evaluations", exact_merge_evaluations},            {"seconds_voxels", seconds_voxels},
@@ -1338,13 +1339,13 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
   // outside wins (the earlier attempt on ties). Each attempt is judged by the target's own measure.
   const datasets::GroundTruthSurface gt_mesh(mesh);  // AABB tree: voxels, exact outside, the attempts' measure
   const double diag = (mesh.bbox_max() - mesh.bbox_min()).norm();
-  ConcavityStats st;
+  ConcavityStats st;  // the kept attempt's (voxels_used, outside_pct: its figures)
   std::vector<ConvexPiece> pieces;
-  double best = 0;
+  std::vector<ConcavityStats::Attempt> attempts;
   const double limit = 100 * o.outside_limit;
   std::vector<int> tried;
   for (size_t k = 0; k <= o.retry_voxels.size(); ++k) {
-    if (k > 0 && (limit <= 0 || best <= limit)) break;
+    if (k > 0 && (limit <= 0 || st.outside_pct <= limit)) break;
     ConcavityOptions ok = o;
     if (k > 0) ok.voxels = o.retry_voxels[k - 1];
     if (std::find(tried.begin(), tried.end(), ok.voxels) != tried.end()) continue;  // deterministic: the same pieces
@@ -1356,18 +1357,18 @@ std::vector<ConvexPiece> decompose_concavity(const TriangleMesh& mesh, const Con
       pk = decompose_once(mesh, gt_mesh, ok, sk);
     } catch (const NumericalError&) {
       if (k == 0) throw;
-      st.attempts.push_back({ok.voxels, NAN, since(ta)});  // a retry that fails keeps the earlier pieces
+      attempts.push_back({ok.voxels, NAN, since(ta)});  // a retry that fails keeps the earlier pieces
       continue;
     }
     const double out = outside_pct(gt_mesh, diag, pk);
-    st.attempts.push_back({ok.voxels, out, since(ta)});
-    if (k == 0 || out < best) {
-      auto attempts = std::move(st.attempts);
-      st = std::move(sk), st.attempts = std::move(attempts);
+    attempts.push_back({ok.voxels, out, since(ta)});
+    if (k == 0 || out < st.outside_pct) {
+      st = std::move(sk);
       st.voxels_used = ok.voxels, st.outside_pct = out;
-      pieces = std::move(pk), best = out;
+      pieces = std::move(pk);
     }
   }
+  st.attempts = std::move(attempts);
   if (seconds) *seconds = since(t0);
   if (stats_out) *stats_out = st;
   return pieces;

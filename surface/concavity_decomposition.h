@@ -123,6 +123,7 @@ struct ConcavityStats {
   std::vector<Attempt> attempts;  // in order: options.voxels, then the retries made (ConcavityOptions::retry_voxels)
   int voxels_used = 0;            // the attempt kept (the other figures are its own)
   double outside_pct = 0;         // its outside, % of D
+  Json attempts_json() const;  // [{voxels, outside_pct_of_diagonal (null: failed), seconds}]
   Json to_json() const;
 };
 

@@ -39,18 +39,20 @@ ViewVisibility::ViewVisibility(const TriangleMesh& reference, std::vector<ViewCa
     const ViewCamera& v = views_[i];
     capture::Intrinsics k;
     k.width = v.width, k.height = v.height, k.fx = v.fx, k.fy = v.fy, k.cx = v.cx, k.cy = v.cy;
-    depth_.push_back(renderer.render(k, capture::gl_from_cv(v.c2w_cv), static_cast<int>(i)).depth);
     frames_.push_back(frame_of(v));
+    // With a table, a view from under it sees nothing (and needs no depth map).
+    above_table_.push_back(!std::isfinite(options_.table_z_m) || frames_.back().eye.z() > options_.table_z_m);
+    depth_.push_back(above_table_.back() ? renderer.render(k, capture::gl_from_cv(v.c2w_cv), static_cast<int>(i)).depth
+                                         : capture::ImageF{});
   }
 }
 
 int ViewVisibility::views_seeing(const Eigen::Vector3d& p, const Eigen::Vector3d& normal) const {
-  const bool table = std::isfinite(options_.table_z_m);
-  if (table && p.z() < options_.table_z_m - options_.tolerance_m) return 0;  // under the table
+  if (std::isfinite(options_.table_z_m) && p.z() < options_.table_z_m - options_.tolerance_m) return 0;  // under the table
   int n = 0;
   for (size_t i = 0; i < views_.size(); ++i) {
     const ViewCamera& v = views_[i];
-    if (table && !(frames_[i].eye.z() > options_.table_z_m)) continue;     // a view from under the table
+    if (!above_table_[i]) continue;
     if (!(normal.dot(frames_[i].eye - p) > 0)) continue;  // turned away from this view
     double u = 0, w = 0, z = 0;
     if (!project(v, frames_[i], p, &u, &w, &z)) continue;

@@ -61,7 +61,8 @@ class ViewVisibility {
  private:
   std::vector<ViewCamera> views_;
   std::vector<ViewFrame> frames_;
-  std::vector<capture::ImageF> depth_;  // per view, metres along the optical axis, 0 = no hit
+  std::vector<char> above_table_;  // per view: no table, or the eye above it
+  std::vector<capture::ImageF> depth_;  // per view, metres along the optical axis, 0 = no hit (empty: under the table)
   VisibilityOptions options_;
 };
 

@@ -494,7 +494,7 @@ Json decompose_into(const TriangleMesh& mesh, const SurfaceSettings& s, const fs
     options["voxels"] = co.voxels;
     options["retry_voxels"] = co.retry_voxels;
     options["voxels_used"] = st.voxels_used;
-    options["attempts"] = st.to_json().at("attempts");
+    options["attempts"] = st.attempts_json();
   }
 #endif
   if (s.method == "hacd") {
